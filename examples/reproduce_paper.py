@@ -15,7 +15,6 @@ Prints a Markdown table and writes OUT_DIR/ski_mask_coverage.png (default exampl
 from __future__ import annotations
 
 import dataclasses
-import math
 import sys
 from pathlib import Path
 

@@ -82,7 +82,7 @@ class Trajectory:
 
 
 def _toppra_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray, v_scan: float,
-                scale: float = 1.0, density: int = 1):
+                scale: float = 1.0, density: int = 1, sigma: np.ndarray | None = None):
     """TOPP-RA of one run; the constraints hold at the gridpoints (the path's own samples,
     about 1 mm apart, ``density`` times denser), ``scale`` tightens the joint velocity and
     acceleration limits for a retry."""
@@ -91,16 +91,41 @@ def _toppra_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray
     import toppra.constraint as constraint
 
     logging.getLogger("toppra").setLevel(logging.WARNING)
-    path = toppra.SplineInterpolator(s, np.c_[q, s])
+    path = toppra.SplineInterpolator(s, np.c_[q, s if sigma is None else sigma])
     if density > 1:
         s = np.interp(np.arange((len(s) - 1) * density + 1) / density, np.arange(len(s)), s)
-    vlim = np.c_[-np.r_[vmax, v_scan], np.r_[vmax, v_scan]]
     vlim = np.c_[-np.r_[vmax * scale, v_scan], np.r_[vmax * scale, v_scan]]
     alim = np.c_[-np.r_[amax * scale, 1e3], np.r_[amax * scale, 1e3]]
     inst = algo.TOPPRA([constraint.JointVelocityConstraint(vlim),
                         constraint.JointAccelerationConstraint(alim)], path,
                        gridpoints=s, parametrizer="ParametrizeConstAccel")
     return inst.compute_trajectory(0.0, 0.0)
+
+
+def time_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray, v_scan: float,
+             sigma: np.ndarray | None = None, pass_no: int | None = None, where: str | None = None):
+    """Time one run from rest to rest with TOPP-RA and check it at 1 kHz.
+
+    q: (n, 6) rad at the arc lengths s (n,) m. The TCP speed is held to ``v_scan`` (m/s)
+    through a seventh path coordinate, ``sigma`` (n,) m, by default s itself; a sigma that
+    grows faster than s (dσ/ds = v_scan / v(s)) holds a speed v(s) that varies along the run.
+    The limits hold at the gridpoints; where sampling finds more than 1 % over in between, the
+    run is timed again with tighter acceleration limits and a denser grid.
+    Returns (toppra trajectory, its 1 kHz sample times). Raises CheckError.
+    """
+    sigma = s if sigma is None else sigma
+    for scale, density in ((1.0, 1), (0.98, 2), (0.95, 4), (0.9, 8)):
+        traj = _toppra_run(q, s, vmax, amax, v_scan, scale, density, sigma)
+        if traj is None:
+            raise CheckError("TOPP-RA found no feasible timing (the path may pass too close "
+                             "to a singularity)", stage="timing", pass_index=pass_no, file=where)
+        t_grid = np.linspace(0.0, traj.duration, max(2, int(math.ceil(traj.duration * 1000)) + 1))
+        problem = _verify(traj, t_grid, vmax, amax)
+        if problem is None:
+            return traj, t_grid
+    name, j, excess, at = problem
+    raise CheckError(f"the timed run exceeds the joint {name} limit by {100 * excess:.1f} % "
+                     f"at t = {at:.3f} s", stage="timing", pass_index=pass_no, joint=j + 1, file=where)
 
 
 def _ruckig_move(a: np.ndarray, b: np.ndarray, vmax, amax, jmax):
@@ -193,21 +218,7 @@ def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
                              "beam axis is out of reach", stage="timing", pass_index=p_no)
         add_link(q_app, p_no, s_no)
         add_link(q[0], p_no, s_no)
-        # the limits hold at the gridpoints; where sampling finds more than 1 % over in between,
-        # tighten the acceleration limits and run again
-        for scale, density in ((1.0, 1), (0.98, 2), (0.95, 4), (0.9, 8)):
-            traj = _toppra_run(q, s, vmax, amax, v_scan, scale, density)
-            if traj is None:
-                raise CheckError("TOPP-RA found no feasible timing (the path may pass too close "
-                                 "to a singularity)", stage="timing", pass_index=p_no)
-            t_grid = np.linspace(0.0, traj.duration, max(2, int(math.ceil(traj.duration * 1000)) + 1))
-            problem = _verify(traj, t_grid, vmax, amax)
-            if problem is None:
-                break
-        if problem is not None:
-            name, j, excess, at = problem
-            raise CheckError(f"the timed pass exceeds the joint {name} limit by {100 * excess:.1f} % "
-                             f"at t = {at:.3f} s", stage="timing", pass_index=p_no, joint=j + 1)
+        traj, t_grid = time_run(q, s, vmax, amax, v_scan, pass_no=p_no)
         on = np.flatnonzero(scanning[rows])
         s_on, s_off = float(s[on[0]]), float(s[on[-1]])
         scanned += s_off - s_on

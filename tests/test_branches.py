@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from conftest import REPO, cylinder, plane, write_stl
+from conftest import REPO, plane
 from postproc.branches import _plan_pass, place_part, solve_path, tcp_poses
-from postproc.cell import Cell, Motion, default_mount, load_cell, pose, translation
+from postproc.cell import Motion, default_mount, load_cell, pose, translation
 from postproc.errors import CheckError, InputError
 from postproc.flatten import flatten
 from postproc.mesh import select_surface

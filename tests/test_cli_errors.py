@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import grid_faces, plane, write_stl
+from conftest import plane, write_stl
 from postproc.model import Mesh
 
 

@@ -13,7 +13,6 @@ import pytest
 
 from conftest import REPO, cylinder, plane, write_stl
 from postproc.export import PATH_COLUMNS
-from postproc.model import Mesh
 
 EXAMPLES = REPO / "examples"
 

@@ -8,9 +8,8 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
 
-from conftest import REPO, cylinder, grid_faces, plane, write_stl
+from conftest import REPO, cylinder, plane, write_stl
 from postproc.mesh import load_mesh, select_surface
 from postproc.model import Mesh
 

@@ -12,8 +12,6 @@ import pytest
 
 from conftest import REPO, cylinder, plane
 from postproc.conditioning import Conditioning, condition
-from postproc.errors import CheckError
-from postproc.mesh import select_surface
 from postproc.pipeline import PlanSettings, plan_mesh, plan_timed, timing_report
 from postproc.robot import load_robot
 

@@ -25,7 +25,8 @@ from string import Template
 import numpy as np
 
 from ..program import Program, Step, split_runs, zyx_angles, zyx_matrix
-from . import ReadBack, template
+from ..errors import CheckError, InputError
+from . import NUMBER, Instruction, ParsedProgram, ReadBack, template
 
 NAME_LIMIT = 24
 
@@ -38,16 +39,24 @@ def frame_text(pose: np.ndarray) -> str:
 
 
 def status_turn(robot, q: np.ndarray) -> tuple[int, int]:
-    """(S, T) of one joint vector (rad). S bit 1 is the joint criterion A3 ≥ φ, φ the A3
-    angle with the arm stretched (upper arm and the line elbow → wrist centre aligned)."""
+    """(S, T) of one joint vector (rad)."""
+    s, t = config_of(robot, q[None])[0]
+    return int(s), int(t)
+
+
+def config_of(robot, q: np.ndarray) -> np.ndarray:
+    """(n, 2) int: (S, T) of joint vectors q (n, 6) rad — the configuration, then the turns.
+    S bit 1 is the joint criterion A3 ≥ φ, φ the A3 angle with the arm stretched (upper arm
+    and the line elbow → wrist centre aligned)."""
     from ..robot import posture
 
-    front, _ = posture(robot, q[None])
+    q = np.atleast_2d(q)
+    front, _ = posture(robot, q)
     p = robot.opw
     phi = (-np.arctan2(p.a2, p.c3) - p.offset[2]) * p.sign[2]  # θ2 + θ3 + ψ3 = θ2: stretched
-    s = int(not front[0]) | (int(q[2] >= phi) << 1) | (int(q[4] <= 0) << 2)
-    t = sum(1 << j for j in range(6) if q[j] < 0)
-    return s, t
+    s = (~front).astype(int) | ((q[:, 2] >= phi).astype(int) << 1) | ((q[:, 4] <= 0).astype(int) << 2)
+    t = ((q < 0).astype(int) << np.arange(6)).sum(axis=1)
+    return np.stack([s, t], -1)
 
 
 def e6pos(pose: np.ndarray, s: int, t: int) -> str:
@@ -137,62 +146,201 @@ def write(program: Program, robot, inline: bool = False) -> dict[str, str]:
     return {name + ".src": render_src(name, main), name + ".dat": render_dat(name, [home]), **files}
 
 
-_FRAME = re.compile(r"\{X ([-\d.]+),Y ([-\d.]+),Z ([-\d.]+),A ([-\d.]+),B ([-\d.]+),C ([-\d.]+)"
-                    r"(?:,S (\d+),T (\d+))?")
-_AXIS = re.compile(r"\{A1 ([-\d.]+),A2 ([-\d.]+),A3 ([-\d.]+),A4 ([-\d.]+),A5 ([-\d.]+),A6 ([-\d.]+)")
+#: a KRL value inside an aggregate: a number or a 'B0101' / 'H1F' literal
+_VALUE = r"(" + NUMBER + r"|'[BbHh][0-9A-Fa-f]+')"
+_FIELD = re.compile(r"([A-Za-z]\w*)\s+" + _VALUE)
+_DECL = re.compile(r"^(?:DECL\s+)?(?:GLOBAL\s+)?(E6POS|POS|FRAME|E6AXIS|AXIS)\s+(\w+)\s*=\s*(\{[^}]*\})", re.I)
+#: instructions that change the flow or move in ways a straight-line reading cannot follow
+_UNSUPPORTED = ("IF ", "FOR ", "WHILE ", "LOOP", "REPEAT", "GOTO ", "SWITCH ", "CIRC", "PTP_REL",
+                "LIN_REL", "SPLINE", "SPL ", "SLIN", "SPTP", "SCIRC")
 
 
-def _pose(m: re.Match) -> np.ndarray:
-    x, y, z, a, b, c = (float(m.group(i)) for i in range(1, 7))
+def _literal(text: str) -> float:
+    if text.startswith("'"):
+        return float(int(text[2:-1], 2 if text[1] in "Bb" else 16))
+    return float(text)
+
+
+def _aggregate(text: str) -> dict[str, float]:
+    """``{X 1.0,Y 2,S 'B010'}`` → {"X": 1.0, "Y": 2.0, "S": 2.0} (names upper case)."""
+    inner = text.strip()[1:-1]
+    if ":" in inner.split(",")[0]:  # {E6POS: X 1, ...}
+        inner = inner.split(":", 1)[1]
+    out = {}
+    for part in inner.split(","):
+        m = _FIELD.fullmatch(part.strip())
+        if not m:
+            raise ValueError(part)
+        out[m.group(1).upper()] = _literal(m.group(2))
+    return out
+
+
+def _frame(values: dict[str, float]) -> np.ndarray:
     t = np.eye(4)
-    t[:3, :3] = zyx_matrix(c, b, a)
-    t[:3, 3] = np.array([x, y, z]) * 1e-3
+    t[:3, :3] = zyx_matrix(values["C"], values["B"], values["A"])
+    t[:3, 3] = np.array([values["X"], values["Y"], values["Z"]]) * 1e-3
     return t
 
 
-def read(files: dict[str, str]) -> ReadBack:
-    """Read back what :func:`write` produces (``.src``/``.dat`` pairs, modules, or inline)."""
-    decls: dict[str, dict[str, str]] = {}  # per module: its .dat's declarations
+def references(text: str, available: list[str]) -> list[str]:
+    """The files a KRL program needs beside it: its ``.dat`` and the modules it calls
+    (``NAME( )``) that are among ``available`` (file names), with their ``.dat``."""
+    by_stem = {n.rsplit(".", 1)[0].upper(): n.rsplit(".", 1)[0] for n in available}
+    called = {m.group(1).upper() for m in re.finditer(r"^\s*(\w+)\s*\(\s*\)", text, re.M)}
+    return [by_stem[c] + ext for c in sorted(called) if c in by_stem for ext in (".src", ".dat")]
+
+
+def parse(files: dict[str, str]) -> ParsedProgram:
+    """Read a KRL program: the main ``.src`` with its ``.dat``, and the modules it calls.
+
+    Understood, in any letter case: ``;`` comments, ``&`` lines and folds, ``$TOOL`` and
+    ``$BASE`` as literal frames, ``$VEL.CP``, ``$OV_PRO``, ``BAS(#VEL_PTP, n)``,
+    ``$APO.CDIS``, ``$OUT[n]=…``, ``TRIGGER WHEN PATH=0`` (or ``DISTANCE=0|1``) ``… DO
+    $OUT[n]=…``, ``WAIT SEC``, ``PTP``/``LIN`` to a declared or literal E6POS, POS, FRAME,
+    E6AXIS or AXIS (missing components kept from the previous target, as KRL does), with
+    ``C_DIS``/``C_VEL``/``C_ORI``/``C_PTP``, and module calls ``NAME( )``. Poses are
+    returned in the robot base frame ($BASE applied). Raises InputError naming the file and
+    line for anything else that moves the robot or changes the flow; other instructions are
+    skipped with a note.
+    """
+    decls: dict[str, dict[str, tuple[str, str, int]]] = {}
     for fname, text in files.items():
         if fname.lower().endswith(".dat"):
-            decls[fname[:-4]] = {m.group(1): m.group(2) for m in
-                                 re.finditer(r"DECL E6(?:POS|AXIS) (\w+)=(\{[^}]*\})", text)}
-    srcs = {k[:-4]: v for k, v in files.items() if k.lower().endswith(".src")}
-    main_name = next(iter(srcs))
-    poses, flags, speeds, outputs = [], [], [], []
-    tool = np.eye(4)
-    home = np.full(6, np.nan)
+            found = {}
+            for no, raw in enumerate(text.splitlines(), 1):
+                m = _DECL.match(raw.split(";")[0].strip())
+                if m:
+                    found[m.group(2).upper()] = (m.group(1).upper(), m.group(3), no)
+            decls[fname[:-4].upper()] = found
+    srcs = {k[:-4].upper(): k for k in files if k.lower().endswith(".src")}
+    if not srcs:
+        raise InputError("no .src file to read", stage="read")
+    main = next(iter(srcs))
+    moves: list[Instruction] = []
+    notes: list[str] = []
+    state = {"tool": np.eye(4), "base": np.eye(4), "ov": 1.0, "ptp": 1.0, "vel": float("nan"),
+             "out": None, "wait": 0.0, "last": {}, "trigger": None}
+    stack: list[str] = []
 
-    def parse(module: str) -> None:
-        nonlocal tool, home
-        text, local = srcs[module], {**decls.get(main_name, {}), **decls.get(module, {})}
-        vel = float("nan")
-        pending = None
-        for raw in text.splitlines():
+    def run(module: str) -> None:
+        fname = srcs[module]
+        if module in stack:
+            raise InputError(f"the program calls itself ({' → '.join(stack + [module])})",
+                             file=fname, stage="read")
+        stack.append(module)
+        local = {**decls.get(main, {}), **decls.get(module, {})}
+        for no, raw in enumerate(files[fname].splitlines(), 1):
             code = raw.split(";")[0].strip()
-            if code.startswith("$TOOL"):
-                tool = _pose(_FRAME.search(code))
-            elif code.startswith("$VEL.CP"):
-                vel = float(code.split("=")[1])
-            elif code.startswith("TRIGGER"):
-                m = re.search(r"\$OUT\[(\d+)\]=(TRUE|FALSE)", code)
-                pending = (int(m.group(1)), m.group(2) == "TRUE")
-            elif code.startswith(("PTP", "LIN")):
-                arg = code.split(None, 1)[1].replace(" C_DIS", "")
-                value = local.get(arg, arg)
-                if _AXIS.search(value):
-                    home = np.radians([float(g) for g in _AXIS.search(value).groups()])
-                    continue
-                m = _FRAME.search(value)
-                poses.append(_pose(m))
-                flags.append((int(m.group(7)), int(m.group(8))))
-                speeds.append(vel if code.startswith("LIN") else float("nan"))
-                if pending is not None:  # PATH=0: at the end of this move = start of the next
-                    outputs.append((len(poses), *pending))
-                    pending = None
-            elif re.match(r"^\w+\(\s*\)$", code) and code.split("(")[0] in srcs:
-                parse(code.split("(")[0])
+            up = code.upper()
+            where = f"{fname}:{no}"
+            if not code or code.startswith("&") or up.startswith(("DEF ", "DEFFCT", "END", "INI",
+                                                                   "BAS(#INITMOV", "DECL ")):
+                if up == "END":
+                    break
+                continue
 
-    parse(main_name)
-    return ReadBack(poses=np.array(poses), flags=np.array(flags), speeds=np.array(speeds),
-                    tool=tool, outputs=outputs, home=home)
+            def bad(what: str) -> InputError:
+                return InputError(f"line {no}: {what}: {code[:60]!r}", file=fname, stage="read")
+
+            try:
+                if up.startswith(("$TOOL", "$BASE")):
+                    value = code.split("=", 1)[1].strip()
+                    if not value.startswith("{"):
+                        raise bad("the frame must be a literal {X ..,Y ..,Z ..,A ..,B ..,C ..}")
+                    state["tool" if up.startswith("$TOOL") else "base"] = _frame(_aggregate(value))
+                elif up.startswith("$VEL.CP"):
+                    state["vel"] = float(code.split("=", 1)[1])
+                elif up.startswith("$OV_PRO"):
+                    state["ov"] = float(code.split("=", 1)[1]) / 100.0
+                elif up.startswith("BAS(#VEL_PTP"):
+                    state["ptp"] = float(code.split(",", 1)[1].strip(" )")) / 100.0
+                elif up.startswith(("BAS(#ACC_PTP", "$APO", "$ACC", "BAS(")):
+                    notes.append(f"{where}: {code[:40]} not used by the check")
+                elif up.startswith("TRIGGER"):
+                    m = re.search(r"WHEN\s+(PATH|DISTANCE)\s*=\s*(" + NUMBER + r").*\$OUT\[(\d+)\]\s*=\s*(TRUE|FALSE)", up)
+                    if not m or (m.group(1) == "PATH" and float(m.group(2)) != 0):
+                        raise bad("scanpost check reads TRIGGER WHEN PATH=0 or DISTANCE=0|1 … DO $OUT[n]=…")
+                    at_end = m.group(1) == "PATH" or float(m.group(2)) == 1
+                    state["trigger"] = (at_end, (int(m.group(3)), m.group(4) == "TRUE"))
+                elif re.match(r"^\$OUT\[\d+\]\s*=", up):
+                    m = re.match(r"^\$OUT\[(\d+)\]\s*=\s*(TRUE|FALSE)$", up)
+                    if not m:
+                        raise bad("cannot read the output")
+                    state["out"] = (int(m.group(1)), m.group(2) == "TRUE")
+                elif up.startswith("WAIT SEC"):
+                    state["wait"] += float(code[8:])
+                elif up.startswith("WAIT"):
+                    notes.append(f"{where}: {code[:40]}: waiting for a signal is not in the cycle time")
+                elif re.match(r"^(PTP|LIN)\s", up):
+                    word, rest = code.split(None, 1)
+                    kind = "joint" if word.upper() == "PTP" else "linear"
+                    rest = rest.strip()
+                    blend = False
+                    m = re.search(r"\s+(C_DIS|C_VEL|C_ORI|C_PTP)$", rest, re.I)
+                    if m:
+                        blend = True
+                        rest = rest[:m.start()].strip()
+                    if rest.startswith("{"):
+                        name, typ, text = f"line {no}", "", rest
+                    else:
+                        key = rest.upper()
+                        if key not in local:
+                            raise CheckError(f"{rest} is used in line {no} but not declared in the .dat",
+                                             file=fname, stage="check")
+                        typ, text, _ = local[key]
+                        name = rest
+                    values = _aggregate(text)
+                    pose = q = flags = None
+                    if "A1" in values or typ.endswith("AXIS"):
+                        if kind == "linear":
+                            raise bad("a linear move to an axis position")
+                        last = state["last"].get("axis", {})
+                        values = {**last, **values}
+                        if not all(f"A{j}" in values for j in range(1, 7)):
+                            raise bad("an axis position needs A1..A6")
+                        state["last"]["axis"] = values
+                        q = np.radians([values[f"A{j}"] for j in range(1, 7)])
+                    else:
+                        last = state["last"].get("frame", {})
+                        given = values
+                        values = {**{k: v for k, v in last.items() if k not in ("S", "T")}, **values}
+                        if not all(k in values for k in "XYZABC"):
+                            raise bad("a position needs X, Y, Z, A, B, C")
+                        state["last"]["frame"] = values
+                        pose = state["base"] @ _frame(values)
+                        if "S" in given and "T" in given:
+                            flags = (int(given["S"]), int(given["T"]))
+                    output = state["out"]
+                    trig = state["trigger"]
+                    if trig is not None and not trig[0]:  # DISTANCE=0: at the start of this move
+                        output, trig = trig[1], None
+                    moves.append(Instruction(kind, name, where, pose=pose, joints=q, flags=flags,
+                                             speed=state["vel"] * state["ov"] if kind == "linear" else float("nan"),
+                                             blend=blend, output=output, override=state["ov"] * state["ptp"],
+                                             wait=state["wait"]))
+                    state["out"], state["wait"] = None, 0.0
+                    # PATH=0 / DISTANCE=1: at the end of this move, the start of the next one
+                    state["trigger"] = None
+                    if trig is not None:
+                        state["out"] = trig[1]
+                elif re.match(r"^\w+\s*\(\s*\)$", code) and code.split("(")[0].strip().upper() in srcs:
+                    run(code.split("(")[0].strip().upper())
+                elif up.startswith(_UNSUPPORTED):
+                    raise bad("scanpost check reads straight-line programs of PTP and LIN moves; "
+                              "this instruction is not supported")
+                else:
+                    notes.append(f"{where}: {code[:40]} not used by the check")
+            except (ValueError, IndexError, KeyError):
+                raise bad("cannot read the value") from None
+        stack.pop()
+
+    run(main)
+    if not moves:
+        raise InputError("the program has no PTP or LIN move", file=srcs[main], stage="read")
+    return ParsedProgram(moves=moves, tool=state["tool"], files=list(files), wait_end=state["wait"],
+                         notes=notes)
+
+
+def read(files: dict[str, str]) -> ReadBack:
+    """Read back a program (see :func:`parse`)."""
+    return parse(files).readback()

@@ -23,9 +23,9 @@ from string import Template
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import CheckError, InputError
 from ..program import Program, Step, split_runs, zyx_angles, zyx_matrix
-from . import ReadBack, template
+from . import NUMBER, Instruction, ParsedProgram, ReadBack, numbers, template
 
 MAX_LINE = 127
 MAX_STEP = 32767
@@ -45,13 +45,20 @@ def pose_text(pose: np.ndarray) -> str:
 
 def flags(robot, q: np.ndarray) -> tuple[int, int]:
     """(FL1, FL2) of one joint vector (rad)."""
+    fl1, fl2 = config_of(robot, q[None])[0]
+    return int(fl1), int(fl2)
+
+
+def config_of(robot, q: np.ndarray) -> np.ndarray:
+    """(n, 2) int: (FL1, FL2) of joint vectors q (n, 6) rad — the configuration, then the turns."""
     from ..robot import posture
 
-    front, up = posture(robot, q[None])
-    fl1 = 4 * int(front[0]) + 2 * int(up[0]) + int(q[4] > 0)
-    turns = np.floor((np.degrees(q) + 180.0) / 360.0).astype(int)
-    fl2 = sum((int(t) & 0xF) << (4 * j) for j, t in enumerate(turns))
-    return fl1, fl2
+    q = np.atleast_2d(q)
+    front, up = posture(robot, q)
+    fl1 = 4 * front.astype(int) + 2 * up.astype(int) + (q[:, 4] > 0).astype(int)
+    turns = np.floor((np.degrees(q) + 180.0) / 360.0).astype(np.int64)
+    fl2 = sum((turns[:, j] & 0xF) << (4 * j) for j in range(6))
+    return np.stack([fl1, fl2], -1)
 
 
 def _number(lines: list[str]) -> list[str]:
@@ -161,73 +168,180 @@ def sub_program_name(main: str, number: int) -> str:
     return f"{main[:9]}_{number:02d}"
 
 
-_POS = re.compile(r"^(P\w*)=\(([^)]*)\)\((-?\d+),(-?\d+)\)\s*$")
-_JNT = re.compile(r"^(J\w*)=\(([^)]*)\)\s*$")
+_POSITION = re.compile(r"^(P\w*)\s*=\s*\(([^)]*)\)\s*(?:\(([^)]*)\))?\s*$", re.I)
+_JOINTS = re.compile(r"^(J\w*)\s*=\s*\(([^)]*)\)\s*$", re.I)
+_MOVE = re.compile(r"^(MOV|MVS)\s+([A-Z]\w*)\s*(?:,\s*(" + NUMBER + r"))?\s*"
+                   r"(?:TYPE\s+[\d,\s]+)?(?:WTH\s+M_OUT\s*\(\s*(\d+)\s*\)\s*=\s*([01]))?\s*$", re.I)
+_OUT = re.compile(r"^M_OUT\s*\(\s*(\d+)\s*\)\s*=\s*([01])$", re.I)
+#: instructions that change the flow: a straight-line reading cannot follow them
+_FLOW = ("GOTO", "GOSUB", "IF ", "FOR ", "WHILE", "SELECT", "ON ", "RETURN", "MVR", "MVC", "MVA")
+
+
+def _flag(text: str) -> int:
+    text = text.strip()
+    return int(text[2:], 16) if text.upper().startswith("&H") else int(float(text))
+
+
+def _pose_of(v: list[float]) -> np.ndarray:
+    t = np.eye(4)
+    t[:3, :3] = zyx_matrix(v[3], v[4], v[5])
+    t[:3, 3] = np.array(v[:3]) * 1e-3
+    return t
+
+
+def references(text: str) -> list[str]:
+    """The programs a MELFA program calls (``CallP "NAME"``), as file names ``NAME.prg``."""
+    return [m.group(1) + SUFFIX for m in re.finditer(r'CALLP\s+"(\w+)"', text, re.I)]
+
+
+def parse(files: dict[str, str]) -> ParsedProgram:
+    """Read a MELFA program and the programs it calls (``{file name: text}``, main first).
+
+    Understood: numbered or unnumbered lines in any letter case, ``'`` and ``Rem`` comments,
+    ``Tool``, ``Ovrd``, ``JOvrd``, ``Spd``, ``Cnt``, ``Accel``, ``Dly``, ``M_Out(n)=v``,
+    ``Mov``/``Mvs`` to a position (with an approach distance ``, d`` along the tool's Z and
+    ``Wth M_Out(n)=v``), ``CallP``, ``End``/``Hlt``; position variables ``P..=(X,Y,Z,A,B,C)
+    (FL1,FL2)`` (FL2 decimal or ``&H``) and joint variables ``J..=(J1,...,J6)`` in degrees.
+    Raises InputError naming the file and line for anything else that moves the robot or
+    changes the flow; other instructions are skipped with a note.
+    """
+    names = list(files)
+    by_name = {k.upper(): k for k in names}
+    moves: list[Instruction] = []
+    notes: list[str] = []
+    state = {"tool": np.eye(4), "ovrd": 1.0, "jovrd": 1.0, "spd": float("nan"), "cnt": False,
+             "wait": 0.0, "out": None}
+    stack: list[str] = []
+
+    def run(fname: str) -> None:
+        if fname in stack:
+            raise InputError(f"the program calls itself ({' → '.join(stack + [fname])})",
+                             file=fname, stage="read")
+        stack.append(fname)
+        code_lines: list[tuple[int, str, str]] = []
+        positions: dict[str, tuple[list[float], tuple[int, int] | None]] = {}
+        joints: dict[str, np.ndarray] = {}
+        for no, raw in enumerate(files[fname].splitlines(), 1):
+            line = raw.strip()
+            m = re.match(r"^(\d+)\s*(.*)$", line)
+            step = ""
+            if m:
+                step, line = m.group(1), m.group(2)
+            line = line.split("'")[0].strip()
+            if not line or line.upper().startswith("REM"):
+                continue
+            pm, jm = _POSITION.match(line), _JOINTS.match(line)
+            try:
+                if pm:
+                    v = numbers(pm.group(2))
+                    if len(v) < 6:
+                        raise ValueError(line)
+                    fl = pm.group(3)
+                    flags = None
+                    if fl is not None:
+                        f = [_flag(x) for x in fl.split(",")]
+                        flags = (f[0], f[1] if len(f) > 1 else 0)
+                    positions[pm.group(1).upper()] = (v, flags)
+                    continue
+                if jm:
+                    v = numbers(jm.group(2))
+                    if len(v) < 6:
+                        raise ValueError(line)
+                    joints[jm.group(1).upper()] = np.radians(v[:6])
+                    continue
+            except ValueError:
+                raise InputError(f"line {no}: cannot read the position {line[:60]!r}", file=fname,
+                                 stage="read") from None
+            code_lines.append((no, step, line))
+        for no, step, line in code_lines:
+            where = f"{fname}:{no}" + (f" step {step}" if step else "")
+            up = line.upper()
+            word = up.split()[0] if up.split() else ""
+
+            def bad(what: str) -> InputError:
+                return InputError(f"line {no}: {what}: {line[:60]!r}", file=fname, stage="read")
+
+            try:
+                if word in ("END", "HLT"):
+                    break
+                if word == "TOOL":
+                    m = re.match(r"^TOOL\s*\(([^)]*)\)$", up)
+                    if not m:
+                        raise bad("the tool must be given as (X,Y,Z,A,B,C)")
+                    state["tool"] = _pose_of(numbers(m.group(1)))
+                elif word == "OVRD":
+                    state["ovrd"] = numbers(line[4:])[0] / 100.0
+                elif word == "JOVRD":
+                    state["jovrd"] = numbers(line[5:])[0] / 100.0
+                elif word == "SPD":
+                    state["spd"] = numbers(line[3:])[0] * 1e-3
+                elif word == "CNT":
+                    state["cnt"] = numbers(line[3:])[0] != 0
+                elif word == "DLY":
+                    state["wait"] += numbers(line[3:])[0]
+                elif word == "BASE":
+                    if any(float(x) for x in re.findall(NUMBER, up)):
+                        raise bad("a base other than the robot's own is not supported")
+                elif word in ("ACCEL", "SERVO", "WAIT"):
+                    notes.append(f"{where}: {word.title()} not used by the check"
+                                 + (" (waiting for a signal is not in the cycle time)" if word == "WAIT" else ""))
+                elif word == "CALLP":
+                    callee = by_name.get((line.split(None, 1)[1].strip().strip('"') + SUFFIX).upper())
+                    if callee is None:
+                        raise bad("the called program is not among the files read")
+                    run(callee)
+                elif _OUT.match(line):
+                    m = _OUT.match(line)
+                    state["out"] = (int(m.group(1)), m.group(2) == "1")
+                elif word in ("MOV", "MVS"):
+                    m = _MOVE.match(line)
+                    if not m:
+                        raise bad("cannot read this move (scanpost check reads Mov/Mvs to a "
+                                  "position, with an optional approach distance and Wth M_Out)")
+                    target = m.group(2).upper()
+                    kind = "joint" if word == "MOV" else "linear"
+                    pose = q = flags = None
+                    if target in positions:
+                        v, flags = positions[target]
+                        pose = _pose_of(v)
+                        if m.group(3) is not None:  # approach distance along the tool's Z
+                            back = np.eye(4)
+                            back[2, 3] = float(m.group(3)) * 1e-3
+                            pose = pose @ back
+                    elif target in joints:
+                        if kind == "linear":
+                            raise bad("a linear move to a joint position")
+                        q = joints[target]
+                    else:
+                        raise CheckError(f"{target} is used in line {no} but not defined",
+                                         file=fname, stage="check")
+                    output = state["out"]
+                    if m.group(4) is not None:
+                        output = (int(m.group(4)), m.group(5) == "1")
+                    moves.append(Instruction(kind, target, where, pose=pose, joints=q, flags=flags,
+                                             speed=state["spd"] * state["ovrd"] if kind == "linear" else float("nan"),
+                                             blend=bool(state["cnt"]), output=output,
+                                             override=state["ovrd"] * state["jovrd"],
+                                             wait=state["wait"]))
+                    state["out"], state["wait"] = None, 0.0
+                elif word.startswith(("MV", "MOV")) or up.startswith(_FLOW):
+                    raise bad("scanpost check reads straight-line programs of Mov and Mvs moves; "
+                              "this instruction is not supported")
+                else:
+                    notes.append(f"{where}: {line[:40]} not used by the check")
+            except (ValueError, IndexError):
+                raise bad("cannot read the value") from None
+        stack.pop()
+
+    if not names:
+        raise InputError("no program to read", stage="read")
+    run(names[0])
+    if not moves:
+        raise InputError("the program has no Mov or Mvs move", file=names[0], stage="read")
+    return ParsedProgram(moves=moves, tool=state["tool"], files=names, wait_end=state["wait"],
+                         notes=notes)
 
 
 def read(files: dict[str, str]) -> ReadBack:
-    """Read back what :func:`write` produces (main program and sub-programs, in order)."""
-    texts = list(files.values())
-    positions: dict[str, tuple[np.ndarray, int, int]] = {}
-    joints: dict[str, np.ndarray] = {}
-    order: list[tuple[str, float]] = []
-    outputs: list = []
-    tool = np.eye(4)
-    main = texts[0]
-    subs_by_name = {k[:-len(SUFFIX)]: v for k, v in list(files.items())[1:]}
-
-    def parse(text: str) -> None:
-        nonlocal tool
-        speed = float("nan")
-        local: list[tuple[str, float, tuple | None]] = []
-        pos_here: dict[str, tuple[np.ndarray, int, int]] = {}
-        for raw in text.splitlines():
-            m = re.match(r"^(\d+)\s+(.*)$", raw)
-            if not m:
-                pm = _POS.match(raw)
-                if pm:
-                    v = np.array(pm.group(2).split(","), float)
-                    pos_here[pm.group(1)] = (v, int(pm.group(3)), int(pm.group(4)))
-                jm = _JNT.match(raw)
-                if jm:
-                    joints[jm.group(1)] = np.radians(np.array(jm.group(2).split(","), float))
-                continue
-            code = m.group(2).split("'")[0].strip()
-            if code.startswith("Tool "):
-                v = np.array(code[5:].strip("() ").split(","), float)
-                tool = np.eye(4)
-                tool[:3, :3] = zyx_matrix(v[3], v[4], v[5])
-                tool[:3, 3] = v[:3] * 1e-3
-            elif code.startswith("Spd "):
-                speed = float(code[4:]) * 1e-3
-            elif code.startswith("CallP "):
-                parse(subs_by_name[code[6:].strip().strip('"')])
-            elif code.startswith(("Mov ", "Mvs ")):
-                parts = code.split(" Wth ")
-                target = parts[0].split()[1]
-                out = None
-                if len(parts) > 1:
-                    om = re.match(r"M_Out\((\d+)\)=(\d)", parts[1].strip())
-                    out = (int(om.group(1)), bool(int(om.group(2))))
-                if target.startswith("J"):
-                    continue
-                local.append((target, speed if code.startswith("Mvs") else float("nan"), out))
-        for target, sp, out in local:
-            key = f"{id(text)}:{target}"
-            positions[key] = pos_here[target]
-            if out is not None:
-                outputs.append((len(order), out[0], out[1]))
-            order.append((key, sp))
-
-    parse(main)
-    poses, fl, speeds = [], [], []
-    for key, sp in order:
-        v, f1, f2 = positions[key]
-        t = np.eye(4)
-        t[:3, :3] = zyx_matrix(v[3], v[4], v[5])
-        t[:3, 3] = v[:3] * 1e-3
-        poses.append(t)
-        fl.append((f1, f2))
-        speeds.append(sp)
-    return ReadBack(poses=np.array(poses), flags=np.array(fl), speeds=np.array(speeds), tool=tool,
-                    outputs=outputs, home=joints.get("JHome", np.full(6, np.nan)))
+    """Read back a program (see :func:`parse`)."""
+    return parse(files).readback()

@@ -1,0 +1,324 @@
+"""Checks of a robot program as read (``scanpost check``): reach, configuration, joint limits,
+wrist singularity, continuity, and the cycle time at the programmed speeds.
+
+Every Cartesian target is solved in closed form. A joint move (MELFA ``Mov``, KRL ``PTP``)
+goes to the solution that has the target's configuration flags (MELFA FL1/FL2, KRL S/T);
+without flags, to the solution nearest the current joints. A linear move (``Mvs``, ``LIN``)
+keeps the arm's configuration — the controllers do not read the flags of its target — so it
+is followed from the current joints in steps of at most 1 mm and 0.5°, each step taking the
+solution nearest the previous one. Along it the joints must stay within their limits, keep
+away from the wrist singularity (|θ5| ≥ ``singularity``) and move continuously (no joint
+step over ``max_joint_step``, which is what crossing a singularity or a configuration change
+looks like); on MELFA, where ``Mvs`` keeps the posture, the target's FL1 must be the one the
+arm arrives with.
+
+The cycle time is estimated as the main command times its own programs: joint moves rest to
+rest with ruckig, each chain of linear moves (up to an exact stop or a joint move) with
+TOPP-RA along the followed path, holding the programmed TCP speed of each move, with the
+joint limits scaled by the program's override; plus the programmed waits.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import CheckError, InputError
+
+
+@dataclass(frozen=True)
+class CheckSettings:
+    """step: largest TCP step when following a linear move, m; angle_step: rad.
+    singularity: smallest |θ5| on linear moves, rad. max_joint_step: largest joint change
+    between two steps of a linear move, rad. rate: sample rate of the timed trajectory, Hz."""
+
+    step: float = 1e-3
+    angle_step: float = math.radians(0.5)
+    singularity: float = math.radians(5.0)
+    max_joint_step: float = math.radians(5.0)
+
+
+@dataclass(frozen=True)
+class Finding:
+    """A failed check: the position (``P123``), where its move is (``file:line``), why."""
+
+    position: str
+    where: str
+    problem: str
+
+    def __str__(self) -> str:
+        return f"{self.position} ({self.where}): {self.problem}"
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """q: (M, 6) rad, the joints at the end of each move (NaN where unsolved).
+    findings: the failed checks, in program order. cycle_time: s, or None when a check failed.
+    limit_margin: (6,) rad, the smallest distance of each joint to its limits over all moves
+    and steps. wrist: rad, the smallest |θ5| along the linear moves (π/2 if none).
+    notes: what the reader and the checks skipped or assumed."""
+
+    q: np.ndarray
+    findings: list[Finding]
+    cycle_time: float | None
+    limit_margin: np.ndarray
+    wrist: float
+    positions: int
+    linear_length: float
+    notes: list[str] = field(default_factory=list)
+
+
+def _wrist(robot, q: np.ndarray) -> np.ndarray:
+    p = robot.opw
+    t5 = q[..., 4] * p.sign[4] + p.offset[4]
+    return np.abs(np.arcsin(np.clip(np.sin(t5), -1, 1)))
+
+
+def _deg(x: float) -> str:
+    return f"{math.degrees(x):.1f}°"
+
+
+def _solve_target(robot, config_of, flange: np.ndarray, flags, current) -> tuple[np.ndarray | None, str | None]:
+    """Joints for a joint move to ``flange`` (4, 4): (q, None) or (None, why not)."""
+    from . import opw
+
+    raw = opw.ik(robot.opw, flange[None])[0]
+    raw = raw[~np.isnan(raw[:, 0])]
+    if not len(raw):
+        p = flange[:3, 3] * 1e3
+        return None, f"out of reach (flange at {p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f} mm)"
+    cand = robot.ik(flange[None])[0]
+    cand = cand[~np.isnan(cand[:, 0])]
+    if flags is None:
+        if not len(cand):
+            return None, _beyond(robot, raw)
+        ref = robot.home if current is None else current
+        return cand[int(np.argmin(np.abs(cand - ref).max(axis=1)))], None
+    have = config_of(robot, cand) if len(cand) else np.zeros((0, 2), int)
+    match = cand[(have == np.asarray(flags)).all(axis=1)]
+    if len(match):
+        ref = robot.home if current is None else current
+        return match[int(np.argmin(np.abs(match - ref).max(axis=1)))], None
+    turns = sorted({int(f[1]) for f in have if f[0] == flags[0]})
+    if turns:
+        return None, (f"in the configuration {flags[0]} it is reachable within the joint limits only "
+                      f"with the turn flag {' or '.join(map(str, turns))}, not {flags[1]}")
+    same_config = raw[config_of(robot, raw)[:, 0] == flags[0]]
+    if len(same_config):
+        return None, (f"with the flags {tuple(flags)} " + _beyond(robot, same_config, turns=True))
+    shown = sorted({tuple(int(v) for v in f) for f in config_of(robot, cand)}) if len(cand) else []
+    return None, (f"no arm configuration with the flags {tuple(flags)} reaches it"
+                  + (f"; it is reachable with {', '.join(map(str, shown))}" if shown else
+                     "; within the joint limits it is not reachable at all"))
+
+
+def _beyond(robot, q: np.ndarray, turns: bool = False) -> str:
+    """Why the solutions q (k, 6) are not within the limits: the joint out the least."""
+    lo, hi = robot.limits.lower, robot.limits.upper
+    two_pi = 2 * math.pi
+    best = None
+    for row in q:
+        for j in range(6):
+            vals = row[j] + two_pi * np.arange(-2, 3) if turns else np.array([row[j]])
+            out = np.maximum(lo[j] - vals, vals - hi[j])
+            k = int(np.argmin(out))
+            if out[k] > 0 and (best is None or out[k] < best[0]):
+                best = (float(out[k]), j, float(vals[k]))
+    if best is None:
+        return "no solution within the joint limits"
+    _, j, v = best
+    return (f"joint {j + 1} would be at {_deg(v)}, beyond its limits "
+            f"{_deg(lo[j])}..{_deg(hi[j])}")
+
+
+def _follow(robot, flanges: np.ndarray, q0: np.ndarray, settings: CheckSettings):
+    """Follow the flange poses (n, 4, 4) from q0 with the nearest closed-form solution.
+    Returns (q (k, 6), why it stopped or None); k < n when it stopped early."""
+    from . import opw
+
+    raw = opw.ik(robot.opw, flanges)
+    two_pi = 2 * math.pi
+    out = np.empty((len(flanges), 6))
+    prev = q0
+    for i in range(len(flanges)):
+        c = raw[i][~np.isnan(raw[i][:, 0])]
+        if not len(c):
+            p = flanges[i, :3, 3] * 1e3
+            return out[:i], i, f"leaves the reach (flange at {p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f} mm)"
+        c = c + two_pi * np.round((prev - c) / two_pi)
+        d = np.abs(c - prev)
+        b = int(np.argmin(d.max(axis=1)))
+        if d[b].max() > settings.max_joint_step:
+            j = int(np.argmax(d[b]))
+            return out[:i], i, (f"joint {j + 1} jumps {_deg(d[b, j])} in one step (a singularity or a "
+                                "change of arm configuration on a linear move)")
+        out[i] = prev = c[b]
+    return out, len(flanges), None
+
+
+def _line(a: np.ndarray, b: np.ndarray, settings: CheckSettings) -> np.ndarray:
+    """Poses (n, 4, 4) from a (exclusive) to b (inclusive): straight line, slerped orientation."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    d = float(np.linalg.norm(b[:3, 3] - a[:3, 3]))
+    rots = Rotation.from_matrix(np.stack([a[:3, :3], b[:3, :3]]))
+    angle = float((rots[0].inv() * rots[1]).magnitude())
+    n = max(1, math.ceil(d / settings.step - 1e-9), math.ceil(angle / settings.angle_step - 1e-9))
+    f = np.arange(1, n + 1) / n
+    out = np.tile(np.eye(4), (n, 1, 1))
+    out[:, :3, :3] = Slerp([0.0, 1.0], rots)(f).as_matrix()
+    out[:, :3, 3] = a[:3, 3] + f[:, None] * (b[:3, 3] - a[:3, 3])
+    return out
+
+
+def check_program(program, robot, config_of, dialect_name: str,
+                  settings: CheckSettings = CheckSettings()) -> CheckResult:
+    """Run the checks on a :class:`~postproc.dialects.ParsedProgram` for ``robot``.
+
+    config_of: the dialect's ``config_of(robot, q) -> (n, 2)`` flags of joint vectors.
+    dialect_name: "melfa" or "krl" (MELFA linear moves keep FL1, KRL ones ignore S and T).
+    """
+    if robot.opw is None:
+        raise InputError(f"checking the configuration flags needs a closed-form (OPW) robot "
+                         f"model; {robot.name!r} is not one", stage="check")
+    tool_inv = np.linalg.inv(program.tool)
+    lo, hi = robot.limits.lower, robot.limits.upper
+    findings: list[Finding] = []
+    notes = list(program.notes)
+    q_end = np.full((len(program.moves), 6), np.nan)
+    margin = np.full(6, np.inf)
+    wrist_min = math.pi / 2
+    length = 0.0
+    current: np.ndarray | None = None
+    pieces: list[tuple[str, object]] = []  # ("joint", (q_from, q_to, override)) | ("linear", ...)
+    no_flags = 0
+    for k, mv in enumerate(program.moves):
+        fail = None
+        if mv.joints is not None:
+            q = np.asarray(mv.joints, float)
+            out = np.flatnonzero((q < lo - 1e-9) | (q > hi + 1e-9))
+            if len(out):
+                j = int(out[0])
+                fail = (f"joint {j + 1} at {_deg(q[j])} is beyond its limits "
+                        f"{_deg(lo[j])}..{_deg(hi[j])}")
+            elif current is not None or k == 0:
+                pieces.append(("joint", (current, q, mv.override, mv.wait)))
+        elif mv.kind == "joint" or current is None:
+            flange = mv.pose @ tool_inv
+            no_flags += mv.flags is None
+            q, fail = _solve_target(robot, config_of, flange, mv.flags, current)
+            if fail is None and mv.kind == "joint":
+                pieces.append(("joint", (current, q, mv.override, mv.wait)))
+            elif fail is None:  # a linear move from an unknown place: only its target is checked
+                notes.append(f"{mv.name} ({mv.where}): the linear move to it starts where an earlier "
+                             "check failed; only its target was checked")
+        else:
+            start = robot.fk_fast(current[None])[0] @ program.tool
+            poses = _line(start, mv.pose, settings)
+            qs, stop, why = _follow(robot, poses @ tool_inv, current, settings)
+            w = _wrist(robot, qs) if len(qs) else np.zeros(0)
+            near = np.flatnonzero(w < settings.singularity)
+            outside = np.argwhere((qs < lo - 1e-9) | (qs > hi + 1e-9))
+            along = np.linalg.norm(np.diff(np.vstack([start[None, :3, 3], poses[:, :3, 3]]), axis=0), axis=1)
+            at = np.cumsum(along) * 1e3
+            total = at[-1] if len(at) else 0.0
+            first = min([len(poses)] + ([int(near[0])] if len(near) else [])
+                        + ([int(outside[0, 0])] if len(outside) else []) + ([stop] if why else []))
+            if first < len(poses):
+                where = f"at {at[first]:.1f} of {total:.1f} mm of the linear move to it"
+                if len(near) and near[0] == first:
+                    fail = (f"{where}, joint 5 is {_deg(w[first])} from the wrist singularity "
+                            f"(keep ≥ {_deg(settings.singularity)})")
+                elif len(outside) and outside[0, 0] == first:
+                    j = int(outside[0, 1])
+                    fail = (f"{where}, joint {j + 1} reaches {_deg(qs[first, j])}, beyond its limits "
+                            f"{_deg(lo[j])}..{_deg(hi[j])}")
+                else:
+                    fail = f"{where}, the arm {why}"
+                q = None
+            else:
+                q = qs[-1]
+                wrist_min = min(wrist_min, float(w.min()))
+                if mv.flags is not None:
+                    got = config_of(robot, q[None])[0]
+                    if got[0] != mv.flags[0]:
+                        text = (f"the linear move arrives with the configuration "
+                                f"{int(got[0])}, the position says {mv.flags[0]}")
+                        if dialect_name == "melfa":
+                            fail = text + " (Mvs keeps the posture: correct FL1)"
+                        else:
+                            notes.append(f"{mv.name} ({mv.where}): {text}; LIN ignores S")
+                if fail is None:
+                    length += total * 1e-3
+                    margin = np.minimum(margin, np.minimum(qs - lo, hi - qs).min(axis=0))
+                    pieces.append(("linear", (current, qs, poses[:, :3, 3], mv, start[:3, 3])))
+        if fail is not None:
+            findings.append(Finding(mv.name, mv.where, fail))
+            current = None
+            continue
+        q_end[k] = q
+        margin = np.minimum(margin, np.minimum(q - lo, hi - q))
+        current = q
+    if no_flags:
+        notes.append(f"{no_flags} position(s) without configuration flags: solved nearest the "
+                     "previous joints")
+    cycle = None if findings else _cycle_time(robot, pieces, program.wait_end)
+    n_pos = sum(1 for m in program.moves if m.pose is not None)
+    return CheckResult(q=q_end, findings=findings, cycle_time=cycle, limit_margin=margin,
+                       wrist=wrist_min, positions=n_pos, linear_length=length, notes=notes)
+
+
+def _cycle_time(robot, pieces: list, wait_end: float) -> float:
+    """Joint moves with ruckig, linear chains with TOPP-RA (see the module docstring)."""
+    from .timing import _ruckig_move, time_run
+
+    lim = robot.limits
+    total = wait_end
+    chain: list = []
+
+    def flush() -> float:
+        if not chain:
+            return 0.0
+        q0 = chain[0][0]
+        qs = np.vstack([q0[None]] + [c[1] for c in chain])
+        k = chain[0][3].override
+        pts = np.vstack([chain[0][4][None]] + [c[2] for c in chain])
+        speed = np.concatenate([[chain[0][3].speed]] + [np.full(len(c[1]), c[3].speed) for c in chain])
+        where = chain[-1][3].where
+        chain.clear()
+        if not np.isfinite(speed[1:]).all() or (speed[1:] <= 0).any():
+            raise CheckError("a linear move has no programmed speed", file=where, stage="check")
+        dp = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        dq = np.abs(np.diff(qs, axis=0)).max(axis=1)
+        keep = np.r_[True, (dp > 1e-9) | (dq > 1e-9)]
+        qs, dp, speed = qs[keep], np.r_[0.0, dp][keep], speed[keep]
+        if len(qs) < 2:
+            return 0.0
+        # path parameter: TCP distance (at least 1 mm per rad of joint motion, for turns on
+        # the spot); the 7th coordinate grows as distance × v_ref / v, holding each move's speed
+        ds = np.maximum(dp, 1e-3 * np.r_[0.0, np.abs(np.diff(qs, axis=0)).max(axis=1)])
+        s = np.cumsum(ds)
+        v_ref = float(speed[1:].max())
+        sigma = np.cumsum(dp * v_ref / speed)
+        traj, _ = time_run(qs, s, lim.velocity * k, lim.acceleration * k, v_ref, sigma=sigma, where=where)
+        return float(traj.duration)
+
+    for kind, data in pieces:
+        if kind == "joint":
+            total += flush()
+            q_from, q_to, k, wait = data
+            total += wait
+            if q_from is not None and np.abs(q_to - q_from).max() > 1e-12:
+                traj = _ruckig_move(q_from, q_to, lim.velocity * k, lim.acceleration * k, lim.jerk * k)
+                total += float(traj.duration)
+        else:
+            mv = data[3]
+            if mv.wait:
+                total += flush() + mv.wait
+            chain.append(data)
+            if not mv.blend:
+                total += flush()
+    total += flush()
+    return total

@@ -1,0 +1,264 @@
+"""``scanpost check``: generated programs pass with the main command's cycle time; hand edits
+are read; infeasible edits fail naming the position; unreadable files exit 2."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from conftest import REPO
+from postproc.program import zyx_angles
+
+ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx"}
+MAIN = {"melfa": ".prg", "kuka": ".src"}
+
+
+PART = REPO / "examples" / "parts" / "test_surface.stl"
+
+
+@pytest.fixture(scope="module", params=["melfa", "kuka"])
+def plate(request, tmp_path_factory):
+    """test_surface.stl's program written by the main command, and the cycle time it reported."""
+    from postproc.cli import main
+
+    robot = request.param
+    folder = tmp_path_factory.mktemp(robot)
+    path, rep = folder / ("plate" + MAIN[robot]), folder / "plate.json"
+    assert main([str(PART), "--robot", robot, "-o", str(path), "--report", str(rep), "-q"]) == 0
+    return robot, path, json.loads(rep.read_text())["cycle_time_s"], json.loads(rep.read_text())
+
+
+def check(cli, path, robot, *extra):
+    out = path.parent / "check.json"
+    r = cli("check", path, "--robot", robot, "--report", out, *extra)
+    assert r.out == ""
+    return r, (json.loads(out.read_text()) if r.code in (0, 1) else None)
+
+
+def edit(path, name, change):
+    text = path.read_text()
+    new = change(text)
+    assert new != text, "the edit changed nothing"
+    target = path.parent / name
+    target.write_text(new)
+    return target
+
+
+def test_generated_program_passes_with_the_main_commands_cycle_time(cli, plate):
+    """The issue's measurement: test_surface.stl's program, checked: the same cycle time ± 2 %."""
+    robot, path, cycle, main_report = plate
+    r, rep = check(cli, path, robot)
+    assert r.code == 0, r.err
+    assert rep["ok"] and rep["findings"] == [] and rep["robot_model"] == ROBOTS[robot]
+    assert rep["cycle_time_s"] == pytest.approx(cycle, rel=0.02)
+    assert rep["positions"] == main_report["program_positions"]
+    assert "cycle" in r.err and "ok" in r.err
+
+
+def _scan_position(path, robot) -> str:
+    """Name of a position in the middle of the first pass's scan moves."""
+    text = path.read_text()
+    moves = re.findall(r"^\d+ Mvs (P\d+)" if robot == "melfa" else r"^LIN (XP\d+)", text, re.M)
+    return moves[len(moves) // 4]
+
+
+def test_a_point_moved_out_of_reach_is_named(cli, plate):
+    robot, path, _, _ = plate
+    name = _scan_position(path, robot)
+    if robot == "melfa":
+        bad = _variant(path, "far", lambda t: re.sub(rf"^{name}=\(([-\d.]+),", f"{name}=(2500.000,", t, flags=re.M))
+    else:
+        bad = _variant(path, "far", lambda t: re.sub(rf"(DECL E6POS {name}=\{{X )[-\d.]+", r"\g<1>2500.0000", t))
+    r, rep = check(cli, bad, robot)
+    assert r.code == 1
+    assert re.search(rf"FAILED  {name} \(far{MAIN[robot]}:\d+[^)]*\): .*reach", r.err), r.err
+    assert [f["position"] for f in rep["findings"]] == [name]
+    assert rep["cycle_time_s"] is None
+
+
+def test_hand_edits_are_read_speed_removed_and_added_lines(cli, plate):
+    robot, path, cycle, _ = plate
+    if robot == "melfa":
+        edit(path, "fast.prg", lambda t: t.replace("Spd 30.00", "spd 60"))
+        lines = path.read_text().splitlines()
+        mvs = [i for i, ln in enumerate(lines) if re.match(r"^\d+ Mvs P\d+$", ln)]
+        removed = lines[:mvs[3]] + lines[mvs[3] + 1:]  # one scan move less
+        (path.parent / "removed.prg").write_text("\n".join(removed).lower() + "\n")
+        # a point added between two scan points, halfway, unnumbered and without flags
+        a, b = (re.search(rf"^{n}=\(([^)]*)\)", path.read_text(), re.M).group(1) for n in
+                (lines[mvs[3]].split()[-1], lines[mvs[4]].split()[-1]))
+        mid = (np.array(a.split(","), float) + np.array(b.split(","), float)) / 2
+        added = lines[:mvs[4]] + ["Mvs P999 ' added"] + lines[mvs[4]:] + [
+            "P999=(" + ",".join(f"{v:.3f}" for v in mid) + ")"]
+        (path.parent / "added.prg").write_text("\n".join(added) + "\n")
+        names = ["fast.prg", "removed.prg", "added.prg"]
+    else:
+        text = path.read_text()
+        fast = text.replace("DEF plate(", "DEF fast(").replace("$VEL.CP = 0.03000", "$vel.cp=0.06")
+        assert fast != text
+        (path.parent / "fast.src").write_text(fast)
+        (path.parent / "fast.dat").write_text(path.with_suffix(".dat").read_text())
+        lines = text.replace("DEF plate(", "DEF removed(").splitlines()
+        lins = [i for i, ln in enumerate(lines) if re.match(r"^LIN XP\d+ C_DIS$", ln)]
+        del lines[lins[3]]
+        (path.parent / "removed.src").write_text("\n".join(lines) + "\n")
+        (path.parent / "removed.dat").write_text(path.with_suffix(".dat").read_text())
+        names = ["fast.src", "removed.src"]
+    results = {n: check(cli, path.parent / n, robot) for n in names}
+    for n, (r, rep) in results.items():
+        assert r.code == 0, (n, r.err)
+    fast = results[names[0]][1]["cycle_time_s"]
+    assert fast < cycle - 1.0  # scanning at twice the speed
+    if robot == "melfa":
+        assert results["added.prg"][1]["positions"] == results["removed.prg"][1]["positions"] + 2
+
+
+def _variant(path, name: str, change) -> object:
+    """A copy of the program (a KRL .src with its .dat, renamed) with ``change`` applied to
+    the file that holds the positions; its path."""
+    if path.suffix == ".prg":
+        return edit(path, name + ".prg", change)
+    (path.parent / (name + ".src")).write_text(path.read_text().replace(f"DEF {path.stem}(", f"DEF {name}("))
+    dat = path.with_suffix(".dat").read_text().replace(f"DEFDAT {path.stem}", f"DEFDAT {name}")
+    assert change(dat) != dat
+    (path.parent / (name + ".dat")).write_text(change(dat))
+    return path.parent / (name + ".src")
+
+
+def test_wrong_flags_fail_naming_the_position(cli, plate):
+    robot, path, _, _ = plate
+    text = path.read_text()
+    if robot == "melfa":
+        # the run-in start of pass 1 (a joint move) asked with the wrist flipped: another
+        # configuration, which the linear moves after it carry on in, against their flags
+        run_in = re.findall(r"^\d+ Mov (P\d+)", text, re.M)[1]
+        flipped = _variant(path, "flip", lambda t: re.sub(rf"^({run_in}=\([^)]*\))\(7,0\)", r"\1(6,0)", t, flags=re.M))
+        r, rep = check(cli, flipped, robot)
+        assert r.code == 1, r.err
+        after = re.search(rf"Mov {run_in}\n(?:.*\n)*?\d+ Mvs (P\d+)", text).group(1)
+        assert rep["findings"][0]["position"] == after
+        assert "arrives with the configuration 6, the position says 7" in rep["findings"][0]["problem"]
+    else:
+        # the wrist flipped in S but not in T: no solution has both
+        run_in = re.findall(r"^PTP (XP\d+)", text, re.M)[1]
+        flipped = _variant(path, "flip", lambda t: re.sub(rf"^(DECL E6POS {run_in}=.*),S 2,", r"\1,S 6,", t, flags=re.M))
+        r, rep = check(cli, flipped, robot)
+        assert r.code == 1, r.err
+        assert rep["findings"][0]["position"] == run_in
+        assert re.search(r"in the configuration 6 it is reachable .* only with the turn flag \d+", rep["findings"][0]["problem"])
+
+
+def test_joint_limits_and_undefined_positions_fail_naming_them(cli, plate):
+    robot, path, _, _ = plate
+    if robot == "melfa":
+        over = _variant(path, "over", lambda t: re.sub(r"^JHome=\(0\.000,", "JHome=(250.000,", t, flags=re.M))
+        home = "JHOME"
+    else:
+        over = _variant(path, "over", lambda t: t.replace("XHOME={A1 0.0000,", "XHOME={A1 250.0000,"))
+        home = "XHOME"
+    r, rep = check(cli, over, robot)
+    assert r.code == 1
+    assert rep["findings"][0]["position"] == home
+    assert "joint 1 at 250.0° is beyond its limits" in rep["findings"][0]["problem"]
+    first = re.search(r"^\d+ Mov (P\d+)" if robot == "melfa" else r"^PTP (XP\d+)", path.read_text(), re.M).group(1)
+    undefined = _variant(path, "undef", lambda t: re.sub(rf"^(DECL E6POS )?{first}=.*\n", "", t, flags=re.M))
+    r = cli("check", undefined, "--robot", robot)
+    assert r.code == 1 and f"{first} is used in line" in r.err, r.err
+
+
+def test_linear_move_through_the_wrist_singularity_fails(cli, tmp_path):
+    """A hand-written program: two poses with θ5 = ±20° (the other joints equal), a linear move
+    between them."""
+    from postproc.robot import load_robot
+
+    robot = load_robot("rv-7frl")
+    q = np.radians([0.0, 10.0, 100.0, 0.0, 20.0, 0.0])
+
+    def pos(qq):
+        t = robot.fk_fast(qq[None])[0]
+        return "(" + ",".join(f"{v:.3f}" for v in np.r_[t[:3, 3] * 1e3, zyx_angles(t[:3, :3])]) + ")"
+
+    text = "\n".join(["10 Tool (0,0,0,0,0,0)", "20 Mov P1", "30 Spd 50", "40 Mvs P2", "50 End",
+                      f"P1={pos(q)}(7,0)", f"P2={pos(np.radians([0.0, 10.0, 100.0, 0.0, -20.0, 0.0]))}"]) + "\n"
+    prg = tmp_path / "wrist.prg"
+    prg.write_text(text)
+    r = cli("check", prg, "--robot", "melfa")
+    assert r.code == 1
+    assert re.search(r"FAILED  P2 \(wrist.prg:4 step 40\): at [\d.]+ of [\d.]+ mm of the linear move to "
+                     r"it, (joint 5 is [\d.]+° from the wrist singularity|the arm joint \d jumps)", r.err), r.err
+
+
+def test_split_programs_read_with_their_sub_programs(cli, plate, tmp_path):
+    robot, path, cycle, _ = plate
+    main_file = tmp_path / ("split" + MAIN[robot])
+    r = cli(PART, "--robot", robot, "-o", main_file, "--max-positions", "80", "-q")
+    assert r.code == 0, r.err
+    r, rep = check(cli, main_file, robot)
+    assert r.code == 0, r.err
+    assert len(rep["files"]) >= (3 if robot == "melfa" else 6)
+    assert rep["cycle_time_s"] == pytest.approx(cycle, rel=0.02)
+
+
+def test_unreadable_programs_exit_2(cli, tmp_path, plate):
+    robot, path, _, _ = plate
+    cases = {}
+    (tmp_path / "bin.prg").write_bytes(b"\x00\x01\x02garbage")
+    cases["bin.prg"] = "binary"
+    (tmp_path / "goto.prg").write_text("10 Mov P1\n20 GoTo *LBL\nP1=(400,0,400,180,0,0)(7,0)\n")
+    cases["goto.prg"] = "line 2: scanpost check reads straight-line programs"
+    (tmp_path / "call.prg").write_text('10 CallP "NOSUCH"\n')
+    cases["call.prg"] = "NOSUCH.prg is not beside it"
+    (tmp_path / "badpos.prg").write_text("10 Mov P1\nP1=(400,zero,400,180,0,0)(7,0)\n")
+    cases["badpos.prg"] = "cannot read the position"
+    (tmp_path / "empty.prg").write_text("")
+    cases["empty.prg"] = "no Mov or Mvs move"
+    (tmp_path / "prog.src").write_text("DEF prog( )\nCIRC XP1, XP2\nEND\n")
+    for name, why in cases.items():
+        r = cli("check", tmp_path / name, "--robot", "melfa")
+        assert r.code == 2 and why in r.err and r.out == "", (name, r.err)
+    r = cli("check", tmp_path / "prog.src", "--robot", "kuka")
+    assert r.code == 2 and "straight-line programs" in r.err
+    r = cli("check", tmp_path / "prog.src", "--robot", "melfa")
+    assert r.code == 2 and "a melfa program is a .prg file" in r.err
+    r = cli("check", tmp_path / "missing.prg", "--robot", "melfa")
+    assert r.code == 2 and "cannot read the file" in r.err
+    r = cli("check", path, "--robot", robot, "--robot-model", "irb120")
+    assert r.code == 2 and "irb120" in r.err
+
+
+def test_krl_reader_takes_literals_partial_aggregates_and_case():
+    from postproc.dialects import krl
+
+    src = "\n".join([
+        "def demo( )", "$tool = {x 0, y 0, z 160, a 0, b 0, c 0}", "$vel.cp = 0.05",
+        "ptp {a1 0, a2 -90, a3 90, a4 0, a5 90, a6 0}",
+        "lin {X 500.0,Y 0,Z 400,A 0,B 90,C 0,S 'B010',T 'B000010'} c_dis",
+        "TRIGGER WHEN DISTANCE=0 DELAY=0 DO $OUT[3]=TRUE",
+        "lin {Y 50}", "wait sec 1.5", "$OUT[3]=FALSE", "PTP {A1 10}", "end"])
+    p = krl.parse({"demo.src": src})
+    kinds = [m.kind for m in p.moves]
+    assert kinds == ["joint", "linear", "linear", "joint"]
+    assert p.tool[2, 3] == pytest.approx(0.160)
+    assert p.moves[1].flags == (2, 2) and p.moves[1].blend
+    np.testing.assert_allclose(p.moves[2].pose[:3, 3], [0.5, 0.05, 0.4])  # X, Z kept from before
+    assert p.moves[2].output == (3, True) and p.moves[2].speed == pytest.approx(0.05)
+    assert p.moves[3].wait == 1.5 and p.moves[3].output == (3, False)
+    np.testing.assert_allclose(np.degrees(p.moves[3].joints), [10, -90, 90, 0, 90, 0])
+
+
+def test_melfa_reader_takes_hex_flags_offsets_and_unnumbered_lines():
+    from postproc.dialects import melfa
+
+    text = "\n".join(["Tool (0,0,100,0,0,0)", "Ovrd 50", "JOvrd 80", "Mov P1, -50", "Spd 20",
+                      "Cnt 1,1,1", "Mvs P1 Wth M_Out(2)=1", "Dly 0.5", "M_Out(2)=0", "Mvs P2", "Hlt",
+                      "Mov P2", "P1=(500,0,300,180,0,0)(7,&H00100000)", "P2=(520,0,300,180,0,0)"])
+    p = melfa.parse({"demo.prg": text})
+    assert [m.kind for m in p.moves] == ["joint", "linear", "linear"]  # Hlt ends the reading
+    assert p.moves[0].flags == (7, 0x00100000) and p.moves[0].override == pytest.approx(0.4)
+    # Mov P1, -50: 50 mm back along the tool's Z (down here, the tool pointing down)
+    np.testing.assert_allclose(p.moves[0].pose[:3, 3], [0.5, 0.0, 0.35], atol=1e-12)
+    assert p.moves[1].output == (2, True) and p.moves[1].speed == pytest.approx(0.010)  # Ovrd 50 %
+    assert p.moves[2].wait == 0.5 and p.moves[2].output == (2, False) and p.moves[2].flags is None
