@@ -39,7 +39,7 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--override", type=_number, default=100.0, metavar="PCT",
                    help="percentage of the joint velocity, acceleration and jerk limits to use (default 100)")
     g.add_argument("--rate", type=_number, default=250.0, metavar="HZ",
-                   help="sample rate of --trajectory (default 250)")
+                   help="sample rate of --trajectory and --fmu (default 250)")
     g.add_argument("--position-tolerance", type=_number, default=0.05, metavar="MM",
                    help="B-spline smoothing: largest distance from the driven points (default 0.05)")
     g.add_argument("--angle-tolerance", type=_number, default=0.5, metavar="DEG",
@@ -61,6 +61,9 @@ def parser() -> argparse.ArgumentParser:
                    help="timed trajectory: " + ",".join(TRAJECTORY_COLUMNS[:8]) + ",... "
                         "(s, rad, 0/1; then velocities, accelerations, jerks, TCP speed in m/s)")
     g.add_argument("--report", metavar="FILE.json", help="figures of the plan, the IK and the timing")
+    g.add_argument("--fmu", metavar="FILE.fmu",
+                   help="the timed trajectory as an FMI 2.0 Co-Simulation FMU (outputs q1..q6 rad, "
+                        "scan, tcp_x/y/z m in the robot base frame); needs a C compiler")
     add_verbosity(p)
     p.set_defaults(run=run, command="main")
     return p
@@ -101,6 +104,12 @@ def run(args: argparse.Namespace) -> int:
     if args.trajectory and os.path.splitext(args.trajectory)[1].lower() != ".csv":
         raise InputError("the trajectory is written as CSV: give a .csv file name",
                          file=args.trajectory, stage="settings")
+    if args.fmu:  # the FMU's binary is compiled at export time: find a compiler before any work
+        from ..fmu import find_compiler
+
+        if os.path.splitext(args.fmu)[1].lower() != ".fmu":
+            raise InputError("give a .fmu file name", file=args.fmu, stage="settings")
+        find_compiler()
     if args.scan_speed is not None and not (0.1 <= args.scan_speed <= 1000):
         raise InputError(f"--scan-speed {args.scan_speed:g} mm/s is outside 0.1–1000 mm/s",
                          stage="settings")
@@ -114,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     cell = load_cell(args.cell) if args.cell else None
     model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot
     _check_robot(args.robot, model, args.trigger_delay)
-    with _progress_bar(args.quiet > 0):
+    with _progress_bar(args.quiet > 0, len(STAGES) + bool(args.fmu)):
         return _run(args, settings, cell, model)
 
 
@@ -140,13 +149,13 @@ STAGES = ("read", "select", "flatten", "passes", "conditioning", "robot", "ik", 
 
 
 @contextlib.contextmanager
-def _progress_bar(quiet: bool):
+def _progress_bar(quiet: bool, total: int = len(STAGES)):
     """A progress bar over the stages on stderr (tqdm; shown on a terminal only)."""
     from tqdm import tqdm
 
     from ..pipeline import progress
 
-    bar = tqdm(total=len(STAGES), file=sys.stderr, disable=True if quiet else None,
+    bar = tqdm(total=total, file=sys.stderr, disable=True if quiet else None,
                unit="stage", leave=False, bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} {desc}")
     seen: set[str] = set()
 
@@ -226,6 +235,12 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
         files[args.trajectory] = trajectory_csv(tp.trajectory)
     if args.report:
         files[args.report] = report_json(report)
+    if args.fmu:
+        from ..fmu import TrajectorySamples, build_trajectory_fmu
+
+        with stage("fmu", plan.timings):
+            files[args.fmu] = build_trajectory_fmu(TrajectorySamples.from_trajectory(
+                tp.trajectory, tp.robot_plan.robot, tp.robot_plan.joints.tool, args.rate))
     lines = summary(report, plan.timings)
     write_all(files)
     if not args.output:
