@@ -13,10 +13,10 @@ import sys
 
 from .. import __version__
 from ..errors import ScanpostError
-from . import ik, main_job, plan, robots, simulate
+from . import cosim, ik, main_job, plan, robots, simulate
 
 #: subcommand name -> module with ``add_parser(subparsers)`` and ``run(args) -> int``
-SUBCOMMANDS = {"plan": plan, "ik": ik, "simulate": simulate, "robots": robots}
+SUBCOMMANDS = {"plan": plan, "ik": ik, "simulate": simulate, "cosim": cosim, "robots": robots}
 
 
 def _top_parser() -> argparse.ArgumentParser:
