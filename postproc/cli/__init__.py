@@ -13,10 +13,11 @@ import sys
 
 from .. import __version__
 from ..errors import ScanpostError
-from . import check, ik, main_job, plan, robots, simulate
+from . import check, cosim, ik, main_job, plan, robots, simulate
 
 #: subcommand name -> module with ``add_parser(subparsers)`` and ``run(args) -> int``
-SUBCOMMANDS = {"plan": plan, "ik": ik, "simulate": simulate, "check": check, "robots": robots}
+SUBCOMMANDS = {"plan": plan, "ik": ik, "simulate": simulate, "check": check, "cosim": cosim,
+               "robots": robots}
 
 
 def _top_parser() -> argparse.ArgumentParser:
