@@ -69,6 +69,14 @@ class Surface:
 
         return edge_topology(self.faces)
 
+    @functools.cached_property
+    def edge_midpoint_tree(self):
+        """A scipy ``cKDTree`` of the edge midpoints, in the order of ``topology.edges``."""
+        from scipy.spatial import cKDTree
+
+        e = self.topology.edges
+        return cKDTree(0.5 * (self.vertices[e[:, 0]] + self.vertices[e[:, 1]]))
+
     @property
     def mean_normal(self) -> np.ndarray:
         """(3,) unit area-weighted mean normal: the side the scanner looks from."""

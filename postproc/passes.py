@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import InputError
 from .mesh import EdgeTopology
-from .model import Flattening, Scanner, ScanPath, Surface
+from .model import Flattening, Scanner, ScanPath, Surface, runs_of
 
 #: more passes than this is taken for a unit mistake in the settings
 MAX_PASSES = 2000
@@ -239,41 +239,178 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float) -
     """Passes I3D apart in 3D everywhere, on non-developable surfaces too (beyond the paper).
 
     ISOvScan spaces straight 2D lines by one mean scale k, so the 3D spacing drifts where the
-    local scale k_j differs from it (paper §4.4). Here each vertex gets a height measured in
-    3D along the flattening's cross-pass direction, h(x, y) = ∫ k_j dy from the outline below
-    it (k_j the scale of the face the vertical line runs through); the passes are the level
-    sets h = const, I3D apart, cut from the mesh like the ISOvScan lines, so they bend in 2D
-    wherever k varies. Orientation as in ISOvScan.
+    local scale k_j differs from it (paper §4.4). Here the passes are offset curves on the
+    surface: each pass is the set of surface points at the 3D distance I3D from the pass
+    before it, on the side away from it — so every point of a pass has its nearest point of
+    the next pass exactly I3D away, the spacing the metric measures. The first pass is the
+    middle one, a level set of the metric height h (``_metric_height``, ∫ k dy across the
+    flattening) placed as ISOvScan places its middle line; the others follow it both ways until
+    the laser band covers the part. The side of a pass and the order along it come from the
+    flattening; the pass ends are prolonged along their tangents so that the next pass keeps
+    its course up to the outline instead of curling round the ends. Orientation as in ISOvScan.
     """
     lopt3d = scanner.laser_width
     rot = long_axis_frame(flat.uv)
     xy = flat.uv @ rot.T
     height = _metric_height(surface, xy, flat.face_scale)
-    metric = np.stack([xy[:, 0], height], axis=1)
     levels = line_levels(height, i3d, lopt3d)
-    pts = _driven_points(surface, metric, levels)
-    # the 2D centre of each driven point's laser segment: its own point of the flattening
-    topo = surface.topology
-    py = _edge_values(xy[:, 1], topo, surface.vertices, pts.position)
+    seed = float(levels[len(levels) // 2])
+    passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d)
+    # centre the set: move the middle pass by half the difference of the uncovered margins
+    lo_margin, hi_margin = passes[1]
+    shift = float(np.clip(0.5 * (hi_margin - lo_margin), -0.5 * i3d, 0.5 * i3d)) \
+        if np.isfinite([lo_margin, hi_margin]).all() else 0.0
+    if abs(shift) > 1e-3 * i3d:
+        passes = _offset_passes(surface, xy, height, seed + shift, i3d, lopt3d)
+    pts = passes[0]
+    py = _edge_values(xy[:, 1], surface, pts.position)
     beam, laser = _laser_frames(surface, xy, pts.line, pts.x, py, lopt3d / flat.k)
+    pts, beam, laser = _overscan(surface, pts, beam, laser, lopt3d)
     return _oriented_path(pts, beam, laser, "adaptive", scanner, i3d)
 
 
-def _edge_values(values: np.ndarray, topo: EdgeTopology, vertices: np.ndarray,
-                 points: np.ndarray) -> np.ndarray:
-    """Per-vertex ``values`` interpolated at points (N, 3) lying on mesh edges."""
+def _overscan(surface: Surface, pts: _Driven, beam: np.ndarray, laser: np.ndarray,
+              lopt3d: float) -> tuple[_Driven, np.ndarray, np.ndarray]:
+    """Prolong each run past its ends along its end tangent, keeping the end's orientation,
+    as far as the surface beside the end (within half the laser width of the pass line)
+    reaches forward: where a pass meets the outline at a slant, the corner beside its end is
+    then swept too. At most the laser width."""
+    order = []
+    out_pos, out_beam, out_laser, out_line, out_x, out_pass, out_seg = [], [], [], [], [], [], []
+    runs = runs_of(pts.pass_index, pts.segment_index)
+    v = surface.vertices
+    for r in runs:
+        pieces = [r]
+        for end, nb in ((r[0], r[1]), (r[-1], r[-2])):
+            t = pts.position[end] - pts.position[nb]
+            t /= max(float(np.linalg.norm(t)), 1e-12)
+            rel = v - pts.position[end]
+            ahead = rel @ t
+            side = np.abs(rel @ laser[end])
+            near = (ahead > 0) & (side < 0.5 * lopt3d) & (np.abs(rel @ beam[end]) < 0.5 * lopt3d)
+            reach = min(float(ahead[near].max(initial=0.0)), lopt3d)
+            step = float(np.median(np.linalg.norm(np.diff(pts.position[r], axis=0), axis=1)))
+            n = int(math.ceil(reach / max(step, 1e-6))) if reach > 1e-3 * lopt3d else 0
+            ext = pts.position[end] + np.outer(reach * np.arange(1, n + 1) / max(n, 1), t)
+            pieces.append((end, ext))
+        (e0, ext0), (e1, ext1) = pieces[1], pieces[2]
+        idx = np.r_[np.full(len(ext0), e0), r, np.full(len(ext1), e1)]
+        pos = np.vstack([ext0[::-1], pts.position[r], ext1])
+        out_pos.append(pos)
+        for dst, src in ((out_beam, beam), (out_laser, laser), (out_line, pts.line), (out_x, pts.x),
+                         (out_pass, pts.pass_index), (out_seg, pts.segment_index)):
+            dst.append(src[idx])
+        order.append(idx)
+    driven = _Driven(np.vstack(out_pos), np.concatenate(out_line), np.concatenate(out_x),
+                     np.concatenate(out_pass), np.concatenate(out_seg))
+    return driven, np.vstack(out_beam), np.vstack(out_laser)
+
+
+def _offset_passes(surface: Surface, xy: np.ndarray, height: np.ndarray, seed: float,
+                   i3d: float, lopt3d: float) -> tuple[_Driven, tuple[float, float]]:
+    """The adaptive passes from the level ``seed`` of ``height`` (see :func:`adaptive`), in
+    travel order; and the distances from the outermost passes to the farthest surface beyond
+    them, less half the laser width (positive where a strip is left uncovered; inf where the
+    passes stopped for want of progress), m."""
+    first = _driven_points(surface, np.stack([xy[:, 0], height - seed], axis=1), np.zeros(1))
+    found = {0: first}
+    margins = []
+    for direction in (1, -1):
+        current, previous, k = first, None, 0
+        while True:
+            field, reach = _offset_field(surface, height, current, i3d, lopt3d, direction)
+            if previous is not None:  # not back towards the pass before (folds, outline ends)
+                back, _ = _offset_field(surface, height, previous, i3d, lopt3d, direction)
+                behind = back < field + 1e-9
+                field, reach = np.where(behind, -np.inf, field), np.where(behind, 0.0, reach)
+            beyond = float(reach.max())  # farthest surface beyond the pass, from the pass itself
+            if beyond <= 0.5 * lopt3d or float(field.max()) < i3d or len(found) >= MAX_PASSES:
+                margins.append(beyond - 0.5 * lopt3d)
+                break
+            nxt = _driven_points(surface, np.stack([xy[:, 0], np.maximum(field, -1.0)], axis=1),
+                                 np.array([i3d]))
+            h_now = float(_edge_values(height, surface, current.position).mean())
+            h_next = float(_edge_values(height, surface, nxt.position).mean()) \
+                if len(nxt.position) else h_now
+            if direction * (h_next - h_now) < 0.25 * i3d:  # no progress across the part: stop
+                margins.append(beyond - 0.5 * lopt3d)
+                break
+            k += direction
+            found[k], previous, current = nxt, current, nxt
+    if len(found) >= MAX_PASSES:
+        raise InputError(f"more than {MAX_PASSES} adaptive passes {i3d * 1e3:.4g} mm apart would be "
+                         "needed (check --pass-interval and --laser-width, in mm)", stage="passes")
+    position, x, line, seg = [], [], [], []
+    for p, key in enumerate(sorted(found)):
+        d = found[key]
+        runs = [np.flatnonzero(d.segment_index == s) for s in np.unique(d.segment_index)]
+        if p % 2 == 1:  # boustrophedon: every other pass backwards
+            runs = [r[::-1] for r in runs[::-1]]
+        for s, r in enumerate(runs):
+            position.append(d.position[r])
+            x.append(d.x[r])
+            line.append(np.full(len(r), p))
+            seg.append(np.full(len(r), s))
+    line_a = np.concatenate(line)
+    pts = _Driven(np.vstack(position), line_a, np.concatenate(x), line_a.copy(), np.concatenate(seg))
+    return pts, (margins[1], margins[0])
+
+
+def _offset_field(surface: Surface, height: np.ndarray, current: _Driven,
+                  i3d: float, lopt3d: float, direction: int) -> tuple[np.ndarray, np.ndarray]:
+    """(V,) signed 3D distance from each vertex to the pass ``current``, m, positive on the
+    ``direction`` side (+1: where the metric height is above the pass); each run prolonged at
+    both ends along its end tangent by the laser width. And (V,) the distance of the vertices
+    on that side to the pass itself, not prolonged (0 on the other side): what its laser band
+    must reach. A vertex whose nearest pass point is much farther in metric height than in 3D
+    (across a fold of the part) takes the height difference instead."""
     from scipy.spatial import cKDTree
 
-    mid = 0.5 * (vertices[topo.edges[:, 0]] + vertices[topo.edges[:, 1]])
-    _, e = cKDTree(mid).query(points, k=min(6, len(mid)))
-    a, b = vertices[topo.edges[e, 0]], vertices[topo.edges[e, 1]]
+    from .metrics import _densify
+
+    step = i3d / 50.0  # nearest-sample error ≤ step² / (8 d): 6e-5 I3D at d = I3D
+    h_pts = _edge_values(height, surface, current.position)
+    dense, dense_h, real = [], [], []
+    for s in np.unique(current.segment_index):
+        r = np.flatnonzero(current.segment_index == s)
+        p, h = current.position[r], h_pts[r]
+        if len(p) >= 2:
+            ends = []
+            for a, b in ((p[0], p[1]), (p[-1], p[-2])):
+                t = a - b
+                t = t / max(float(np.linalg.norm(t)), 1e-12)
+                ends.append(a + np.outer(np.linspace(0.0, lopt3d, 50)[1:], t))
+            p = np.vstack([ends[0][::-1], p, ends[1]])
+            h = np.r_[np.full(49, h[0]), h, np.full(49, h[-1])]
+        pts, _ = _densify(p, step)
+        arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
+        arc_d = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
+        dense.append(pts)
+        dense_h.append(np.interp(arc_d, arc, h))
+        real.append(_densify(current.position[r], step)[0])
+    dense_a, dense_ha = np.vstack(dense), np.concatenate(dense_h)
+    bound = 2.0 * lopt3d  # farther vertices are neither cut nor needed: inf
+    d, j = cKDTree(dense_a).query(surface.vertices, distance_upper_bound=bound)
+    j = np.minimum(j, len(dense_a) - 1)
+    dh = direction * (height - dense_ha[j])
+    d = np.where(np.abs(dh) > 2.0 * d + i3d, np.abs(dh), d)
+    field = np.where(dh >= 0, d, -d)
+    reach, _ = cKDTree(np.vstack(real)).query(surface.vertices, distance_upper_bound=bound)
+    return field, np.where(field > 0, reach, 0.0)
+
+
+def _edge_values(values: np.ndarray, surface: Surface, points: np.ndarray) -> np.ndarray:
+    """Per-vertex ``values`` interpolated at points (N, 3) lying on mesh edges."""
+    edges, vertices = surface.topology.edges, surface.vertices
+    _, e = surface.edge_midpoint_tree.query(points, k=min(6, len(edges)))
+    a, b = vertices[edges[e, 0]], vertices[edges[e, 1]]
     d = b - a
     t = np.clip(np.einsum("ijk,ijk->ij", points[:, None] - a, d) / np.einsum("ijk,ijk->ij", d, d), 0, 1)
     off = np.linalg.norm(points[:, None] - (a + t[..., None] * d), axis=2)
     best = np.argmin(off, axis=1)
     rows = np.arange(len(points))
     ee, tt = e[rows, best], t[rows, best]
-    return (1 - tt) * values[topo.edges[ee, 0]] + tt * values[topo.edges[ee, 1]]
+    return (1 - tt) * values[edges[ee, 0]] + tt * values[edges[ee, 1]]
 
 
 def _metric_height(surface: Surface, xy: np.ndarray, scale: np.ndarray) -> np.ndarray:
