@@ -32,7 +32,7 @@ from .errors import CheckError, InputError
 class CheckSettings:
     """step: largest TCP step when following a linear move, m; angle_step: rad.
     singularity: smallest |θ5| on linear moves, rad. max_joint_step: largest joint change
-    between two steps of a linear move, rad. rate: sample rate of the timed trajectory, Hz."""
+    between two steps of a linear move, rad."""
 
     step: float = 1e-3
     angle_step: float = math.radians(0.5)
@@ -97,7 +97,7 @@ def _solve_target(robot, config_of, flange: np.ndarray, flags, current) -> tuple
         ref = robot.home if current is None else current
         return cand[int(np.argmin(np.abs(cand - ref).max(axis=1)))], None
     have = config_of(robot, cand) if len(cand) else np.zeros((0, 2), int)
-    match = cand[(have == np.asarray(flags)).all(axis=1)]
+    match = cand[_flags_match(robot, config_of, cand, flags)] if len(cand) else cand
     if len(match):
         ref = robot.home if current is None else current
         return match[int(np.argmin(np.abs(match - ref).max(axis=1)))], None
@@ -112,6 +112,15 @@ def _solve_target(robot, config_of, flange: np.ndarray, flags, current) -> tuple
     return None, (f"no arm configuration with the flags {tuple(flags)} reaches it"
                   + (f"; it is reachable with {', '.join(map(str, shown))}" if shown else
                      "; within the joint limits it is not reachable at all"))
+
+
+def _flags_match(robot, config_of, q: np.ndarray, flags) -> np.ndarray:
+    """(n,) which joint vectors q (n, 6) have the configuration flags ``flags`` (2,). A bit
+    that flips within 1e-6 rad of q (a joint at 0° for KRL T, at ±180° for MELFA FL2, as
+    positions rounded in the program text put them) matches either way."""
+    a, b = config_of(robot, q + 1e-6), config_of(robot, q - 1e-6)
+    care = ~(a ^ b)
+    return (((a ^ np.asarray(flags, dtype=a.dtype)) & care) == 0).all(axis=1)
 
 
 def _beyond(robot, q: np.ndarray, turns: bool = False) -> str:
@@ -135,7 +144,7 @@ def _beyond(robot, q: np.ndarray, turns: bool = False) -> str:
 
 def _follow(robot, flanges: np.ndarray, q0: np.ndarray, settings: CheckSettings):
     """Follow the flange poses (n, 4, 4) from q0 with the nearest closed-form solution.
-    Returns (q (k, 6), why it stopped or None); k < n when it stopped early."""
+    Returns (q (k, 6), k, why it stopped or None); k < n when it stopped early."""
     from . import opw
 
     raw = opw.ik(robot.opw, flanges)
@@ -212,8 +221,10 @@ def check_program(program, robot, config_of, dialect_name: str,
             if fail is None and mv.kind == "joint":
                 pieces.append(("joint", (current, q, mv.override, mv.wait)))
             elif fail is None:  # a linear move from an unknown place: only its target is checked
-                notes.append(f"{mv.name} ({mv.where}): the linear move to it starts where an earlier "
-                             "check failed; only its target was checked")
+                why = ("the program starts with it, from an unknown place" if k == 0 else
+                       "it starts where an earlier check failed")
+                notes.append(f"{mv.name} ({mv.where}): only the target of this linear move was "
+                             f"checked ({why}); it is not in the cycle time")
         else:
             start = robot.fk_fast(current[None])[0] @ program.tool
             poses = _line(start, mv.pose, settings)

@@ -151,7 +151,7 @@ def test_wrong_flags_fail_naming_the_position(cli, plate):
         assert re.search(r"in the configuration 6 it is reachable .* only with the turn flag \d+", rep["findings"][0]["problem"])
 
 
-def test_joint_limits_and_undefined_positions_fail_naming_them(cli, plate):
+def test_joint_limits_fail_and_undefined_positions_are_refused_naming_them(cli, plate):
     robot, path, _, _ = plate
     if robot == "melfa":
         over = _variant(path, "over", lambda t: re.sub(r"^JHome=\(0\.000,", "JHome=(250.000,", t, flags=re.M))
@@ -166,7 +166,7 @@ def test_joint_limits_and_undefined_positions_fail_naming_them(cli, plate):
     first = re.search(r"^\d+ Mov (P\d+)" if robot == "melfa" else r"^PTP (XP\d+)", path.read_text(), re.M).group(1)
     undefined = _variant(path, "undef", lambda t: re.sub(rf"^(DECL E6POS )?{first}=.*\n", "", t, flags=re.M))
     r = cli("check", undefined, "--robot", robot)
-    assert r.code == 1 and f"{first} is used in line" in r.err, r.err
+    assert r.code == 2 and re.search(rf"line \d+: {first} is not (defined|declared)", r.err), r.err
 
 
 def test_linear_move_through_the_wrist_singularity_fails(cli, tmp_path):
@@ -191,6 +191,22 @@ def test_linear_move_through_the_wrist_singularity_fails(cli, tmp_path):
                      r"it, (joint 5 is [\d.]+° from the wrist singularity|the arm joint \d jumps)", r.err), r.err
 
 
+def test_kuka_turn_flags_of_joints_at_zero_match(cli, tmp_path):
+    """Positions written from joint vectors with axes at exactly 0° (their T bit is then a
+    matter of rounding) are found with the flags the writer gave them."""
+    from postproc.dialects import krl
+    from postproc.robot import load_robot
+
+    robot = load_robot("kr6-r900-sixx")
+    qs = np.radians([[0, -90, 90, 0, 45, 0], [0, -80, 100, 0, -30, 0], [10, -90, 90, 0, 60, 0],
+                     [0, -100, 110, 20, 45, 0]])
+    lines = ["DEF zeros( )", "$TOOL = {X 0,Y 0,Z 0,A 0,B 0,C 0}"]
+    lines += [f"PTP {krl.e6pos(robot.fk_fast(q[None])[0], *krl.status_turn(robot, q))}" for q in qs]
+    (tmp_path / "zeros.src").write_text("\n".join(lines + ["END"]) + "\n")
+    r = cli("check", tmp_path / "zeros.src", "--robot", "kuka")
+    assert r.code == 0, r.err
+
+
 def test_split_programs_read_with_their_sub_programs(cli, plate, tmp_path):
     robot, path, cycle, _ = plate
     main_file = tmp_path / ("split" + MAIN[robot])
@@ -211,6 +227,7 @@ def test_unreadable_programs_exit_2(cli, tmp_path, plate):
     cases["goto.prg"] = "line 2: scanpost check reads straight-line programs"
     (tmp_path / "call.prg").write_text('10 CallP "NOSUCH"\n')
     cases["call.prg"] = "NOSUCH.prg is not beside it"
+    (tmp_path / "comment.prg").write_text("10 Mov JHome ' CallP \"NOSUCH\" was here\nJHome=(0,0,90,0,90,0)\n")
     (tmp_path / "badpos.prg").write_text("10 Mov P1\nP1=(400,zero,400,180,0,0)(7,0)\n")
     cases["badpos.prg"] = "cannot read the position"
     (tmp_path / "empty.prg").write_text("")
@@ -219,12 +236,38 @@ def test_unreadable_programs_exit_2(cli, tmp_path, plate):
     for name, why in cases.items():
         r = cli("check", tmp_path / name, "--robot", "melfa")
         assert r.code == 2 and why in r.err and r.out == "", (name, r.err)
+    assert cli("check", tmp_path / "comment.prg", "--robot", "melfa").code == 0  # a CallP in a comment
     r = cli("check", tmp_path / "prog.src", "--robot", "kuka")
     assert r.code == 2 and "straight-line programs" in r.err
     r = cli("check", tmp_path / "prog.src", "--robot", "melfa")
     assert r.code == 2 and "a melfa program is a .prg file" in r.err
     r = cli("check", tmp_path / "missing.prg", "--robot", "melfa")
     assert r.code == 2 and "cannot read the file" in r.err
+    r = cli("check", tmp_path / "no" / "such" / "folder.prg", "--robot", "melfa")
+    assert r.code == 2 and "cannot read the folder" in r.err
+    krl_cases = {
+        "calls.src": ("DEF calls( )\nPTP {A1 0,A2 -90,A3 90,A4 0,A5 90,A6 0}\nmissing_mod( )\nEND\n",
+                      "the program calls missing_mod, but missing_mod.src is not beside it"),
+        "bastool.src": ("DEF bastool( )\nBAS(#TOOL,1)\nPTP {A1 0,A2 -90,A3 90,A4 0,A5 90,A6 0}\nEND\n",
+                        "tool and base numbers cannot be resolved"),
+        "assign.src": ("DEF assign( )\nPTP {A1 0,A2 -90,A3 90,A4 0,A5 90,A6 0}\nXP1.X = XP1.X + 900\nEND\n",
+                       "computed in the program cannot be checked"),
+        "nospeed.src": ("DEF nospeed( )\nPTP {X 500,Y 0,Z 400,A 0,B 90,C 0}\nLIN {X 510,Y 0,Z 400,A 0,B 90,C 0}\nEND\n",
+                        "no $VEL.CP is set before this LIN"),
+    }
+    for name, (text, why) in krl_cases.items():
+        (tmp_path / name).write_text(text)
+        r = cli("check", tmp_path / name, "--robot", "kuka")
+        assert r.code == 2 and why in r.err and r.out == "", (name, r.err)
+    for name, text, why in (("assign.prg", "10 Mov P1\n20 P1.X=P1.X+900\nP1=(400,0,400,180,0,0)(7,0)\n",
+                             "computed in the program"),
+                            ("nospeed.prg", "10 Mov P1\n20 Mvs P1\nP1=(400,0,400,180,0,0)(7,0)\n",
+                             "no Spd is set before this linear move"),
+                            ("toolchange.prg", "10 Mov P1\n20 Tool (0,0,100,0,0,0)\n30 Mov P1\n"
+                             "P1=(400,0,400,180,0,0)(7,0)\n", "a tool change after the first move")):
+        (tmp_path / name).write_text(text)
+        r = cli("check", tmp_path / name, "--robot", "melfa")
+        assert r.code == 2 and why in r.err, (name, r.err)
     r = cli("check", path, "--robot", robot, "--robot-model", "irb120")
     assert r.code == 2 and "irb120" in r.err
 
@@ -258,7 +301,7 @@ def test_melfa_reader_takes_hex_flags_offsets_and_unnumbered_lines():
     p = melfa.parse({"demo.prg": text})
     assert [m.kind for m in p.moves] == ["joint", "linear", "linear"]  # Hlt ends the reading
     assert p.moves[0].flags == (7, 0x00100000) and p.moves[0].override == pytest.approx(0.4)
-    # Mov P1, -50: 50 mm back along the tool's Z (down here, the tool pointing down)
+    # Mov P1, -50: 50 mm back along the tool's Z (the tool points down here, so 50 mm up)
     np.testing.assert_allclose(p.moves[0].pose[:3, 3], [0.5, 0.0, 0.35], atol=1e-12)
     assert p.moves[1].output == (2, True) and p.moves[1].speed == pytest.approx(0.010)  # Ovrd 50 %
     assert p.moves[2].wait == 0.5 and p.moves[2].output == (2, False) and p.moves[2].flags is None

@@ -10,8 +10,8 @@ import sys
 from ..errors import InputError
 from ._common import add_verbosity
 
-#: --robot choice -> (program suffix, dialect module name)
-PROGRAMS = {"melfa": (".prg", "melfa"), "kuka": (".src", "krl")}
+#: --robot choice -> program suffix
+PROGRAMS = {"melfa": ".prg", "kuka": ".src"}
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -37,11 +37,15 @@ def read_program(path: str, robot: str) -> dict[str, str]:
     """The program file and the files it needs beside it, ``{file name: text}``, main first."""
     from ..dialects import dialect
 
-    suffix, _ = PROGRAMS[robot]
+    suffix = PROGRAMS[robot]
     if os.path.splitext(path)[1].lower() != suffix:
         raise InputError(f"a {robot} program is a {suffix} file", file=path, stage="read")
     folder = os.path.dirname(path)
-    available = sorted(os.listdir(folder or "."))
+    try:
+        available = sorted(os.listdir(folder or "."))
+    except OSError as exc:
+        raise InputError(f"cannot read the folder ({exc.strerror or exc})", file=path, stage="read") from exc
+    lower = {n.lower(): n for n in available}
 
     def load(name: str) -> str:
         full = os.path.join(folder, name)
@@ -54,32 +58,37 @@ def read_program(path: str, robot: str) -> dict[str, str]:
             raise InputError("this is not a program text (binary data)", file=full, stage="read")
         return data.decode("utf-8", errors="replace")
 
-    files = {os.path.basename(path): load(os.path.basename(path))}
+    def need(name: str, why: str) -> str:
+        found = lower.get(name.lower())
+        if found is None:
+            raise InputError(f"{why}, but {name} is not beside it", file=path, stage="read")
+        return found
+
     module = dialect(robot)
-    if robot == "kuka":
-        stem = os.path.splitext(os.path.basename(path))[0]
-        dat = next((n for n in available if n.lower() == (stem + ".dat").lower()), None)
-        if dat:
-            files[dat] = load(dat)
-        todo = [files[os.path.basename(path)]]
-        while todo:
-            for name in module.references(todo.pop(), available):
-                if name in available and name not in files:
-                    files[name] = load(name)
-                    if name.lower().endswith(".src"):
-                        todo.append(files[name])
-        return files
-    lower = {n.lower(): n for n in available}
-    todo = [files[os.path.basename(path)]]
+    main = os.path.basename(path)
+    files = {main: load(main)}
+    todo = [main]
     while todo:
-        for name in module.references(todo.pop()):
-            found = lower.get(name.lower())
-            if found is None:
-                raise InputError(f"the program calls {name[:-4]}, but {name} is not beside it",
-                                 file=path, stage="read")
-            if found not in files:
-                files[found] = load(found)
-                todo.append(files[found])
+        text = files[todo.pop()]
+        if robot == "kuka":
+            stem = os.path.splitext(main)[0]
+            dat = lower.get((stem + ".dat").lower())
+            if dat and dat not in files:
+                files[dat] = load(dat)
+            for callee in module.references(text):
+                src = need(callee + ".src", f"the program calls {callee}")
+                if src not in files:
+                    files[src] = load(src)
+                    todo.append(src)
+                    dat = lower.get((callee + ".dat").lower())
+                    if dat:
+                        files[dat] = load(dat)
+        else:
+            for name in module.references(text):
+                found = need(name, f"the program calls {name[:-4]}")
+                if found not in files:
+                    files[found] = load(found)
+                    todo.append(found)
     return files
 
 
@@ -117,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
                      for f in result.findings],
         "cycle_time_s": None if result.cycle_time is None else round(result.cycle_time, 3),
         "linear_length_mm": round(result.linear_length * 1e3, 1),
-        "joint_limit_margin_deg": [round(math.degrees(v), 3) for v in result.limit_margin],
+        "joint_limit_margin_deg": [round(math.degrees(v), 3) if math.isfinite(v) else None
+                                   for v in result.limit_margin],
         "wrist_min_deg": round(math.degrees(result.wrist), 3),
         "notes": result.notes,
     }
@@ -131,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
         if len(result.findings) > len(shown):
             lines.append(f"  ... and {len(result.findings) - len(shown)} more (see --report)")
         if not result.findings:
-            margin = min(report["joint_limit_margin_deg"])
+            margin = min(v for v in report["joint_limit_margin_deg"] if v is not None)
             lines += [f"  ok      reach, flags, joint limits (closest {margin:.1f}°), wrist "
                       f"(closest {report['wrist_min_deg']:.1f}°), continuity",
                       f"  cycle   {result.cycle_time:.2f} s estimated at the programmed speeds"]

@@ -25,7 +25,7 @@ from string import Template
 import numpy as np
 
 from ..program import Program, Step, split_runs, zyx_angles, zyx_matrix
-from ..errors import CheckError, InputError
+from ..errors import InputError
 from . import NUMBER, Instruction, ParsedProgram, ReadBack, template
 
 NAME_LIMIT = 24
@@ -182,12 +182,13 @@ def _frame(values: dict[str, float]) -> np.ndarray:
     return t
 
 
-def references(text: str, available: list[str]) -> list[str]:
-    """The files a KRL program needs beside it: its ``.dat`` and the modules it calls
-    (``NAME( )``) that are among ``available`` (file names), with their ``.dat``."""
-    by_stem = {n.rsplit(".", 1)[0].upper(): n.rsplit(".", 1)[0] for n in available}
-    called = {m.group(1).upper() for m in re.finditer(r"^\s*(\w+)\s*\(\s*\)", text, re.M)}
-    return [by_stem[c] + ext for c in sorted(called) if c in by_stem for ext in (".src", ".dat")]
+def references(text: str) -> list[str]:
+    """The modules a KRL program calls (``NAME( )``), by name, in the order of the calls."""
+    found: list[str] = []
+    for m in re.finditer(r"^\s*(\w+)\s*\(\s*\)\s*(?:;.*)?$", text, re.M):
+        if m.group(1).upper() not in ("DEF", "END") and m.group(1) not in found:
+            found.append(m.group(1))
+    return found
 
 
 def parse(files: dict[str, str]) -> ParsedProgram:
@@ -233,8 +234,8 @@ def parse(files: dict[str, str]) -> ParsedProgram:
             code = raw.split(";")[0].strip()
             up = code.upper()
             where = f"{fname}:{no}"
-            if not code or code.startswith("&") or up.startswith(("DEF ", "DEFFCT", "END", "INI",
-                                                                   "BAS(#INITMOV", "DECL ")):
+            if not code or code.startswith("&") or up in ("INI", "END", "ENDFOLD") or \
+                    up.startswith(("DEF ", "DEFFCT ", "BAS(#INITMOV", "DECL ")):
                 if up == "END":
                     break
                 continue
@@ -244,6 +245,8 @@ def parse(files: dict[str, str]) -> ParsedProgram:
 
             try:
                 if up.startswith(("$TOOL", "$BASE")):
+                    if moves:
+                        raise bad("a tool or base change after the first move is not supported")
                     value = code.split("=", 1)[1].strip()
                     if not value.startswith("{"):
                         raise bad("the frame must be a literal {X ..,Y ..,Z ..,A ..,B ..,C ..}")
@@ -254,6 +257,9 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                     state["ov"] = float(code.split("=", 1)[1]) / 100.0
                 elif up.startswith("BAS(#VEL_PTP"):
                     state["ptp"] = float(code.split(",", 1)[1].strip(" )")) / 100.0
+                elif up.startswith(("BAS(#TOOL", "BAS(#BASE", "BAS(#FRAMES", "BAS(#POINT")):
+                    raise bad("tool and base numbers cannot be resolved here: give $TOOL and $BASE "
+                              "as literal frames")
                 elif up.startswith(("BAS(#ACC_PTP", "$APO", "$ACC", "BAS(")):
                     notes.append(f"{where}: {code[:40]} not used by the check")
                 elif up.startswith("TRIGGER"):
@@ -285,8 +291,7 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                     else:
                         key = rest.upper()
                         if key not in local:
-                            raise CheckError(f"{rest} is used in line {no} but not declared in the .dat",
-                                             file=fname, stage="check")
+                            raise bad(f"{rest} is not declared (in the .dat beside the .src)")
                         typ, text, _ = local[key]
                         name = rest
                     values = _aggregate(text)
@@ -310,6 +315,8 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                         pose = state["base"] @ _frame(values)
                         if "S" in given and "T" in given:
                             flags = (int(given["S"]), int(given["T"]))
+                    if kind == "linear" and not np.isfinite(state["vel"]):
+                        raise bad("no $VEL.CP is set before this LIN")
                     output = state["out"]
                     trig = state["trigger"]
                     if trig is not None and not trig[0]:  # DISTANCE=0: at the start of this move
@@ -323,8 +330,13 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                     state["trigger"] = None
                     if trig is not None:
                         state["out"] = trig[1]
-                elif re.match(r"^\w+\s*\(\s*\)$", code) and code.split("(")[0].strip().upper() in srcs:
-                    run(code.split("(")[0].strip().upper())
+                elif re.match(r"^\w+\s*\(\s*\)$", code):
+                    callee = code.split("(")[0].strip().upper()
+                    if callee not in srcs:
+                        raise bad("the called module is not among the files read")
+                    run(callee)
+                elif re.match(r"^\w+(\.\w+)?\s*=", code) and not up.startswith("$"):
+                    raise bad("positions and variables computed in the program cannot be checked")
                 elif up.startswith(_UNSUPPORTED):
                     raise bad("scanpost check reads straight-line programs of PTP and LIN moves; "
                               "this instruction is not supported")

@@ -23,7 +23,7 @@ from string import Template
 
 import numpy as np
 
-from ..errors import CheckError, InputError
+from ..errors import InputError
 from ..program import Program, Step, split_runs, zyx_angles, zyx_matrix
 from . import NUMBER, Instruction, ParsedProgram, ReadBack, numbers, template
 
@@ -191,7 +191,8 @@ def _pose_of(v: list[float]) -> np.ndarray:
 
 def references(text: str) -> list[str]:
     """The programs a MELFA program calls (``CallP "NAME"``), as file names ``NAME.prg``."""
-    return [m.group(1) + SUFFIX for m in re.finditer(r'CALLP\s+"(\w+)"', text, re.I)]
+    code = "\n".join(line.split("'")[0] for line in text.splitlines())
+    return [m.group(1) + SUFFIX for m in re.finditer(r'CALLP\s+"(\w+)"', code, re.I)]
 
 
 def parse(files: dict[str, str]) -> ParsedProgram:
@@ -265,6 +266,8 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                 if word in ("END", "HLT"):
                     break
                 if word == "TOOL":
+                    if moves:
+                        raise bad("a tool change after the first move is not supported")
                     m = re.match(r"^TOOL\s*\(([^)]*)\)$", up)
                     if not m:
                         raise bad("the tool must be given as (X,Y,Z,A,B,C)")
@@ -313,8 +316,9 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                             raise bad("a linear move to a joint position")
                         q = joints[target]
                     else:
-                        raise CheckError(f"{target} is used in line {no} but not defined",
-                                         file=fname, stage="check")
+                        raise bad(f"{target} is not defined")
+                    if kind == "linear" and not np.isfinite(state["spd"]):
+                        raise bad("no Spd is set before this linear move")
                     output = state["out"]
                     if m.group(4) is not None:
                         output = (int(m.group(4)), m.group(5) == "1")
@@ -324,6 +328,8 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                                              override=state["ovrd"] * state["jovrd"],
                                              wait=state["wait"]))
                     state["out"], state["wait"] = None, 0.0
+                elif re.match(r"^[PJ]\w*(\.\w+)?\s*=", up):
+                    raise bad("positions and variables computed in the program cannot be checked")
                 elif word.startswith(("MV", "MOV")) or up.startswith(_FLOW):
                     raise bad("scanpost check reads straight-line programs of Mov and Mvs moves; "
                               "this instruction is not supported")
