@@ -58,8 +58,29 @@ class CosimResult:
 
     @property
     def tcp_deviation(self) -> np.ndarray:
-        """(K,) |tcp_meas − tcp_cmd|, m."""
+        """(K,) |tcp_meas − tcp_cmd|, m: at the same instant, so it includes the lag."""
         return np.linalg.norm(self.tcp_meas - self.tcp_cmd, axis=1)
+
+    @property
+    def contour_deviation(self) -> np.ndarray:
+        """(S,) distance of the measured TCP at each scanning sample from the commanded
+        scanning path (the polylines of tcp_cmd while scanning, sampled every 0.01 mm), m:
+        the deviation from the path whatever the lag."""
+        from scipy.spatial import cKDTree
+
+        on = np.flatnonzero(self.scan)
+        if len(on) == 0:
+            return np.zeros(0)
+        breaks = np.flatnonzero(np.diff(on) > 1) + 1
+        dense = []
+        for block in np.split(on, breaks):
+            p = self.tcp_cmd[block]
+            seg = np.diff(p, axis=0)
+            n = np.maximum(np.ceil(np.linalg.norm(seg, axis=1) / 1e-5).astype(int), 1)
+            t = np.concatenate([np.arange(k) / k for k in n]) if len(seg) else np.zeros(0)
+            dense.append(np.vstack([np.repeat(p[:-1], n, axis=0) + t[:, None] * np.repeat(seg, n, axis=0), p[-1:]]))
+        d, _ = cKDTree(np.vstack(dense)).query(self.tcp_meas[on])
+        return d
 
 
 @dataclass(frozen=True)
@@ -70,6 +91,9 @@ class _Unit:
     description: object
     variables: dict
 
+
+#: the most communication steps a co-simulation takes (memory: about 200 bytes each)
+MAX_STEPS = 2_000_000
 
 def open_fmu(path: str, role: str) -> _Unit:
     """Read and check an FMI 2.0 Co-Simulation FMU with a binary for this platform."""
@@ -273,6 +297,9 @@ def cosimulate(trajectory_fmu: str, plant_fmu: str, connect: dict[str, str] | No
         raise InputError(f"the step must be positive, not {step:g} s", stage="cosim")
     stop = meta["cycle_time_s"]
     n = max(1, int(math.ceil(stop / step - 1e-9)))
+    if n > MAX_STEPS:
+        raise InputError(f"{n} steps of {step:g} s over {stop:g} s is more than {MAX_STEPS}: give a "
+                         "larger --step", stage="cosim")
     times = np.minimum(np.arange(n + 1) * step, stop)
 
     names = {"Real": [s for s, d in connections.items() if plant.variables[d].type == "Real"],
@@ -340,6 +367,7 @@ def cosim_report(result: CosimResult) -> dict:
     dev = result.tcp_deviation * 1e3
     scan_max, scan_rms = _max_rms(dev[result.scan])
     all_max, all_rms = _max_rms(dev)
+    contour_max, contour_rms = _max_rms(result.contour_deviation * 1e3)
     return {
         "robot_model": result.robot_model, "step_s": result.step, "steps": len(result.t) - 1,
         "duration_s": float(result.t[-1]), "connections": result.connections,
@@ -347,4 +375,6 @@ def cosim_report(result: CosimResult) -> dict:
         "scanning_samples": int(result.scan.sum()),
         "tcp_deviation_scanning_max_mm": scan_max, "tcp_deviation_scanning_rms_mm": scan_rms,
         "tcp_deviation_max_mm": all_max, "tcp_deviation_rms_mm": all_rms,
+        "tcp_contour_deviation_scanning_max_mm": contour_max,
+        "tcp_contour_deviation_scanning_rms_mm": contour_rms,
     }

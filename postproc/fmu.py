@@ -249,7 +249,8 @@ def build_fmu(model_identifier: str, model_description_xml: str, sources: dict[s
         if done.returncode != 0 or not os.path.isfile(os.path.join(tmp, library)):
             output = (done.stderr or done.stdout).strip().splitlines()
             raise InputError(f"compiling the FMU's binary failed ({shlex.join(command[:1])} exit "
-                             f"{done.returncode}): " + " / ".join(output[:5]), stage="fmu")
+                             f"{done.returncode})" + (": " + " / ".join(output[:5]) if output else ""),
+                             stage="fmu")
         with open(os.path.join(tmp, library), "rb") as fh:
             binary = fh.read()
     entries: dict[str, bytes] = {f"binaries/{fmpy.platform}/{library}": binary}

@@ -259,6 +259,10 @@ def test_cosim_cli_on_the_main_jobs_fmu(job, plants, cli, tmp_path):
         lag_mm = SCAN_SPEED * (2 / omega + 0.5 / RATE) * 1e3
         assert r["tcp_deviation_scanning_rms_mm"] == pytest.approx(lag_mm, rel=0.03)
     assert fast["tcp_deviation_scanning_max_mm"] < slow["tcp_deviation_scanning_max_mm"] / 5
+    # off the path, whatever the lag: far less than the lag itself (except where the scan
+    # starts, the measured TCP still short of the path's first point), smaller when faster
+    assert 0 < slow["tcp_contour_deviation_scanning_rms_mm"] < slow["tcp_deviation_scanning_rms_mm"] / 5
+    assert fast["tcp_contour_deviation_scanning_rms_mm"] < slow["tcp_contour_deviation_scanning_rms_mm"]
     assert fast["joints"][1]["max_error_rad"] < slow["joints"][1]["max_error_rad"]
 
     limit = tmp_path / "limit.json"

@@ -69,16 +69,22 @@ def test_zigzag_misses_the_flanks_of_the_ski_mask():
     assert out["zigzag"]["overlap_width_std_mm"] > out["isovscan"]["overlap_width_std_mm"]
 
 
-def test_adaptive_keeps_the_spacing_on_a_sphere_cap():
-    mesh = sphere_cap(radius=0.25, half_angle=0.6, n=101, m=101)
+@pytest.mark.parametrize("part", ["sphere cap", "high_curvature.stl"])
+def test_adaptive_meets_the_spacing_and_coverage_target(part):
+    """The issue's target: pass-spacing CV ≤ 1 % with coverage ≥ 99.5 %, where ISOvScan's
+    spacing drifts (CV > 2 %); the mean spacing is I3D."""
     cv = {}
     for strategy in ("isovscan", "adaptive"):
-        plan = plan_mesh(mesh, PlanSettings(strategy=strategy))
-        cv[strategy] = plan_report(plan)["pass_spacing_cv"]
+        settings = PlanSettings(strategy=strategy)
+        plan = plan_mesh(sphere_cap(radius=0.25, half_angle=0.6, n=101, m=101), settings) \
+            if part == "sphere cap" else plan_file(PARTS / part, settings)
+        report = plan_report(plan)
+        cv[strategy] = report["pass_spacing_cv"]
         _, m = simulation_report(plan)
-        assert m["coverage"] > 0.99
-    assert cv["adaptive"] < 0.01 and cv["adaptive"] < cv["isovscan"] / 5
-    assert plan_report(plan)["isovscan_pass_spacing_cv"] == pytest.approx(cv["isovscan"])
+        assert m["coverage"] >= (0.995 if strategy == "adaptive" else 0.99)
+    assert cv["isovscan"] > 0.02 and cv["adaptive"] <= 0.01
+    assert report["pass_spacing_mean_mm"] == pytest.approx(report["pass_interval_mm"], rel=0.005)
+    assert report["isovscan_pass_spacing_cv"] == pytest.approx(cv["isovscan"])
 
 
 def test_simulate_command_outputs(cli, tmp_path):

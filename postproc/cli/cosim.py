@@ -16,6 +16,9 @@ def _pairs(text: str) -> dict[str, str]:
         src, sep, dst = item.partition("=")
         if not sep or not src.strip() or not dst.strip():
             raise argparse.ArgumentTypeError(f"expected OUTPUT=INPUT pairs like q1=u1,q2=u2, got {item!r}")
+        if src.strip() in pairs:
+            raise argparse.ArgumentTypeError(f"{src.strip()} is connected twice; one plant input per "
+                                             "trajectory output")
         pairs[src.strip()] = dst.strip()
     if not pairs:
         raise argparse.ArgumentTypeError("expected OUTPUT=INPUT pairs like q1=u1,q2=u2")
@@ -93,5 +96,7 @@ def summary(r: dict) -> str:
         f"  joints    max tracking error {joints}°",
         f"  scanning  TCP deviation max {mm(r['tcp_deviation_scanning_max_mm'])}, RMS "
         f"{mm(r['tcp_deviation_scanning_rms_mm'])} ({r['scanning_samples']} samples)",
+        f"  contour   measured TCP from the commanded scanning path: max "
+        f"{mm(r['tcp_contour_deviation_scanning_max_mm'])}, RMS {mm(r['tcp_contour_deviation_scanning_rms_mm'])}",
         f"  whole run TCP deviation max {mm(r['tcp_deviation_max_mm'])}, RMS {mm(r['tcp_deviation_rms_mm'])}",
     ])
