@@ -19,6 +19,7 @@ barycentric coordinates of a point on an edge. Passes run boustrophedon.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -26,7 +27,7 @@ import numpy as np
 
 from .errors import InputError
 from .mesh import EdgeTopology
-from .model import Flattening, Scanner, ScanPath, Surface, runs_of
+from .model import Flattening, Scanner, ScanPath, Surface
 
 #: more passes than this is taken for a unit mistake in the settings
 MAX_PASSES = 2000
@@ -248,6 +249,7 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float) -
     the laser band covers the part. The side of a pass and the order along it come from the
     flattening; the pass ends are prolonged along their tangents so that the next pass keeps
     its course up to the outline instead of curling round the ends. Orientation as in ISOvScan.
+    The planner then scans past slanted pass ends (:func:`overscan`).
     """
     lopt3d = scanner.laser_width
     rot = long_axis_frame(flat.uv)
@@ -265,45 +267,42 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float) -
     pts = passes[0]
     py = _edge_values(xy[:, 1], surface, pts.position)
     beam, laser = _laser_frames(surface, xy, pts.line, pts.x, py, lopt3d / flat.k)
-    pts, beam, laser = _overscan(surface, pts, beam, laser, lopt3d)
     return _oriented_path(pts, beam, laser, "adaptive", scanner, i3d)
 
 
-def _overscan(surface: Surface, pts: _Driven, beam: np.ndarray, laser: np.ndarray,
-              lopt3d: float) -> tuple[_Driven, np.ndarray, np.ndarray]:
+def overscan(path: ScanPath, surface: Surface) -> ScanPath:
     """Prolong each run past its ends along its end tangent, keeping the end's orientation,
     as far as the surface beside the end (within half the laser width of the pass line)
     reaches forward: where a pass meets the outline at a slant, the corner beside its end is
-    then swept too. At most the laser width."""
-    order = []
-    out_pos, out_beam, out_laser, out_line, out_x, out_pass, out_seg = [], [], [], [], [], [], []
-    runs = runs_of(pts.pass_index, pts.segment_index)
+    then swept too. At most the laser width. The end tangent is taken over the last 5 % of a
+    laser width of the run (half the run if shorter). Apply it after :func:`bridge_gaps`, so
+    that only the ends left are prolonged."""
+    lopt3d = path.laser_width
     v = surface.vertices
-    for r in runs:
-        pieces = [r]
-        for end, nb in ((r[0], r[1]), (r[-1], r[-2])):
-            t = pts.position[end] - pts.position[nb]
+    pos, index = [], []
+    for r in path.runs():
+        arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path.position[r], axis=0), axis=1))]
+        back = min(0.05 * lopt3d, 0.5 * float(arc[-1]))  # the end tangent over this length
+        first_back = r[int(np.searchsorted(arc, back))]
+        last_back = r[int(np.searchsorted(arc, arc[-1] - back, side="right")) - 1]
+        step = float(np.median(np.diff(arc))) if len(r) > 1 else lopt3d
+        ext = []
+        for end, nb in ((r[0], first_back), (r[-1], last_back)):
+            t = path.position[end] - path.position[nb]
             t /= max(float(np.linalg.norm(t)), 1e-12)
-            rel = v - pts.position[end]
+            rel = v - path.position[end]
             ahead = rel @ t
-            side = np.abs(rel @ laser[end])
-            near = (ahead > 0) & (side < 0.5 * lopt3d) & (np.abs(rel @ beam[end]) < 0.5 * lopt3d)
+            near = ((ahead > 0) & (np.abs(rel @ path.laser_dir[end]) < 0.5 * lopt3d)
+                    & (np.abs(rel @ path.beam_axis[end]) < 0.5 * lopt3d))
             reach = min(float(ahead[near].max(initial=0.0)), lopt3d)
-            step = float(np.median(np.linalg.norm(np.diff(pts.position[r], axis=0), axis=1)))
             n = int(math.ceil(reach / max(step, 1e-6))) if reach > 1e-3 * lopt3d else 0
-            ext = pts.position[end] + np.outer(reach * np.arange(1, n + 1) / max(n, 1), t)
-            pieces.append((end, ext))
-        (e0, ext0), (e1, ext1) = pieces[1], pieces[2]
-        idx = np.r_[np.full(len(ext0), e0), r, np.full(len(ext1), e1)]
-        pos = np.vstack([ext0[::-1], pts.position[r], ext1])
-        out_pos.append(pos)
-        for dst, src in ((out_beam, beam), (out_laser, laser), (out_line, pts.line), (out_x, pts.x),
-                         (out_pass, pts.pass_index), (out_seg, pts.segment_index)):
-            dst.append(src[idx])
-        order.append(idx)
-    driven = _Driven(np.vstack(out_pos), np.concatenate(out_line), np.concatenate(out_x),
-                     np.concatenate(out_pass), np.concatenate(out_seg))
-    return driven, np.vstack(out_beam), np.vstack(out_laser)
+            ext.append(path.position[end] + np.outer(reach * np.arange(1, n + 1) / max(n, 1), t))
+        pos.append(np.vstack([ext[0][::-1], path.position[r], ext[1]]))
+        index.append(np.r_[np.full(len(ext[0]), r[0]), r, np.full(len(ext[1]), r[-1])])
+    idx = np.concatenate(index)
+    return dataclasses.replace(path, position=np.vstack(pos), beam_axis=path.beam_axis[idx],
+                               laser_dir=path.laser_dir[idx], pass_index=path.pass_index[idx],
+                               segment_index=path.segment_index[idx])
 
 
 def _offset_passes(surface: Surface, xy: np.ndarray, height: np.ndarray, seed: float,
@@ -416,7 +415,8 @@ def _edge_values(values: np.ndarray, surface: Surface, points: np.ndarray) -> np
 def _metric_height(surface: Surface, xy: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """(V,) h = ∫ k dy along the vertical line through each vertex, from the middle line
     y = y_mid of the flattened part (signed), m; where the line is outside the part (holes,
-    concave outline) k is the mean scale.
+    concave outline) k is the mean scale, and so at a vertex no line passes near inside the
+    part (the tip of a sliver).
 
     The line is taken a quarter of an edge left and right of the vertex, and the two values
     averaged where the line passes next to the vertex inside the part: it never runs along
@@ -446,9 +446,10 @@ def _metric_height(surface: Surface, xy: np.ndarray, scale: np.ndarray) -> np.nd
         inside = np.bincount(vert[near], minlength=len(xy)) > 0
         total += np.where(inside, k_mean * (xy[:, 1] - y_mid) + sign * extra, 0.0)
         sides += inside
-    if (sides == 0).any():  # pragma: no cover - a vertex no line passes near (a sliver tip)
-        raise InputError("the adaptive height is undefined at some vertices", stage="passes")
-    return total / sides
+    # a vertex no line passes near inside the part (the tip of a sliver): the plain scaled y
+    lonely = sides == 0
+    total[lonely] = k_mean * (xy[lonely, 1] - y_mid)
+    return total / np.maximum(sides, 1)
 
 
 def _oriented_path(pts, beam, laser, strategy: str, scanner: Scanner, i3d: float) -> ScanPath:
@@ -463,6 +464,60 @@ def _oriented_path(pts, beam, laser, strategy: str, scanner: Scanner, i3d: float
                     pass_index=pts.pass_index, segment_index=pts.segment_index,
                     strategy=strategy, pass_interval=i3d, laser_width=scanner.laser_width,
                     standoff=scanner.standoff)
+
+
+def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,
+                max_turn: float = math.radians(30.0)) -> ScanPath:
+    """Scan straight across the gaps of a pass (holes, notches of the outline) instead of
+    splitting it, where the gap between a segment's end and the next segment's start is at
+    most ``max_gap`` (m) and the beam axis turns by at most ``max_turn`` (rad) across it.
+
+    A laser line wider than the hole then digitizes the surface beside it, and the robot does
+    not leave and approach the part again. The points across a gap are ``step`` (m) apart on
+    the straight line, their beam axis and laser line interpolated between the two ends.
+    """
+    runs = path.runs()
+    if max_gap <= 0 or len(runs) < 2:
+        return path
+    merged: list[list[np.ndarray]] = [[runs[0]]]
+    for r in runs[1:]:
+        prev = merged[-1][-1]
+        a, b = prev[-1], r[0]
+        gap = float(np.linalg.norm(path.position[b] - path.position[a]))
+        turn = math.acos(float(np.clip(path.beam_axis[a] @ path.beam_axis[b], -1.0, 1.0)))
+        if path.pass_index[a] == path.pass_index[b] and gap <= max_gap and turn <= max_turn:
+            merged[-1].append(r)
+        else:
+            merged.append([r])
+    if all(len(m) == 1 for m in merged):
+        return path
+    pos, beam, laser, pas, seg = [], [], [], [], []
+    seg_no: dict[int, int] = {}
+    for group in merged:
+        p_no = int(path.pass_index[group[0][0]])
+        s_no = seg_no.get(p_no, 0)
+        seg_no[p_no] = s_no + 1
+        for i, r in enumerate(group):
+            if i:
+                a, b = group[i - 1][-1], r[0]
+                gap = float(np.linalg.norm(path.position[b] - path.position[a]))
+                f = np.arange(1, max(2, math.ceil(gap / step))) / max(2, math.ceil(gap / step))
+                pos.append(path.position[a] + f[:, None] * (path.position[b] - path.position[a]))
+                vc = _normalize(path.beam_axis[a] + f[:, None] * (path.beam_axis[b] - path.beam_axis[a]))
+                vl = path.laser_dir[a] + f[:, None] * (path.laser_dir[b] - path.laser_dir[a])
+                vl = _normalize(vl - np.einsum("ij,ij->i", vl, vc)[:, None] * vc)
+                beam.append(vc)
+                laser.append(vl)
+                pas.append(np.full(len(f), p_no))
+                seg.append(np.full(len(f), s_no))
+            pos.append(path.position[r])
+            beam.append(path.beam_axis[r])
+            laser.append(path.laser_dir[r])
+            pas.append(np.full(len(r), p_no))
+            seg.append(np.full(len(r), s_no))
+    return dataclasses.replace(path, position=np.vstack(pos), beam_axis=np.vstack(beam),
+                               laser_dir=np.vstack(laser), pass_index=np.concatenate(pas),
+                               segment_index=np.concatenate(seg))
 
 
 def zigzag(surface: Surface, scanner: Scanner, i3d: float) -> ScanPath:

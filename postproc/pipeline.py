@@ -30,6 +30,8 @@ class PlanSettings:
     max_angle: radians, the selection cone around ``view``.
     units: length unit of the mesh file.
     flatten_always: compute the LSCM flattening even for the zigzag (e.g. for ``--uv-mesh``).
+    bridge: largest gap in a pass (m) that is scanned straight across (holes, notches) rather
+    than splitting the pass; None: twice the laser width; 0: never.
     """
 
     scanner: Scanner = Scanner()
@@ -39,6 +41,7 @@ class PlanSettings:
     max_angle: float = math.radians(60.0)
     units: str = "mm"
     flatten_always: bool = False
+    bridge: float | None = None
 
     def validate(self) -> PlanSettings:
         validate_scanner(self.scanner)
@@ -49,10 +52,17 @@ class PlanSettings:
                                                    and self.pass_interval > 0):
             raise InputError(f"the pass interval (--pass-interval) must be positive, not "
                              f"{self.pass_interval * 1e3:g} mm", stage="settings")
+        if self.bridge is not None and not (math.isfinite(self.bridge) and self.bridge >= 0):
+            raise InputError(f"--bridge must be 0 or more, not {self.bridge * 1e3:g} mm", stage="settings")
         if not (0 < self.max_angle <= math.pi):
             raise InputError(f"--max-angle must be in (0, 180] degrees, not "
                              f"{math.degrees(self.max_angle):g}", stage="settings")
         return self
+
+    @property
+    def max_bridge(self) -> float:
+        """The largest gap bridged, m."""
+        return 2.0 * self.scanner.laser_width if self.bridge is None else self.bridge
 
     @property
     def interval(self) -> float:
@@ -112,7 +122,7 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
     """Select the surface, flatten it if needed, and plan the passes."""
     from .flatten import flatten
     from .mesh import select_surface
-    from .passes import adaptive, isovscan, zigzag
+    from .passes import adaptive, bridge_gaps, isovscan, overscan, zigzag
 
     settings.validate()
     timings = {} if timings is None else timings
@@ -130,6 +140,9 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
             path = adaptive(surface, flat, settings.scanner, settings.interval)
         else:
             path = zigzag(surface, settings.scanner, settings.interval)
+        path = bridge_gaps(path, settings.max_bridge)
+        if settings.strategy == "adaptive":  # its passes meet the outline at a slant
+            path = overscan(path, surface)
     return Plan(surface=surface, flattening=flat, path=path, settings=settings, timings=timings,
                 mesh=mesh)
 
@@ -163,6 +176,7 @@ def plan_report(plan: Plan) -> dict:
         "pass_interval_mm": r(path.pass_interval * 1e3),
         "pass_interval_2d_mm": r(path.pass_interval / flat.k * 1e3) if flat and s.strategy == "isovscan" else None,
         "standoff_mm": r(s.scanner.standoff * 1e3),
+        "bridge_mm": r(s.max_bridge * 1e3),
         "passes": path.n_passes,
         "segments": len(path.runs()),
         "points": int(len(path.position)),

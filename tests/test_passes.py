@@ -118,6 +118,31 @@ def test_hole_splits_a_pass_into_segments_that_avoid_it():
     assert not inside.any()
 
 
+def test_gaps_up_to_the_bridge_length_are_scanned_across():
+    """The planner (not the bare strategy) scans straight across a hole narrower than the
+    bridge length: one segment, points on the straight line over the hole, frames continuous;
+    with --bridge 0 the pass is split as the paper's method splits it."""
+    from postproc.pipeline import PlanSettings, plan_mesh
+
+    n = 61
+    base = plane(width=0.3, height=0.2, n=n, m=41)
+    centre = np.array([0.15, 0.1])
+    mid = base.vertices[base.faces].mean(axis=1)[:, :2]
+    mesh = Mesh(base.vertices, base.faces[np.linalg.norm(mid - centre, axis=1) > 0.04])
+    bridged = plan_mesh(mesh, PlanSettings()).path
+    split = plan_mesh(mesh, PlanSettings(bridge=0.0)).path
+    assert split.segment_index.max() == 1 and bridged.segment_index.max() == 0
+    centre_pass = bridged.pass_index == bridged.pass_index[np.argmin(np.abs(bridged.position[:, 1] - 0.1))]
+    over = np.linalg.norm(bridged.position[:, :2] - centre, axis=1) < 0.03
+    assert over.sum() > 20 and centre_pass[over].all()  # points over the hole, in the centre pass
+    np.testing.assert_allclose(bridged.position[over, 1], 0.1, atol=1e-9)
+    np.testing.assert_allclose(bridged.beam_axis[over] @ np.array([0, 0, -1.0]), 1.0, atol=1e-9)
+    steps = np.linalg.norm(np.diff(bridged.position[centre_pass], axis=0), axis=1)
+    assert steps.max() <= 0.0065  # no jump over the hole: the path runs on in small steps
+    # a gap longer than the bridge is not crossed
+    assert plan_mesh(mesh, PlanSettings(bridge=0.05)).path.segment_index.max() == 1
+
+
 def test_pass_interval_and_laser_width_change_the_pass_count():
     surf = select_surface(plane(width=0.3, height=0.2))
     flat = flatten(surf)

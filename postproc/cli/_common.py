@@ -59,6 +59,9 @@ def add_planning(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--pass-interval", type=_number, metavar="MM",
                    help="distance I3D between adjacent passes (wins over --overlap)")
     g.add_argument("--standoff", type=_number, metavar="MM", help="scanning distance d*")
+    g.add_argument("--bridge", type=_number, metavar="MM",
+                   help="largest gap in a pass (a hole, a notch) scanned straight across instead of "
+                        "splitting the pass (default: twice the laser width; 0: never)")
 
 
 def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSettings:
@@ -77,7 +80,8 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
     settings = PlanSettings(
         scanner=scanner, strategy=args.strategy,
         pass_interval=None if args.pass_interval is None else args.pass_interval * 1e-3,
-        view=args.view, max_angle=math.radians(args.max_angle), units=args.units, **extra)
+        view=args.view, max_angle=math.radians(args.max_angle), units=args.units,
+        bridge=None if args.bridge is None else args.bridge * 1e-3, **extra)
     return settings.validate()
 
 
