@@ -64,23 +64,27 @@ class CosimResult:
     @property
     def contour_deviation(self) -> np.ndarray:
         """(S,) distance of the measured TCP at each scanning sample from the commanded
-        scanning path (the polylines of tcp_cmd while scanning, sampled every 0.01 mm), m:
-        the deviation from the path whatever the lag."""
+        path of its scan (tcp_cmd over the scanning block and half a second on either side,
+        run-in and run-out, as a polyline sampled every 0.01 mm), m: the deviation from the
+        path whatever the lag."""
         from scipy.spatial import cKDTree
 
         on = np.flatnonzero(self.scan)
         if len(on) == 0:
             return np.zeros(0)
-        breaks = np.flatnonzero(np.diff(on) > 1) + 1
-        dense = []
-        for block in np.split(on, breaks):
-            p = self.tcp_cmd[block]
+        margin = int(math.ceil(0.5 / self.step))
+        out = np.zeros(len(on))
+        done = 0
+        for block in np.split(on, np.flatnonzero(np.diff(on) > 1) + 1):
+            rows = np.arange(max(0, block[0] - margin), min(len(self.t), block[-1] + margin + 1))
+            p = self.tcp_cmd[rows]
             seg = np.diff(p, axis=0)
             n = np.maximum(np.ceil(np.linalg.norm(seg, axis=1) / 1e-5).astype(int), 1)
             t = np.concatenate([np.arange(k) / k for k in n]) if len(seg) else np.zeros(0)
-            dense.append(np.vstack([np.repeat(p[:-1], n, axis=0) + t[:, None] * np.repeat(seg, n, axis=0), p[-1:]]))
-        d, _ = cKDTree(np.vstack(dense)).query(self.tcp_meas[on])
-        return d
+            dense = np.vstack([np.repeat(p[:-1], n, axis=0) + t[:, None] * np.repeat(seg, n, axis=0), p[-1:]])
+            out[done:done + len(block)], _ = cKDTree(dense).query(self.tcp_meas[block])
+            done += len(block)
+        return out
 
 
 @dataclass(frozen=True)

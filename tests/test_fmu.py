@@ -259,10 +259,9 @@ def test_cosim_cli_on_the_main_jobs_fmu(job, plants, cli, tmp_path):
         lag_mm = SCAN_SPEED * (2 / omega + 0.5 / RATE) * 1e3
         assert r["tcp_deviation_scanning_rms_mm"] == pytest.approx(lag_mm, rel=0.03)
     assert fast["tcp_deviation_scanning_max_mm"] < slow["tcp_deviation_scanning_max_mm"] / 5
-    # off the path, whatever the lag: far less than the lag itself (except where the scan
-    # starts, the measured TCP still short of the path's first point), smaller when faster
-    assert 0 < slow["tcp_contour_deviation_scanning_rms_mm"] < slow["tcp_deviation_scanning_rms_mm"] / 5
-    assert fast["tcp_contour_deviation_scanning_rms_mm"] < slow["tcp_contour_deviation_scanning_rms_mm"]
+    # off the path, whatever the lag: far less than the lag itself, smaller when faster
+    assert 0 < slow["tcp_contour_deviation_scanning_max_mm"] < slow["tcp_deviation_scanning_max_mm"] / 5
+    assert fast["tcp_contour_deviation_scanning_max_mm"] < slow["tcp_contour_deviation_scanning_max_mm"]
     assert fast["joints"][1]["max_error_rad"] < slow["joints"][1]["max_error_rad"]
 
     limit = tmp_path / "limit.json"
@@ -272,6 +271,15 @@ def test_cosim_cli_on_the_main_jobs_fmu(job, plants, cli, tmp_path):
     assert json.loads(limit.read_text())["passed"] is False  # the report is still written
     run = cli("cosim", fmu, "--plant", plants["fast"], "--connect", CONNECT, "-q", "--max-tcp-deviation", "1.0")
     assert run.code == 0 and run.out == "" and run.err == ""
+    # the slow plant lags 1.26 mm but stays on the path: the contour limit passes where the
+    # same-instant one fails
+    contour = slow["tcp_contour_deviation_scanning_max_mm"]
+    run = cli("cosim", fmu, "--plant", plants["slow"], "--connect", CONNECT, "-q",
+              "--max-contour-deviation", f"{2 * contour:.4f}")
+    assert run.code == 0, run.err
+    run = cli("cosim", fmu, "--plant", plants["slow"], "--connect", CONNECT, "-q",
+              "--max-contour-deviation", f"{contour / 2:.6f}")
+    assert run.code == 1 and "strays up to" in run.err and "--max-contour-deviation" in run.err
 
 
 def test_cosim_bad_inputs_exit_2_and_name_the_file(ramp, plants, cli, tmp_path):

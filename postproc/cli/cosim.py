@@ -44,7 +44,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--step", type=_number, metavar="S",
                    help="communication step, s (default: the trajectory's sample period)")
     p.add_argument("--max-tcp-deviation", type=_number, metavar="MM",
-                   help="exit 1 if the TCP deviates more than this while scanning")
+                   help="exit 1 if the TCP deviates more than this from the commanded TCP at the same "
+                        "instant while scanning (the lag included)")
+    p.add_argument("--max-contour-deviation", type=_number, metavar="MM",
+                   help="exit 1 if the TCP strays more than this from the commanded scanning path "
+                        "(whatever the lag) while scanning")
     g = p.add_argument_group("output")
     g.add_argument("--report", metavar="FILE.json", help="tracking errors and TCP deviations as JSON")
     add_verbosity(p)
@@ -60,28 +64,37 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("give a .json file name", file=args.report, stage="settings")
     if args.step is not None and args.step <= 0:
         raise InputError(f"--step must be positive, not {args.step:g}", stage="settings")
-    if args.max_tcp_deviation is not None and args.max_tcp_deviation <= 0:
-        raise InputError(f"--max-tcp-deviation must be positive, not {args.max_tcp_deviation:g}",
-                         stage="settings")
+    limits = {"tcp_deviation_scanning_max_mm": ("--max-tcp-deviation", args.max_tcp_deviation,
+                                                "deviates up to {:.3f} mm from the commanded TCP"),
+              "tcp_contour_deviation_scanning_max_mm": ("--max-contour-deviation",
+                                                        args.max_contour_deviation,
+                                                        "strays up to {:.3f} mm from the commanded path")}
+    for option, limit, _ in limits.values():
+        if limit is not None and limit <= 0:
+            raise InputError(f"{option} must be positive, not {limit:g}", stage="settings")
     result = cosimulate(args.trajectory, args.plant, connect=args.connect, measured=args.measured,
                         step=args.step)
     report = {"trajectory": os.path.basename(args.trajectory), "plant": os.path.basename(args.plant),
               **cosim_report(result)}
-    limit = args.max_tcp_deviation
-    worst = report["tcp_deviation_scanning_max_mm"]
-    if limit is not None:
+    failed = []
+    for key, (option, limit, text) in limits.items():
+        if limit is None:
+            continue
+        worst = report[key]
         if worst is None:
-            raise InputError("the trajectory never scans: there is no TCP deviation while scanning "
-                             "to check --max-tcp-deviation against", file=args.trajectory, stage="cosim")
-        report["max_tcp_deviation_mm"] = limit
-        report["passed"] = worst <= limit
+            raise InputError(f"the trajectory never scans: there is nothing to check {option} "
+                             "against", file=args.trajectory, stage="cosim")
+        report[option.strip("-").replace("-", "_") + "_mm"] = limit
+        if worst > limit:
+            failed.append(f"the TCP {text.format(worst)} while scanning, more than {option} {limit:g} mm")
+    if any(limit is not None for _, limit, _ in limits.values()):
+        report["passed"] = not failed
     if args.report:
         write_all({args.report: report_json(report)})
     if args.quiet == 0:
         print(summary(report), file=sys.stderr)
-    if limit is not None and worst > limit:
-        raise CheckError(f"the TCP deviates up to {worst:.3f} mm while scanning, more than "
-                         f"--max-tcp-deviation {limit:g} mm", stage="cosim")
+    if failed:
+        raise CheckError("; ".join(failed), stage="cosim")
     return 0
 
 
