@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import CheckError, InputError
+from .errors import InputError
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,28 @@ class CheckResult:
     positions: int
     linear_length: float
     notes: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class _JointMove:
+    """A timed joint move: from q_from (None at the start) to q_to (6,), rad."""
+
+    q_from: np.ndarray | None
+    q_to: np.ndarray
+    override: float
+    wait: float
+
+
+@dataclass(frozen=True)
+class _LinearMove:
+    """A followed linear move: its steps' joints q (n, 6) rad and TCP points (n, 3) m, from
+    the TCP ``start`` (3,) m and joints q_from (6,), and the instruction."""
+
+    q_from: np.ndarray
+    q: np.ndarray
+    points: np.ndarray
+    start: np.ndarray
+    move: object
 
 
 def _wrist(robot, q: np.ndarray) -> np.ndarray:
@@ -182,13 +204,15 @@ def _line(a: np.ndarray, b: np.ndarray, settings: CheckSettings) -> np.ndarray:
     return out
 
 
-def check_program(program, robot, config_of, dialect_name: str,
-                  settings: CheckSettings = CheckSettings()) -> CheckResult:
+def check_program(program, robot, dialect, settings: CheckSettings = CheckSettings()) -> CheckResult:
     """Run the checks on a :class:`~postproc.dialects.ParsedProgram` for ``robot``.
 
-    config_of: the dialect's ``config_of(robot, q) -> (n, 2)`` flags of joint vectors.
-    dialect_name: "melfa" or "krl" (MELFA linear moves keep FL1, KRL ones ignore S and T).
+    dialect: the dialect module (``postproc.dialects.melfa`` or ``krl``): its
+    ``config_of(robot, q) -> (n, 2)`` flags of joint vectors, and ``LINEAR_KEEPS_CONFIG``,
+    whether a linear move must arrive with its target's configuration flag (MELFA Mvs keeps
+    the posture; KRL LIN ignores S and T).
     """
+    config_of = dialect.config_of
     if robot.opw is None:
         raise InputError(f"checking the configuration flags needs a closed-form (OPW) robot "
                          f"model; {robot.name!r} is not one", stage="check")
@@ -201,7 +225,7 @@ def check_program(program, robot, config_of, dialect_name: str,
     wrist_min = math.pi / 2
     length = 0.0
     current: np.ndarray | None = None
-    pieces: list[tuple[str, object]] = []  # ("joint", (q_from, q_to, override)) | ("linear", ...)
+    pieces: list[_JointMove | _LinearMove] = []
     no_flags = 0
     for k, mv in enumerate(program.moves):
         fail = None
@@ -213,13 +237,13 @@ def check_program(program, robot, config_of, dialect_name: str,
                 fail = (f"joint {j + 1} at {_deg(q[j])} is beyond its limits "
                         f"{_deg(lo[j])}..{_deg(hi[j])}")
             elif current is not None or k == 0:
-                pieces.append(("joint", (current, q, mv.override, mv.wait)))
+                pieces.append(_JointMove(current, q, mv.override, mv.wait))
         elif mv.kind == "joint" or current is None:
             flange = mv.pose @ tool_inv
             no_flags += mv.flags is None
             q, fail = _solve_target(robot, config_of, flange, mv.flags, current)
             if fail is None and mv.kind == "joint":
-                pieces.append(("joint", (current, q, mv.override, mv.wait)))
+                pieces.append(_JointMove(current, q, mv.override, mv.wait))
             elif fail is None:  # a linear move from an unknown place: only its target is checked
                 why = ("the program starts with it, from an unknown place" if k == 0 else
                        "it starts where an earlier check failed")
@@ -257,20 +281,21 @@ def check_program(program, robot, config_of, dialect_name: str,
                     if got[0] != mv.flags[0]:
                         text = (f"the linear move arrives with the configuration "
                                 f"{int(got[0])}, the position says {mv.flags[0]}")
-                        if dialect_name == "melfa":
+                        if dialect.LINEAR_KEEPS_CONFIG:
                             fail = text + " (Mvs keeps the posture: correct FL1)"
                         else:
                             notes.append(f"{mv.name} ({mv.where}): {text}; LIN ignores S")
                 if fail is None:
                     length += total * 1e-3
                     margin = np.minimum(margin, np.minimum(qs - lo, hi - qs).min(axis=0))
-                    pieces.append(("linear", (current, qs, poses[:, :3, 3], mv, start[:3, 3])))
+                    pieces.append(_LinearMove(current, qs, poses[:, :3, 3], start[:3, 3], mv))
         if fail is not None:
             findings.append(Finding(mv.name, mv.where, fail))
             current = None
             continue
         q_end[k] = q
-        margin = np.minimum(margin, np.minimum(q - lo, hi - q))
+        if mv.pose is not None:  # the path's margin, as the main report gives it: not home
+            margin = np.minimum(margin, np.minimum(q - lo, hi - q))
         current = q
     if no_flags:
         notes.append(f"{no_flags} position(s) without configuration flags: solved nearest the "
@@ -287,49 +312,42 @@ def _cycle_time(robot, pieces: list, wait_end: float) -> float:
 
     lim = robot.limits
     total = wait_end
-    chain: list = []
+    chain: list[_LinearMove] = []
 
     def flush() -> float:
         if not chain:
             return 0.0
-        q0 = chain[0][0]
-        qs = np.vstack([q0[None]] + [c[1] for c in chain])
-        k = chain[0][3].override
-        pts = np.vstack([chain[0][4][None]] + [c[2] for c in chain])
-        speed = np.concatenate([[chain[0][3].speed]] + [np.full(len(c[1]), c[3].speed) for c in chain])
-        where = chain[-1][3].where
+        first, where = chain[0], chain[-1].move.where
+        qs = np.vstack([first.q_from[None]] + [c.q for c in chain])
+        pts = np.vstack([first.start[None]] + [c.points for c in chain])
+        speed = np.concatenate([[first.move.speed]] + [np.full(len(c.q), c.move.speed) for c in chain])
+        k = first.move.override
         chain.clear()
-        if not np.isfinite(speed[1:]).all() or (speed[1:] <= 0).any():
-            raise CheckError("a linear move has no programmed speed", file=where, stage="check")
         dp = np.linalg.norm(np.diff(pts, axis=0), axis=1)
         dq = np.abs(np.diff(qs, axis=0)).max(axis=1)
         keep = np.r_[True, (dp > 1e-9) | (dq > 1e-9)]
-        qs, dp, speed = qs[keep], np.r_[0.0, dp][keep], speed[keep]
+        qs, dp, dq, speed = qs[keep], np.r_[0.0, dp][keep], np.r_[0.0, dq][keep], speed[keep]
         if len(qs) < 2:
             return 0.0
         # path parameter: TCP distance (at least 1 mm per rad of joint motion, for turns on
         # the spot); the 7th coordinate grows as distance × v_ref / v, holding each move's speed
-        ds = np.maximum(dp, 1e-3 * np.r_[0.0, np.abs(np.diff(qs, axis=0)).max(axis=1)])
-        s = np.cumsum(ds)
+        s = np.cumsum(np.maximum(dp, 1e-3 * dq))
         v_ref = float(speed[1:].max())
         sigma = np.cumsum(dp * v_ref / speed)
         traj, _ = time_run(qs, s, lim.velocity * k, lim.acceleration * k, v_ref, sigma=sigma, where=where)
         return float(traj.duration)
 
-    for kind, data in pieces:
-        if kind == "joint":
-            total += flush()
-            q_from, q_to, k, wait = data
-            total += wait
-            if q_from is not None and np.abs(q_to - q_from).max() > 1e-12:
-                traj = _ruckig_move(q_from, q_to, lim.velocity * k, lim.acceleration * k, lim.jerk * k)
-                total += float(traj.duration)
+    for piece in pieces:
+        if isinstance(piece, _JointMove):
+            total += flush() + piece.wait
+            if piece.q_from is not None and np.abs(piece.q_to - piece.q_from).max() > 1e-12:
+                k = piece.override
+                total += float(_ruckig_move(piece.q_from, piece.q_to, lim.velocity * k,
+                                            lim.acceleration * k, lim.jerk * k).duration)
         else:
-            mv = data[3]
-            if mv.wait:
-                total += flush() + mv.wait
-            chain.append(data)
-            if not mv.blend:
+            if piece.move.wait:
+                total += flush() + piece.move.wait
+            chain.append(piece)
+            if not piece.move.blend:
                 total += flush()
-    total += flush()
-    return total
+    return total + flush()

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO
+from postproc.errors import InputError
 from postproc.program import zyx_angles
 
 ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx"}
@@ -280,16 +281,21 @@ def test_krl_reader_takes_literals_partial_aggregates_and_case():
         "ptp {a1 0, a2 -90, a3 90, a4 0, a5 90, a6 0}",
         "lin {X 500.0,Y 0,Z 400,A 0,B 90,C 0,S 'B010',T 'B000010'} c_dis",
         "TRIGGER WHEN DISTANCE=0 DELAY=0 DO $OUT[3]=TRUE",
-        "lin {Y 50}", "wait sec 1.5", "$OUT[3]=FALSE", "PTP {A1 10}", "end"])
+        "lin {Y 50}", "wait sec 1.5", "$OUT[3]=FALSE", "PTP {A1 5,A2 -90,A3 90,A4 0,A5 90,A6 0}",
+        "DECL E6AXIS XLAST={A1 10}", "PTP XLAST", "end"])
     p = krl.parse({"demo.src": src})
     kinds = [m.kind for m in p.moves]
-    assert kinds == ["joint", "linear", "linear", "joint"]
+    assert kinds == ["joint", "linear", "linear", "joint", "joint"]
     assert p.tool[2, 3] == pytest.approx(0.160)
     assert p.moves[1].flags == (2, 2) and p.moves[1].blend
     np.testing.assert_allclose(p.moves[2].pose[:3, 3], [0.5, 0.05, 0.4])  # X, Z kept from before
     assert p.moves[2].output == (3, True) and p.moves[2].speed == pytest.approx(0.05)
     assert p.moves[3].wait == 1.5 and p.moves[3].output == (3, False)
-    np.testing.assert_allclose(np.degrees(p.moves[3].joints), [10, -90, 90, 0, 90, 0])
+    # a partial axis target (declared in the .src) keeps the other axes of the one before
+    np.testing.assert_allclose(np.degrees(p.moves[4].joints), [10, -90, 90, 0, 90, 0])
+    # after an axis target a partial Cartesian one is refused: the pose there is not known
+    with pytest.raises(InputError, match="after an axis target all of them"):
+        krl.parse({"p.src": "DEF p( )\n$VEL.CP=0.1\nPTP {A1 0,A2 -90,A3 90,A4 0,A5 90,A6 0}\nLIN {X 500}\nEND\n"})
 
 
 def test_melfa_reader_takes_hex_flags_offsets_and_unnumbered_lines():

@@ -105,13 +105,13 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("give a .json file name", file=args.report, stage="settings")
     robot = load_robot(args.robot_model or args.robot)
     module = dialect(args.robot)
-    wanted = {"melfa": "melfa", "kuka": "krl"}[args.robot]
+    wanted = module.__name__.rsplit(".", 1)[1]
     if robot.dialect != wanted:
         raise InputError(f"--robot {args.robot} reads {wanted.upper()} programs, but the model "
                          f"{robot.name!r} is a {robot.dialect or 'unknown'} robot", stage="settings")
     files = read_program(args.program, args.robot)
     program = module.parse(files)
-    result = check_program(program, robot, module.config_of, wanted)
+    result = check_program(program, robot, module)
     log = logging.getLogger("scanpost")
     for note in result.notes:
         log.info("%s", note)
@@ -141,8 +141,9 @@ def run(args: argparse.Namespace) -> int:
         if len(result.findings) > len(shown):
             lines.append(f"  ... and {len(result.findings) - len(shown)} more (see --report)")
         if not result.findings:
-            margin = min(v for v in report["joint_limit_margin_deg"] if v is not None)
-            lines += [f"  ok      reach, flags, joint limits (closest {margin:.1f}°), wrist "
+            margins = [v for v in report["joint_limit_margin_deg"] if v is not None]
+            margin = f"{min(margins):.1f}°" if margins else "no Cartesian position"
+            lines += [f"  ok      reach, flags, joint limits (closest {margin}), wrist "
                       f"(closest {report['wrist_min_deg']:.1f}°), continuity",
                       f"  cycle   {result.cycle_time:.2f} s estimated at the programmed speeds"]
         print("\n".join(lines), file=sys.stderr)

@@ -29,6 +29,8 @@ from ..errors import InputError
 from . import NUMBER, Instruction, ParsedProgram, ReadBack, template
 
 NAME_LIMIT = 24
+#: LIN ignores S and T: a linear move may arrive in another configuration than its target says
+LINEAR_KEEPS_CONFIG = False
 
 
 def frame_text(pose: np.ndarray) -> str:
@@ -198,7 +200,8 @@ def parse(files: dict[str, str]) -> ParsedProgram:
     ``$BASE`` as literal frames, ``$VEL.CP``, ``$OV_PRO``, ``BAS(#VEL_PTP, n)``,
     ``$APO.CDIS``, ``$OUT[n]=…``, ``TRIGGER WHEN PATH=0`` (or ``DISTANCE=0|1``) ``… DO
     $OUT[n]=…``, ``WAIT SEC``, ``PTP``/``LIN`` to a declared or literal E6POS, POS, FRAME,
-    E6AXIS or AXIS (missing components kept from the previous target, as KRL does), with
+    E6AXIS or AXIS (declared in the .dat or the .src; missing components kept from the previous
+    target of the same kind, as KRL does — after a target of the other kind they are refused), with
     ``C_DIS``/``C_VEL``/``C_ORI``/``C_PTP``, and module calls ``NAME( )``. Poses are
     returned in the robot base frame ($BASE applied). Raises InputError naming the file and
     line for anything else that moves the robot or changes the flow; other instructions are
@@ -220,7 +223,7 @@ def parse(files: dict[str, str]) -> ParsedProgram:
     moves: list[Instruction] = []
     notes: list[str] = []
     state = {"tool": np.eye(4), "base": np.eye(4), "ov": 1.0, "ptp": 1.0, "vel": float("nan"),
-             "out": None, "wait": 0.0, "last": {}, "trigger": None}
+             "out": None, "wait": 0.0, "last": {}, "last_kind": None, "trigger": None}
     stack: list[str] = []
 
     def run(module: str) -> None:
@@ -234,6 +237,10 @@ def parse(files: dict[str, str]) -> ParsedProgram:
             code = raw.split(";")[0].strip()
             up = code.upper()
             where = f"{fname}:{no}"
+            decl = _DECL.match(code)
+            if decl:  # a declaration in the .src itself
+                local[decl.group(2).upper()] = (decl.group(1).upper(), decl.group(3), no)
+                continue
             if not code or code.startswith("&") or up in ("INI", "END", "ENDFOLD") or \
                     up.startswith(("DEF ", "DEFFCT ", "BAS(#INITMOV", "DECL ")):
                 if up == "END":
@@ -299,18 +306,22 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                     if "A1" in values or typ.endswith("AXIS"):
                         if kind == "linear":
                             raise bad("a linear move to an axis position")
-                        last = state["last"].get("axis", {})
+                        # missing axes keep their values only after an axis target
+                        last = state["last"].get("axis", {}) if state["last_kind"] == "axis" else {}
                         values = {**last, **values}
                         if not all(f"A{j}" in values for j in range(1, 7)):
-                            raise bad("an axis position needs A1..A6")
+                            raise bad("an axis position needs A1..A6 (after a Cartesian target all of them)")
+                        state["last_kind"] = "axis"
                         state["last"]["axis"] = values
                         q = np.radians([values[f"A{j}"] for j in range(1, 7)])
                     else:
-                        last = state["last"].get("frame", {})
+                        # missing components keep their values only after a Cartesian target
+                        last = state["last"].get("frame", {}) if state["last_kind"] == "frame" else {}
                         given = values
                         values = {**{k: v for k, v in last.items() if k not in ("S", "T")}, **values}
                         if not all(k in values for k in "XYZABC"):
-                            raise bad("a position needs X, Y, Z, A, B, C")
+                            raise bad("a position needs X, Y, Z, A, B, C (after an axis target all of them)")
+                        state["last_kind"] = "frame"
                         state["last"]["frame"] = values
                         pose = state["base"] @ _frame(values)
                         if "S" in given and "T" in given:

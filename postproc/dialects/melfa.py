@@ -28,6 +28,8 @@ from ..program import Program, Step, split_runs, zyx_angles, zyx_matrix
 from . import NUMBER, Instruction, ParsedProgram, ReadBack, numbers, template
 
 MAX_LINE = 127
+#: Mvs keeps the arm's posture: a linear move must arrive with its target's FL1
+LINEAR_KEEPS_CONFIG = True
 MAX_STEP = 32767
 SUFFIX = ".prg"
 #: proximity distance of Cnt 1 (mm), as the KRL programs' C_DIS
