@@ -360,6 +360,9 @@ def parse(files: dict[str, str]) -> ParsedProgram:
     run(main)
     if not moves:
         raise InputError("the program has no PTP or LIN move", file=srcs[main], stage="read")
+    if state["out"] is not None:
+        notes.append(f"output {state['out'][0]} set to {int(state['out'][1])} after the last move: "
+                     "not part of any move")
     return ParsedProgram(moves=moves, tool=state["tool"], files=list(files), wait_end=state["wait"],
                          notes=notes)
 

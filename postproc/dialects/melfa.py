@@ -346,6 +346,9 @@ def parse(files: dict[str, str]) -> ParsedProgram:
     run(names[0])
     if not moves:
         raise InputError("the program has no Mov or Mvs move", file=names[0], stage="read")
+    if state["out"] is not None:
+        notes.append(f"output {state['out'][0]} set to {int(state['out'][1])} after the last move: "
+                     "not part of any move")
     return ParsedProgram(moves=moves, tool=state["tool"], files=names, wait_end=state["wait"],
                          notes=notes)
 
