@@ -13,8 +13,9 @@ from .model import ScanPath
 class PassSpacing:
     """3D distance between adjacent passes.
 
-    distances: (M,) m, from each driven point of pass p (whose nearest point on pass p + 1
-    is not an end of a run there) to the polyline of pass p + 1.
+    distances: (M,) m, from each driven point of pass p on the part (not the overscan past
+    the outline) whose nearest point on pass p + 1 is not an end of a run there, to the
+    polyline of pass p + 1.
     pair: (M,) the pass p each distance belongs to.
     """
 
@@ -76,6 +77,8 @@ def pass_spacing(path: ScanPath, resolution: float | None = None) -> PassSpacing
         dense, end = zip(*(_densify(path.position[r], step) for r in by_pass[p + 1]))
         dense, end = np.vstack(dense), np.concatenate(end)
         idx = np.concatenate(by_pass[p])
+        if path.on_part is not None:  # from the points on the part only (not the overscan)
+            idx = idx[path.on_part[idx]]
         d, j = cKDTree(dense).query(path.position[idx])
         keep = ~end[j]
         dists.append(d[keep])

@@ -148,8 +148,9 @@ class ScanPath:
     pass_index: (N,) int64, 0-based pass number in travel order.
     segment_index: (N,) int64, 0-based segment number inside its pass, in travel order
     (a pass that crosses a hole or a concave outline has several segments).
-    strategy: "isovscan" or "zigzag". pass_interval: I3D, m. laser_width: Lopt, m.
-    standoff: d*, m.
+    strategy: "isovscan", "zigzag" or "adaptive". pass_interval: I3D, m. laser_width: Lopt, m.
+    standoff: d*, m. on_part: (N,) bool, False for the points scanned past a pass's end
+    beyond the outline (the adaptive strategy's overscan), or None: every point is on the part.
     """
 
     position: np.ndarray
@@ -161,10 +162,11 @@ class ScanPath:
     pass_interval: float
     laser_width: float
     standoff: float
+    on_part: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         _frozen(self.position, self.laser_dir, self.beam_axis, self.pass_index,
-                self.segment_index)
+                self.segment_index, *([] if self.on_part is None else [self.on_part]))
 
     @property
     def scanner_origin(self) -> np.ndarray:

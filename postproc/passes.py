@@ -244,9 +244,9 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float) -
     surface: each pass is the set of surface points at the 3D distance I3D from the pass
     before it, on the side away from it — so every point of a pass has its nearest point of
     the next pass exactly I3D away, the spacing the metric measures. The first pass is the
-    middle one, a level set of the metric height h (``_metric_height``, ∫ k dy across the
-    flattening) placed as ISOvScan places its middle line; the others follow it both ways until
-    the laser band covers the part. The side of a pass and the order along it come from the
+    middle one, placed as ISOvScan places its middle line (h = k·y, the flattening's
+    cross-pass coordinate in 3D units on average); the others follow it both ways until the
+    laser band covers the part. The side of a pass and the order along it come from the
     flattening; the pass ends are prolonged along their tangents so that the next pass keeps
     its course up to the outline instead of curling round the ends. Orientation as in ISOvScan.
     The planner then scans past slanted pass ends (:func:`overscan`).
@@ -254,7 +254,7 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float) -
     lopt3d = scanner.laser_width
     rot = long_axis_frame(flat.uv)
     xy = flat.uv @ rot.T
-    height = _metric_height(surface, xy, flat.face_scale)
+    height = flat.k * xy[:, 1]  # across the passes, in 3D units on average
     levels = line_levels(height, i3d, lopt3d)
     seed = float(levels[len(levels) // 2])
     passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d)
@@ -276,10 +276,10 @@ def overscan(path: ScanPath, surface: Surface) -> ScanPath:
     reaches forward: where a pass meets the outline at a slant, the corner beside its end is
     then swept too. At most the laser width. The end tangent is taken over the last 5 % of a
     laser width of the run (half the run if shorter). Apply it after :func:`bridge_gaps`, so
-    that only the ends left are prolonged."""
+    that only the ends left are prolonged. The points added have ``on_part`` False."""
     lopt3d = path.laser_width
     v = surface.vertices
-    pos, index = [], []
+    pos, index, on_part = [], [], []
     for r in path.runs():
         arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path.position[r], axis=0), axis=1))]
         back = min(0.05 * lopt3d, 0.5 * float(arc[-1]))  # the end tangent over this length
@@ -299,10 +299,15 @@ def overscan(path: ScanPath, surface: Surface) -> ScanPath:
             ext.append(path.position[end] + np.outer(reach * np.arange(1, n + 1) / max(n, 1), t))
         pos.append(np.vstack([ext[0][::-1], path.position[r], ext[1]]))
         index.append(np.r_[np.full(len(ext[0]), r[0]), r, np.full(len(ext[1]), r[-1])])
+        on = np.ones(len(pos[-1]), dtype=bool) if path.on_part is None else path.on_part[index[-1]].copy()
+        on[:len(ext[0])] = False
+        on[len(on) - len(ext[1]):] = False
+        on_part.append(on)
     idx = np.concatenate(index)
     return dataclasses.replace(path, position=np.vstack(pos), beam_axis=path.beam_axis[idx],
                                laser_dir=path.laser_dir[idx], pass_index=path.pass_index[idx],
-                               segment_index=path.segment_index[idx])
+                               segment_index=path.segment_index[idx],
+                               on_part=np.concatenate(on_part))
 
 
 def _offset_passes(surface: Surface, xy: np.ndarray, height: np.ndarray, seed: float,
@@ -358,10 +363,10 @@ def _offset_passes(surface: Surface, xy: np.ndarray, height: np.ndarray, seed: f
 def _offset_field(surface: Surface, height: np.ndarray, current: _Driven,
                   i3d: float, lopt3d: float, direction: int) -> tuple[np.ndarray, np.ndarray]:
     """(V,) signed 3D distance from each vertex to the pass ``current``, m, positive on the
-    ``direction`` side (+1: where the metric height is above the pass); each run prolonged at
+    ``direction`` side (+1: where the height h = k·y is above the pass); each run prolonged at
     both ends along its end tangent by the laser width. And (V,) the distance of the vertices
     on that side to the pass itself, not prolonged (0 on the other side): what its laser band
-    must reach. A vertex whose nearest pass point is much farther in metric height than in 3D
+    must reach. A vertex whose nearest pass point is much farther in height than in 3D
     (across a fold of the part) takes the height difference instead."""
     from scipy.spatial import cKDTree
 
@@ -412,46 +417,6 @@ def _edge_values(values: np.ndarray, surface: Surface, points: np.ndarray) -> np
     return (1 - tt) * values[edges[ee, 0]] + tt * values[edges[ee, 1]]
 
 
-def _metric_height(surface: Surface, xy: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """(V,) h = ∫ k dy along the vertical line through each vertex, from the middle line
-    y = y_mid of the flattened part (signed), m; where the line is outside the part (holes,
-    concave outline) k is the mean scale, and so at a vertex no line passes near inside the
-    part (the tip of a sliver).
-
-    The line is taken a quarter of an edge left and right of the vertex, and the two values
-    averaged where the line passes next to the vertex inside the part: it never runs along
-    an edge (whose two faces would count twice), and a vertex on the outline takes the line
-    on the inner side."""
-    tri = xy[surface.faces]
-    fxlo, fxhi = tri[:, :, 0].min(axis=1), tri[:, :, 0].max(axis=1)
-    e = xy[surface.faces[:, 1]] - xy[surface.faces[:, 0]]
-    delta = 0.25 * float(np.median(np.linalg.norm(e, axis=1)))
-    k_mean = float(scale.mean())
-    y_mid = 0.5 * (float(xy[:, 1].min()) + float(xy[:, 1].max()))
-    lo_v, hi_v = np.minimum(xy[:, 1], y_mid), np.maximum(xy[:, 1], y_mid)
-    sign = np.sign(xy[:, 1] - y_mid)
-    total = np.zeros(len(xy))
-    sides = np.zeros(len(xy))
-    for side in (-delta, delta):
-        x = xy[:, 0] + side
-        order = np.argsort(x, kind="stable")
-        face, pos = _ranges(fxlo, fxhi, x[order])
-        vert = order[pos]
-        ylo, yhi = _vertical_chord(tri[face], x[vert], 0.0)
-        met = np.isfinite(ylo)
-        span = np.where(met, np.clip(np.minimum(yhi, hi_v[vert]) - np.maximum(ylo, lo_v[vert]), 0.0, None), 0.0)
-        extra = np.bincount(vert, weights=span * (scale[face] - k_mean), minlength=len(xy))
-        # the line passes the vertex inside the part: a face it meets reaches the vertex's y
-        near = met & (ylo <= xy[vert, 1] + delta) & (yhi >= xy[vert, 1] - delta)
-        inside = np.bincount(vert[near], minlength=len(xy)) > 0
-        total += np.where(inside, k_mean * (xy[:, 1] - y_mid) + sign * extra, 0.0)
-        sides += inside
-    # a vertex no line passes near inside the part (the tip of a sliver): the plain scaled y
-    lonely = sides == 0
-    total[lonely] = k_mean * (xy[lonely, 1] - y_mid)
-    return total / np.maximum(sides, 1)
-
-
 def _oriented_path(pts, beam, laser, strategy: str, scanner: Scanner, i3d: float) -> ScanPath:
     bad = ~(np.isfinite(beam).all(axis=1) & np.isfinite(laser).all(axis=1))
     if bad.any():
@@ -479,6 +444,8 @@ def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,
     runs = path.runs()
     if max_gap <= 0 or len(runs) < 2:
         return path
+    if path.on_part is not None:
+        raise ValueError("bridge_gaps runs before overscan")
     merged: list[list[np.ndarray]] = [[runs[0]]]
     for r in runs[1:]:
         prev = merged[-1][-1]

@@ -83,6 +83,12 @@ def test_adaptive_meets_the_spacing_and_coverage_target(part):
         _, m = simulation_report(plan)
         assert m["coverage"] >= (0.995 if strategy == "adaptive" else 0.99)
     assert cv["isovscan"] > 0.02 and cv["adaptive"] <= 0.01
+    # the overscan past slanted pass ends: marked off the part, next to the end of a run
+    off = ~plan.path.on_part
+    assert off.any() and plan.path.on_part.sum() > 0.8 * len(off)
+    ends = np.concatenate([plan.path.position[[r[0], r[-1]]] for r in plan.path.runs()])
+    gap = np.linalg.norm(plan.path.position[off][:, None] - ends[None], axis=2).min(axis=1)
+    assert gap.max() <= plan.path.laser_width + 1e-9
     assert report["pass_spacing_mean_mm"] == pytest.approx(report["pass_interval_mm"], rel=0.005)
     assert report["isovscan_pass_spacing_cv"] == pytest.approx(cv["isovscan"])
 
