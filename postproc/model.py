@@ -69,14 +69,6 @@ class Surface:
 
         return edge_topology(self.faces)
 
-    @functools.cached_property
-    def edge_midpoint_tree(self):
-        """A scipy ``cKDTree`` of the edge midpoints, in the order of ``topology.edges``."""
-        from scipy.spatial import cKDTree
-
-        e = self.topology.edges
-        return cKDTree(0.5 * (self.vertices[e[:, 0]] + self.vertices[e[:, 1]]))
-
     @property
     def mean_normal(self) -> np.ndarray:
         """(3,) unit area-weighted mean normal: the side the scanner looks from."""
@@ -149,8 +141,9 @@ class ScanPath:
     segment_index: (N,) int64, 0-based segment number inside its pass, in travel order
     (a pass that crosses a hole or a concave outline has several segments).
     strategy: "isovscan", "zigzag" or "adaptive". pass_interval: I3D, m. laser_width: Lopt, m.
-    standoff: d*, m. on_part: (N,) bool, False for the points scanned past a pass's end
-    beyond the outline (the adaptive strategy's overscan), or None: every point is on the part.
+    standoff: d*, m. on_part: (N,) bool, False for the points scanned off the part: across a
+    bridged gap, or past a pass's end beyond the outline (the adaptive strategy's overscan);
+    None: every point is on the part.
     """
 
     position: np.ndarray

@@ -236,7 +236,8 @@ def isovscan(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float) -
     return _oriented_path(pts, beam, laser, "isovscan", scanner, i3d)
 
 
-def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float) -> ScanPath:
+def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
+             bridge: float | None = None) -> ScanPath:
     """Passes I3D apart in 3D everywhere, on non-developable surfaces too (beyond the paper).
 
     ISOvScan spaces straight 2D lines by one mean scale k, so the 3D spacing drifts where the
@@ -249,23 +250,27 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float) -
     laser band covers the part. The side of a pass and the order along it come from the
     flattening; the pass ends are prolonged along their tangents so that the next pass keeps
     its course up to the outline instead of curling round the ends. Orientation as in ISOvScan.
-    The planner then scans past slanted pass ends (:func:`overscan`).
+    The planner then scans past slanted pass ends (:func:`overscan`). bridge: the gaps (m)
+    the planner will scan across (:func:`bridge_gaps`; default twice the laser width), which
+    the next pass then follows straight.
     """
     lopt3d = scanner.laser_width
+    bridge = 2.0 * lopt3d if bridge is None else bridge
     rot = long_axis_frame(flat.uv)
-    xy = flat.uv @ rot.T
+    surface, uv = refine(surface, flat.uv, i3d / 4.0)  # the offset field is linear per face
+    xy = uv @ rot.T
     height = flat.k * xy[:, 1]  # across the passes, in 3D units on average
     levels = line_levels(height, i3d, lopt3d)
     seed = float(levels[len(levels) // 2])
-    passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d)
+    passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d, bridge)
     # centre the set: move the middle pass by half the difference of the uncovered margins
     lo_margin, hi_margin = passes[1]
     shift = float(np.clip(0.5 * (hi_margin - lo_margin), -0.5 * i3d, 0.5 * i3d)) \
         if np.isfinite([lo_margin, hi_margin]).all() else 0.0
     if abs(shift) > 1e-3 * i3d:
-        passes = _offset_passes(surface, xy, height, seed + shift, i3d, lopt3d)
+        passes = _offset_passes(surface, xy, height, seed + shift, i3d, lopt3d, bridge)
     pts = passes[0]
-    py = _edge_values(xy[:, 1], surface, pts.position)
+    py = pts.values(xy[:, 1], surface)
     beam, laser = _laser_frames(surface, xy, pts.line, pts.x, py, lopt3d / flat.k)
     return _oriented_path(pts, beam, laser, "adaptive", scanner, i3d)
 
@@ -275,10 +280,15 @@ def overscan(path: ScanPath, surface: Surface) -> ScanPath:
     as far as the surface beside the end (within half the laser width of the pass line)
     reaches forward: where a pass meets the outline at a slant, the corner beside its end is
     then swept too. At most the laser width. The end tangent is taken over the last 5 % of a
-    laser width of the run (half the run if shorter). Apply it after :func:`bridge_gaps`, so
-    that only the ends left are prolonged. The points added have ``on_part`` False."""
+    laser width of the run (half the run if shorter). Only the surface nearer to this end than
+    to any other point of the path counts, so no run overscans across a gap onto surface that
+    another run scans. Apply it after :func:`bridge_gaps`, so that only the ends left are
+    prolonged. The points added have ``on_part`` False."""
+    from scipy.spatial import cKDTree
+
     lopt3d = path.laser_width
     v = surface.vertices
+    _, nearest = cKDTree(path.position).query(v, workers=-1)  # the path point each vertex is nearest
     pos, index, on_part = [], [], []
     for r in path.runs():
         arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path.position[r], axis=0), axis=1))]
@@ -293,7 +303,8 @@ def overscan(path: ScanPath, surface: Surface) -> ScanPath:
             rel = v - path.position[end]
             ahead = rel @ t
             near = ((ahead > 0) & (np.abs(rel @ path.laser_dir[end]) < 0.5 * lopt3d)
-                    & (np.abs(rel @ path.beam_axis[end]) < 0.5 * lopt3d))
+                    & (np.abs(rel @ path.beam_axis[end]) < 0.5 * lopt3d)
+                    & (nearest == end))  # not surface that another run (across a gap) is nearer
             reach = min(float(ahead[near].max(initial=0.0)), lopt3d)
             n = int(math.ceil(reach / max(step, 1e-6))) if reach > 1e-3 * lopt3d else 0
             ext.append(path.position[end] + np.outer(reach * np.arange(1, n + 1) / max(n, 1), t))
@@ -310,8 +321,69 @@ def overscan(path: ScanPath, surface: Surface) -> ScanPath:
                                on_part=np.concatenate(on_part))
 
 
+def refine(surface: Surface, uv: np.ndarray, max_edge: float,
+           max_faces: int = 3_000_000) -> tuple[Surface, np.ndarray]:
+    """Split the edges longer than ``max_edge`` (m) at their midpoints until none is left,
+    conformingly (a face with one, two or three split edges becomes two, three or four; its
+    neighbours split the same edges), with the flattening ``uv`` (V, 2) carried along
+    linearly. The geometry is unchanged: coarse CAD meshes get faces small enough for a
+    distance field interpolated linearly over them to be one. Returns (surface, uv)."""
+    from .mesh import edge_topology
+
+    v, f, n, ids, uv = surface.vertices, surface.faces, surface.normals, surface.face_ids, uv
+    for _ in range(64):
+        topo = edge_topology(f)
+        e = topo.edges
+        split = np.linalg.norm(v[e[:, 1]] - v[e[:, 0]], axis=1) > max_edge
+        if not split.any():
+            break
+        mid = np.full(len(e), -1, dtype=np.int64)
+        mid[split] = len(v) + np.arange(int(split.sum()))
+        v = np.vstack([v, 0.5 * (v[e[split, 0]] + v[e[split, 1]])])
+        uv = np.vstack([uv, 0.5 * (uv[e[split, 0]] + uv[e[split, 1]])])
+        fe = topo.face_edges
+        m = split[fe]
+        count = m.sum(axis=1)
+        # rotate each face so that its split edges come first (one: edge 0; two: edges 0, 1)
+        rot = np.zeros(len(f), dtype=np.int64)
+        rot[count == 1] = np.argmax(m[count == 1], axis=1)
+        rot[count == 2] = (np.argmin(m[count == 2], axis=1) + 1) % 3
+        k = (np.arange(3)[None, :] + rot[:, None]) % 3
+        c = np.take_along_axis(f, k, axis=1)
+        mm = mid[np.take_along_axis(fe, k, axis=1)]
+        v0, v1, v2, m0, m1, m2 = c[:, 0], c[:, 1], c[:, 2], mm[:, 0], mm[:, 1], mm[:, 2]
+        pieces, parent = [f[count == 0]], [np.flatnonzero(count == 0)]
+        one = count == 1
+        pieces += [np.stack([v0, m0, v2], 1)[one], np.stack([m0, v1, v2], 1)[one]]
+        parent += [np.flatnonzero(one)] * 2
+        two = count == 2
+        # the quad v0, m0, m1, v2 split along its shorter diagonal
+        short = np.linalg.norm(v[v0] - v[np.maximum(m1, 0)], axis=1) <= \
+            np.linalg.norm(v[np.maximum(m0, 0)] - v[v2], axis=1)
+        a, b = two & short, two & ~short
+        pieces += [np.stack([m0, v1, m1], 1)[two], np.stack([v0, m0, m1], 1)[a],
+                   np.stack([v0, m1, v2], 1)[a], np.stack([v0, m0, v2], 1)[b],
+                   np.stack([m0, m1, v2], 1)[b]]
+        parent += [np.flatnonzero(two), np.flatnonzero(a), np.flatnonzero(a), np.flatnonzero(b),
+                   np.flatnonzero(b)]
+        three = count == 3
+        pieces += [np.stack([v0, m0, m2], 1)[three], np.stack([m0, v1, m1], 1)[three],
+                   np.stack([m2, m1, v2], 1)[three], np.stack([m0, m1, m2], 1)[three]]
+        parent += [np.flatnonzero(three)] * 4
+        order = np.concatenate(parent)
+        f, n = np.vstack(pieces), n[order]
+        ids = None if ids is None else ids[order]
+        if len(f) > max_faces:
+            raise InputError(f"refining the mesh to edges of {max_edge * 1e3:.3g} mm for the adaptive "
+                             f"passes would need more than {max_faces} faces; remesh the part finer or "
+                             "use --strategy isovscan", stage="passes")
+    areas = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+    refined = dataclasses.replace(surface, vertices=v, faces=f, normals=n, areas=areas, face_ids=ids)
+    return refined, uv
+
+
 def _offset_passes(surface: Surface, xy: np.ndarray, height: np.ndarray, seed: float,
-                   i3d: float, lopt3d: float) -> tuple[_Driven, tuple[float, float]]:
+                   i3d: float, lopt3d: float, bridge: float) -> tuple[_Driven, tuple[float, float]]:
     """The adaptive passes from the level ``seed`` of ``height`` (see :func:`adaptive`), in
     travel order; and the distances from the outermost passes to the farthest surface beyond
     them, less half the laser width (positive where a strip is left uncovered; inf where the
@@ -322,19 +394,25 @@ def _offset_passes(surface: Surface, xy: np.ndarray, height: np.ndarray, seed: f
     for direction in (1, -1):
         current, previous, k = first, None, 0
         while True:
-            field, reach = _offset_field(surface, height, current, i3d, lopt3d, direction)
+            field, reach = _offset_field(surface, height, current, i3d, lopt3d, direction, bridge)
             if previous is not None:  # not back towards the pass before (folds, outline ends)
-                back, _ = _offset_field(surface, height, previous, i3d, lopt3d, direction)
-                behind = back < field + 1e-9
-                field, reach = np.where(behind, -np.inf, field), np.where(behind, 0.0, reach)
+                ahead = np.flatnonzero(field > 0)
+                back, _ = _offset_field(surface, height, previous, i3d, lopt3d, direction, bridge,
+                                        rows=ahead, with_reach=False)
+                behind = ahead[back < field[ahead] + 1e-9]
+                field[behind], reach[behind] = -np.inf, 0.0
             beyond = float(reach.max())  # farthest surface beyond the pass, from the pass itself
             if beyond <= 0.5 * lopt3d or float(field.max()) < i3d or len(found) >= MAX_PASSES:
                 margins.append(beyond - 0.5 * lopt3d)
                 break
-            nxt = _driven_points(surface, np.stack([xy[:, 0], np.maximum(field, -1.0)], axis=1),
-                                 np.array([i3d]))
-            h_now = float(_edge_values(height, surface, current.position).mean())
-            h_next = float(_edge_values(height, surface, nxt.position).mean()) \
+            try:
+                nxt = _driven_points(surface, np.stack([xy[:, 0], np.maximum(field, -1.0)], axis=1),
+                                     np.array([i3d]))
+            except InputError:  # no run of two points or more: nothing left to scan this way
+                margins.append(beyond - 0.5 * lopt3d)
+                break
+            h_now = float(current.values(height, surface).mean())
+            h_next = float(nxt.values(height, surface).mean()) \
                 if len(nxt.position) else h_now
             if direction * (h_next - h_now) < 0.25 * i3d:  # no progress across the part: stop
                 margins.append(beyond - 0.5 * lopt3d)
@@ -344,77 +422,88 @@ def _offset_passes(surface: Surface, xy: np.ndarray, height: np.ndarray, seed: f
     if len(found) >= MAX_PASSES:
         raise InputError(f"more than {MAX_PASSES} adaptive passes {i3d * 1e3:.4g} mm apart would be "
                          "needed (check --pass-interval and --laser-width, in mm)", stage="passes")
-    position, x, line, seg = [], [], [], []
-    for p, key in enumerate(sorted(found)):
-        d = found[key]
+    rows, line, seg = [], [], []
+    ordered = [found[key] for key in sorted(found)]
+    offset = np.cumsum([0] + [len(d.position) for d in ordered])
+    for p, d in enumerate(ordered):
         runs = [np.flatnonzero(d.segment_index == s) for s in np.unique(d.segment_index)]
         if p % 2 == 1:  # boustrophedon: every other pass backwards
             runs = [r[::-1] for r in runs[::-1]]
         for s, r in enumerate(runs):
-            position.append(d.position[r])
-            x.append(d.x[r])
+            rows.append(offset[p] + r)
             line.append(np.full(len(r), p))
             seg.append(np.full(len(r), s))
-    line_a = np.concatenate(line)
-    pts = _Driven(np.vstack(position), line_a, np.concatenate(x), line_a.copy(), np.concatenate(seg))
+    idx, line_a = np.concatenate(rows), np.concatenate(line)
+
+    def cat(name: str) -> np.ndarray:
+        return np.concatenate([getattr(d, name) for d in ordered])[idx]
+
+    pts = _Driven(cat("position"), line_a, cat("x"), line_a.copy(), np.concatenate(seg),
+                  cat("edge"), cat("t"))
     return pts, (margins[1], margins[0])
 
 
-def _offset_field(surface: Surface, height: np.ndarray, current: _Driven,
-                  i3d: float, lopt3d: float, direction: int) -> tuple[np.ndarray, np.ndarray]:
+def _offset_field(surface: Surface, height: np.ndarray, current: _Driven, i3d: float,
+                  lopt3d: float, direction: int, bridge: float, rows: np.ndarray | None = None,
+                  with_reach: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """(V,) signed 3D distance from each vertex to the pass ``current``, m, positive on the
-    ``direction`` side (+1: where the height h = k·y is above the pass); each run prolonged at
-    both ends along its end tangent by the laser width. And (V,) the distance of the vertices
-    on that side to the pass itself, not prolonged (0 on the other side): what its laser band
-    must reach. A vertex whose nearest pass point is much farther in height than in 3D
-    (across a fold of the part) takes the height difference instead."""
+    ``direction`` side (+1: where the height h = k·y is above the pass). And (V,) the distance
+    of the vertices on that side to the pass (0 on the other side): what its laser band must
+    reach.
+
+    Runs of the pass less than ``bridge`` (m) apart are joined straight across the gap, as the
+    scan will cross it. Each run is prolonged at both ends along its end tangent by the laser
+    width. Where a
+    vertex lies beyond that — its nearest point is the far end of a prolongation — or its
+    nearest pass point is much farther in height than in 3D (across a fold of the part), the
+    field is the height difference instead: there the passes carry on straight as ISOvScan's
+    do, rather than curling round the run's end (concave outlines, slots)."""
     from scipy.spatial import cKDTree
 
     from .metrics import _densify
 
     step = i3d / 50.0  # nearest-sample error ≤ step² / (8 d): 6e-5 I3D at d = I3D
-    h_pts = _edge_values(height, surface, current.position)
-    dense, dense_h, real = [], [], []
+    h_pts = current.values(height, surface)
+    dense, dense_h, dense_real, real = [], [], [], []
+    # runs joined across the gaps that the scan will bridge (holes): one polyline each
+    chains: list[np.ndarray] = []
     for s in np.unique(current.segment_index):
         r = np.flatnonzero(current.segment_index == s)
+        if chains and np.linalg.norm(current.position[r[0]] - current.position[chains[-1][-1]]) <= bridge:
+            chains[-1] = np.r_[chains[-1], r]
+        else:
+            chains.append(r)
+    for r in chains:
         p, h = current.position[r], h_pts[r]
-        if len(p) >= 2:
-            ends = []
-            for a, b in ((p[0], p[1]), (p[-1], p[-2])):
-                t = a - b
-                t = t / max(float(np.linalg.norm(t)), 1e-12)
-                ends.append(a + np.outer(np.linspace(0.0, lopt3d, 50)[1:], t))
-            p = np.vstack([ends[0][::-1], p, ends[1]])
-            h = np.r_[np.full(49, h[0]), h, np.full(49, h[-1])]
         pts, _ = _densify(p, step)
         arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
         arc_d = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
+        on = np.ones(len(pts), dtype=bool)
+        hd = np.interp(arc_d, arc, h)
+        real.append(pts)
+        if len(p) >= 2:  # prolong both ends along their tangents by the laser width
+            ext = []
+            for a, b, ha in ((p[0], p[1], h[0]), (p[-1], p[-2], h[-1])):
+                t = a - b
+                t = t / max(float(np.linalg.norm(t)), 1e-12)
+                ext.append((a + np.outer(np.arange(1, 51) / 50 * lopt3d, t), ha))
+            pts = np.vstack([ext[0][0][::-1], pts, ext[1][0]])
+            hd = np.r_[np.full(50, ext[0][1]), hd, np.full(50, ext[1][1])]
+            on = np.r_[False, np.ones(49, bool), on, np.ones(49, bool), False]
         dense.append(pts)
-        dense_h.append(np.interp(arc_d, arc, h))
-        real.append(_densify(current.position[r], step)[0])
-    dense_a, dense_ha = np.vstack(dense), np.concatenate(dense_h)
-    bound = 2.0 * lopt3d  # farther vertices are neither cut nor needed: inf
-    d, j = cKDTree(dense_a).query(surface.vertices, distance_upper_bound=bound)
-    j = np.minimum(j, len(dense_a) - 1)
-    dh = direction * (height - dense_ha[j])
-    d = np.where(np.abs(dh) > 2.0 * d + i3d, np.abs(dh), d)
+        dense_h.append(hd)
+        dense_real.append(on)
+    dense_a, dense_ha, on_run = np.vstack(dense), np.concatenate(dense_h), np.concatenate(dense_real)
+    vertices = surface.vertices if rows is None else surface.vertices[rows]
+    hv = height if rows is None else height[rows]
+    d, j = cKDTree(dense_a).query(vertices, workers=-1)
+    dh = direction * (hv - dense_ha[j])
+    d = np.where(~on_run[j] | (np.abs(dh) > 2.0 * d + i3d), np.abs(dh), d)
     field = np.where(dh >= 0, d, -d)
-    reach, _ = cKDTree(np.vstack(real)).query(surface.vertices, distance_upper_bound=bound)
+    if not with_reach:
+        return field, None
+    reach, _ = cKDTree(np.vstack(real)).query(vertices, workers=-1)
     return field, np.where(field > 0, reach, 0.0)
-
-
-def _edge_values(values: np.ndarray, surface: Surface, points: np.ndarray) -> np.ndarray:
-    """Per-vertex ``values`` interpolated at points (N, 3) lying on mesh edges."""
-    edges, vertices = surface.topology.edges, surface.vertices
-    _, e = surface.edge_midpoint_tree.query(points, k=min(6, len(edges)))
-    a, b = vertices[edges[e, 0]], vertices[edges[e, 1]]
-    d = b - a
-    t = np.clip(np.einsum("ijk,ijk->ij", points[:, None] - a, d) / np.einsum("ijk,ijk->ij", d, d), 0, 1)
-    off = np.linalg.norm(points[:, None] - (a + t[..., None] * d), axis=2)
-    best = np.argmin(off, axis=1)
-    rows = np.arange(len(points))
-    ee, tt = e[rows, best], t[rows, best]
-    return (1 - tt) * values[edges[ee, 0]] + tt * values[edges[ee, 1]]
 
 
 def _oriented_path(pts, beam, laser, strategy: str, scanner: Scanner, i3d: float) -> ScanPath:
@@ -439,13 +528,12 @@ def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,
 
     A laser line wider than the hole then digitizes the surface beside it, and the robot does
     not leave and approach the part again. The points across a gap are ``step`` (m) apart on
-    the straight line, their beam axis and laser line interpolated between the two ends.
+    the straight line, their beam axis and laser line interpolated between the two ends,
+    ``on_part`` False.
     """
     runs = path.runs()
     if max_gap <= 0 or len(runs) < 2:
         return path
-    if path.on_part is not None:
-        raise ValueError("bridge_gaps runs before overscan")
     merged: list[list[np.ndarray]] = [[runs[0]]]
     for r in runs[1:]:
         prev = merged[-1][-1]
@@ -458,7 +546,7 @@ def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,
             merged.append([r])
     if all(len(m) == 1 for m in merged):
         return path
-    pos, beam, laser, pas, seg = [], [], [], [], []
+    pos, beam, laser, pas, seg, on = [], [], [], [], [], []
     seg_no: dict[int, int] = {}
     for group in merged:
         p_no = int(path.pass_index[group[0][0]])
@@ -477,14 +565,16 @@ def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,
                 laser.append(vl)
                 pas.append(np.full(len(f), p_no))
                 seg.append(np.full(len(f), s_no))
+                on.append(np.zeros(len(f), dtype=bool))
             pos.append(path.position[r])
+            on.append(np.ones(len(r), dtype=bool) if path.on_part is None else path.on_part[r])
             beam.append(path.beam_axis[r])
             laser.append(path.laser_dir[r])
             pas.append(np.full(len(r), p_no))
             seg.append(np.full(len(r), s_no))
     return dataclasses.replace(path, position=np.vstack(pos), beam_axis=np.vstack(beam),
                                laser_dir=np.vstack(laser), pass_index=np.concatenate(pas),
-                               segment_index=np.concatenate(seg))
+                               segment_index=np.concatenate(seg), on_part=np.concatenate(on))
 
 
 def zigzag(surface: Surface, scanner: Scanner, i3d: float) -> ScanPath:
@@ -517,13 +607,21 @@ def zigzag(surface: Surface, scanner: Scanner, i3d: float) -> ScanPath:
 @dataclass(frozen=True)
 class _Driven:
     """Driven points in travel order: position (N, 3) m, the line and 2D x of each point,
-    pass and segment numbers (from 0)."""
+    pass and segment numbers (from 0), and the mesh edge each lies on with the fraction t
+    along it (from its first vertex)."""
 
     position: np.ndarray
     line: np.ndarray
     x: np.ndarray
     pass_index: np.ndarray
     segment_index: np.ndarray
+    edge: np.ndarray
+    t: np.ndarray
+
+    def values(self, per_vertex: np.ndarray, surface: Surface) -> np.ndarray:
+        """Per-vertex values (V,) interpolated at the points along their edges."""
+        e = surface.topology.edges[self.edge]
+        return (1.0 - self.t) * per_vertex[e[:, 0]] + self.t * per_vertex[e[:, 1]]
 
 
 def _driven_points(surface: Surface, xy: np.ndarray, levels: np.ndarray) -> _Driven:
@@ -535,7 +633,7 @@ def _driven_points(surface: Surface, xy: np.ndarray, levels: np.ndarray) -> _Dri
     positions = a + cut.t[:, None] * (b - a)
     tol = 1e-9 * max(1.0, float(np.ptp(surface.vertices)))
     idx, pas, seg = _travel_order(cut, positions, tol)
-    return _Driven(positions[idx], cut.line[idx], cut.x[idx], pas, seg)
+    return _Driven(positions[idx], cut.line[idx], cut.x[idx], pas, seg, cut.edge[idx], cut.t[idx])
 
 
 def _laser_frames(surface: Surface, xy: np.ndarray, line: np.ndarray, px: np.ndarray,

@@ -137,7 +137,7 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
         if settings.strategy == "isovscan":
             path = isovscan(surface, flat, settings.scanner, settings.interval)
         elif settings.strategy == "adaptive":
-            path = adaptive(surface, flat, settings.scanner, settings.interval)
+            path = adaptive(surface, flat, settings.scanner, settings.interval, settings.max_bridge)
         else:
             path = zigzag(surface, settings.scanner, settings.interval)
         path = bridge_gaps(path, settings.max_bridge)
@@ -155,9 +155,7 @@ def plan_report(plan: Plan) -> dict:
     s, flat, path = plan.settings, plan.flattening, plan.path
     spacing = pass_spacing(path)
 
-    def r(x: float | None, digits: int = 6) -> float | None:
-        return None if x is None or not math.isfinite(x) else float(round(x, digits))
-
+    r = _rounded
     return {
         "scanpost_version": __version__,
         "part": os.path.basename(plan.surface.source),
@@ -188,15 +186,22 @@ def plan_report(plan: Plan) -> dict:
     }
 
 
-def _isovscan_beside(plan: Plan) -> dict:
-    """Plain ISOvScan's pass spacing on the same surface, to show beside the adaptive one."""
-    from .metrics import pass_spacing
-    from .passes import isovscan
+def _rounded(x: float | None, digits: int = 6) -> float | None:
+    """A report number: rounded, or None where there is none (or it is not finite)."""
+    return None if x is None or not math.isfinite(x) else float(round(x, digits))
 
-    plain = pass_spacing(isovscan(plan.surface, plan.flattening, plan.settings.scanner,
-                                  plan.settings.interval))
-    return {"isovscan_pass_spacing_mean_mm": round(plain.mean * 1e3, 4),
-            "isovscan_pass_spacing_cv": round(plain.cv, 6)}
+
+def _isovscan_beside(plan: Plan) -> dict:
+    """Plain ISOvScan's pass spacing on the same surface (gaps bridged the same way), to show
+    beside the adaptive one."""
+    from .metrics import pass_spacing
+    from .passes import bridge_gaps, isovscan
+
+    s = plan.settings
+    plain = pass_spacing(bridge_gaps(isovscan(plan.surface, plan.flattening, s.scanner, s.interval),
+                                     s.max_bridge))
+    return {"isovscan_pass_spacing_mean_mm": _rounded(plain.mean * 1e3, 4),
+            "isovscan_pass_spacing_cv": _rounded(plain.cv, 6)}
 
 
 @dataclasses.dataclass(frozen=True)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO, plane, sphere_cap
+from postproc.model import Mesh
 from postproc.pipeline import PlanSettings, plan_file, plan_mesh, plan_report, simulation_report
 from postproc.simulate import MISSED, ONCE, OVERLAP
 
@@ -91,6 +92,47 @@ def test_adaptive_meets_the_spacing_and_coverage_target(part):
     assert gap.max() <= plan.path.laser_width + 1e-9
     assert report["pass_spacing_mean_mm"] == pytest.approx(report["pass_interval_mm"], rel=0.005)
     assert report["isovscan_pass_spacing_cv"] == pytest.approx(cv["isovscan"])
+
+
+def _slotted_plate() -> Mesh:
+    """A 300 × 200 mm plate with a slot 60 mm wide and 250 mm deep from one side."""
+    base = plane(width=0.3, height=0.2, n=151, m=101)
+    mid = base.vertices[base.faces].mean(axis=1)
+    return Mesh(base.vertices, base.faces[~((mid[:, 0] > 0.05) & (np.abs(mid[:, 1] - 0.1) < 0.03))])
+
+
+def _coarse_curved() -> Mesh:
+    """A cylinder patch R 300 mm of 32 big triangles (CAD-like: edges of 100 mm and more)."""
+    from conftest import cylinder
+
+    return cylinder(radius=0.3, length=0.4, angle=0.8, n=5, m=5)
+
+
+@pytest.mark.parametrize("width", [0.077, 0.020])
+@pytest.mark.parametrize("part", ["slotted plate", "coarse cylinder"])
+def test_adaptive_on_concave_outlines_and_coarse_meshes(part, width):
+    """Passes beyond the end of a shorter pass carry on straight (the arms of a slotted plate
+    are covered as ISOvScan covers them, and passes two apart never come closer than one
+    interval); a mesh of a few big faces is refined so that the offset field is a distance."""
+    import dataclasses
+
+    from postproc.metrics import pass_spacing
+    from postproc.model import Scanner
+
+    mesh = _slotted_plate() if part == "slotted plate" else _coarse_curved()
+    scanner = dataclasses.replace(Scanner(), laser_width=width)
+    cov = {}
+    for strategy in ("isovscan", "adaptive"):
+        plan = plan_mesh(mesh, PlanSettings(strategy=strategy, scanner=scanner))
+        _, m = simulation_report(plan)
+        cov[strategy] = m["coverage"]
+    assert cov["adaptive"] >= cov["isovscan"] - 0.005
+    path, i3d = plan.path, plan.path.pass_interval
+    for p in range(path.n_passes - 2):
+        a, b = path.position[path.pass_index == p], path.position[path.pass_index == p + 2]
+        assert np.linalg.norm(a[:, None] - b[None], axis=2).min() > 0.9 * i3d
+    spacing = pass_spacing(path)
+    assert spacing.cv < 0.01 and spacing.mean == pytest.approx(i3d, rel=0.01)
 
 
 def test_simulate_command_outputs(cli, tmp_path):
