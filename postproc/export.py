@@ -12,20 +12,28 @@ import numpy as np
 
 from .model import Flattening, ScanPath, Surface
 
-PATH_COLUMNS = ("pass", "segment", "x", "y", "z", "vlx", "vly", "vlz", "vcx", "vcy", "vcz")
+PATH_COLUMNS = ("pass", "segment", "x", "y", "z", "vlx", "vly", "vlz", "vcx", "vcy", "vcz",
+                "on_part")
+
+
+def _on_part(path: ScanPath) -> np.ndarray:
+    return np.ones(len(path.position), dtype=bool) if path.on_part is None else path.on_part
 
 
 def path_csv(path: ScanPath) -> str:
-    """CSV with the columns ``PATH_COLUMNS``: positions in mm in the part frame, unit VL, VC."""
+    """CSV with the columns ``PATH_COLUMNS``: positions in mm in the part frame, unit VL, VC,
+    and 1 where the point is on the part (0: across a bridged gap or past a pass's end)."""
     lines = [",".join(PATH_COLUMNS)]
     pos = _clean(path.position * 1e3, 6)
     vl, vc = _clean(path.laser_dir, 9), _clean(path.beam_axis, 9)
+    on = _on_part(path)
     for i in range(len(pos)):
         x, y, z = pos[i]
         a, b, c = vl[i]
         d, e, f = vc[i]
         lines.append(f"{path.pass_index[i] + 1},{path.segment_index[i] + 1},"
-                     f"{x:.6f},{y:.6f},{z:.6f},{a:.9f},{b:.9f},{c:.9f},{d:.9f},{e:.9f},{f:.9f}")
+                     f"{x:.6f},{y:.6f},{z:.6f},{a:.9f},{b:.9f},{c:.9f},{d:.9f},{e:.9f},{f:.9f},"
+                     f"{int(on[i])}")
     return "\n".join(lines) + "\n"
 
 
@@ -35,7 +43,8 @@ def _clean(a: np.ndarray, digits: int) -> np.ndarray:
 
 
 def path_json(path: ScanPath, meta: dict | None = None) -> str:
-    """JSON with the path's settings and, per point, pass, segment, position (mm), VL, VC."""
+    """JSON with the path's settings and, per point, pass, segment, position (mm), VL, VC and
+    whether it is on the part."""
     doc = {
         "format": "scanpost-path",
         "version": 1,
@@ -52,6 +61,7 @@ def path_json(path: ScanPath, meta: dict | None = None) -> str:
             "position": _clean(path.position * 1e3, 6).tolist(),
             "laser_dir": _clean(path.laser_dir, 9).tolist(),
             "beam_axis": _clean(path.beam_axis, 9).tolist(),
+            "on_part": _on_part(path).tolist(),
         },
     }
     return json.dumps(doc, indent=1) + "\n"
