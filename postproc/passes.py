@@ -521,7 +521,7 @@ def _oriented_path(pts, beam, laser, strategy: str, scanner: Scanner, i3d: float
 
 
 def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,
-                max_turn: float = math.radians(30.0)) -> ScanPath:
+                max_turn: float = math.radians(30.0), clear=None) -> ScanPath:
     """Scan straight across the gaps of a pass (holes, notches of the outline) instead of
     splitting it, where the gap between a segment's end and the next segment's start is at
     most ``max_gap`` (m) and the beam axis turns by at most ``max_turn`` (rad) across it.
@@ -529,18 +529,26 @@ def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,
     A laser line wider than the hole then digitizes the surface beside it, and the robot does
     not leave and approach the part again. The points across a gap are ``step`` (m) apart on
     the straight line, their beam axis and laser line interpolated between the two ends,
-    ``on_part`` False.
+    ``on_part`` False. clear: a function (points (n, 3), beam axes (n, 3)) → (n,) bool, True
+    where the point is not under the part's surface; a gap whose chord is not clear throughout
+    (it would run through material, over a boss say) is not bridged.
     """
     runs = path.runs()
     if max_gap <= 0 or len(runs) < 2:
         return path
     merged: list[list[np.ndarray]] = [[runs[0]]]
+    chords: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     for r in runs[1:]:
         prev = merged[-1][-1]
         a, b = prev[-1], r[0]
         gap = float(np.linalg.norm(path.position[b] - path.position[a]))
         turn = math.acos(float(np.clip(path.beam_axis[a] @ path.beam_axis[b], -1.0, 1.0)))
-        if path.pass_index[a] == path.pass_index[b] and gap <= max_gap and turn <= max_turn:
+        ok = path.pass_index[a] == path.pass_index[b] and gap <= max_gap and turn <= max_turn
+        if ok:
+            chord = _chord(path, int(a), int(b), step)
+            ok = clear is None or bool(np.all(clear(chord[0], chord[1])))
+            chords[(int(a), int(b))] = chord
+        if ok:
             merged[-1].append(r)
         else:
             merged.append([r])
@@ -554,18 +562,13 @@ def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,
         seg_no[p_no] = s_no + 1
         for i, r in enumerate(group):
             if i:
-                a, b = group[i - 1][-1], r[0]
-                gap = float(np.linalg.norm(path.position[b] - path.position[a]))
-                f = np.arange(1, max(2, math.ceil(gap / step))) / max(2, math.ceil(gap / step))
-                pos.append(path.position[a] + f[:, None] * (path.position[b] - path.position[a]))
-                vc = _normalize(path.beam_axis[a] + f[:, None] * (path.beam_axis[b] - path.beam_axis[a]))
-                vl = path.laser_dir[a] + f[:, None] * (path.laser_dir[b] - path.laser_dir[a])
-                vl = _normalize(vl - np.einsum("ij,ij->i", vl, vc)[:, None] * vc)
+                cp, vc, vl = chords[(int(group[i - 1][-1]), int(r[0]))]
+                pos.append(cp)
                 beam.append(vc)
                 laser.append(vl)
-                pas.append(np.full(len(f), p_no))
-                seg.append(np.full(len(f), s_no))
-                on.append(np.zeros(len(f), dtype=bool))
+                pas.append(np.full(len(cp), p_no))
+                seg.append(np.full(len(cp), s_no))
+                on.append(np.zeros(len(cp), dtype=bool))
             pos.append(path.position[r])
             on.append(np.ones(len(r), dtype=bool) if path.on_part is None else path.on_part[r])
             beam.append(path.beam_axis[r])
@@ -575,6 +578,19 @@ def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,
     return dataclasses.replace(path, position=np.vstack(pos), beam_axis=np.vstack(beam),
                                laser_dir=np.vstack(laser), pass_index=np.concatenate(pas),
                                segment_index=np.concatenate(seg), on_part=np.concatenate(on))
+
+
+def _chord(path: ScanPath, a: int, b: int, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points (n, 3) at most ``step`` apart strictly between path points a and b, with their
+    beam axes and laser lines interpolated between the two."""
+    gap = float(np.linalg.norm(path.position[b] - path.position[a]))
+    n = max(2, math.ceil(gap / step))
+    f = np.arange(1, n)[:, None] / n
+    pos = path.position[a] + f * (path.position[b] - path.position[a])
+    vc = _normalize(path.beam_axis[a] + f * (path.beam_axis[b] - path.beam_axis[a]))
+    vl = path.laser_dir[a] + f * (path.laser_dir[b] - path.laser_dir[a])
+    vl = _normalize(vl - np.einsum("ij,ij->i", vl, vc)[:, None] * vc)
+    return pos, vc, vl
 
 
 def zigzag(surface: Surface, scanner: Scanner, i3d: float) -> ScanPath:

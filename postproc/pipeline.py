@@ -140,7 +140,7 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
             path = adaptive(surface, flat, settings.scanner, settings.interval, settings.max_bridge)
         else:
             path = zigzag(surface, settings.scanner, settings.interval)
-        path = bridge_gaps(path, settings.max_bridge)
+        path = bridge_gaps(path, settings.max_bridge, clear=_clear_of(mesh, settings.scanner.standoff))
         if settings.strategy == "adaptive":  # its passes meet the outline at a slant
             path = overscan(path, surface)
     return Plan(surface=surface, flattening=flat, path=path, settings=settings, timings=timings,
@@ -186,6 +186,16 @@ def plan_report(plan: Plan) -> dict:
     }
 
 
+def _clear_of(mesh: Mesh, standoff: float, tolerance: float = 2e-3):
+    """For bridge_gaps: a point is clear when the ray from the scanner (``standoff`` back
+    along the beam axis) meets no face of the part more than ``tolerance`` before it."""
+    def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:
+        from .simulate import first_hits
+
+        return first_hits(mesh, points - standoff * beam, beam) >= standoff - tolerance
+    return clear
+
+
 def _rounded(x: float | None, digits: int = 6) -> float | None:
     """A report number: rounded, or None where there is none (or it is not finite)."""
     return None if x is None or not math.isfinite(x) else float(round(x, digits))
@@ -199,7 +209,7 @@ def _isovscan_beside(plan: Plan) -> dict:
 
     s = plan.settings
     plain = pass_spacing(bridge_gaps(isovscan(plan.surface, plan.flattening, s.scanner, s.interval),
-                                     s.max_bridge))
+                                     s.max_bridge, clear=_clear_of(plan.mesh, s.scanner.standoff)))
     return {"isovscan_pass_spacing_mean_mm": _rounded(plain.mean * 1e3, 4),
             "isovscan_pass_spacing_cv": _rounded(plain.cv, 6)}
 

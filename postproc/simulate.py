@@ -67,6 +67,17 @@ def _caster(mesh: Mesh):
         return RayMeshIntersector(tm)
 
 
+def first_hits(mesh: Mesh, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """(n,) distance along each ray (origins, unit directions (n, 3)) to the first face of
+    ``mesh`` it hits, m; inf where it hits none."""
+    t = np.full(len(origins), np.inf)
+    if len(origins) == 0:
+        return t
+    loc, ray, _ = _caster(mesh).intersects_location(origins, directions, multiple_hits=False)
+    t[ray] = np.einsum("ij,ij->i", loc - origins[ray], directions[ray])
+    return t
+
+
 def _frames(path: ScanPath, spacing: float, mask: np.ndarray | None):
     """Laser frames along each run at ``spacing``: (pass, CE, VC, VL) arrays, interpolated
     linearly between path points (directions renormalised). mask: points where the laser is

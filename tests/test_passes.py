@@ -141,6 +141,14 @@ def test_gaps_up_to_the_bridge_length_are_scanned_across():
     assert steps.max() <= 0.0065  # no jump over the hole: the path runs on in small steps
     # a gap longer than the bridge is not crossed
     assert plan_mesh(mesh, PlanSettings(bridge=0.05)).path.segment_index.max() == 1
+    far = np.linalg.norm(bridged.position[:, :2] - centre, axis=1) > 0.048  # beyond the jagged rim
+    assert not bridged.on_part[over].any() and bridged.on_part[far].all()
+    # nor one under material: a smaller plate 10 mm above the hole (a boss the selection
+    # leaves out, as a separate piece) blocks the chord
+    lid = plane(width=0.1, height=0.1, n=11, m=11)
+    lid_v = lid.vertices + np.array([0.1, 0.05, 0.01])
+    boss = Mesh(np.vstack([mesh.vertices, lid_v]), np.vstack([mesh.faces, lid.faces + len(mesh.vertices)]))
+    assert plan_mesh(boss, PlanSettings()).path.segment_index.max() == 1
 
 
 def test_pass_interval_and_laser_width_change_the_pass_count():
