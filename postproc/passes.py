@@ -262,13 +262,25 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
     height = flat.k * xy[:, 1]  # across the passes, in 3D units on average
     levels = line_levels(height, i3d, lopt3d)
     seed = float(levels[len(levels) // 2])
-    passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d, bridge)
-    # centre the set: move the middle pass by half the difference of the uncovered margins
+    k_ratio = max(1.0, float(flat.k / max(float(flat.face_scale.min()), 1e-12)))
+    passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d, bridge, k_ratio, close=False)
+    # centre the set: move the middle pass by half the difference of the uncovered margins;
+    # where strips stay uncovered on both sides, try the set half an interval off (one pass
+    # more or less, as ISOvScan's line count changes parity) and keep the one that covers more
     lo_margin, hi_margin = passes[1]
-    shift = float(np.clip(0.5 * (hi_margin - lo_margin), -0.5 * i3d, 0.5 * i3d)) \
-        if np.isfinite([lo_margin, hi_margin]).all() else 0.0
-    if abs(shift) > 1e-3 * i3d:
-        passes = _offset_passes(surface, xy, height, seed + shift, i3d, lopt3d, bridge)
+    if np.isfinite([lo_margin, hi_margin]).all():
+        seeds = [seed + float(np.clip(0.5 * (hi_margin - lo_margin), -0.5 * i3d, 0.5 * i3d))]
+        if min(lo_margin, hi_margin) > 0:
+            seeds += [seed + 0.5 * i3d, seed - 0.5 * i3d]
+        tried = [(max(passes[1]), len(np.unique(passes[0].line)), 0.0, seed)]
+        for sd in seeds:
+            if abs(sd - seed) > 1e-3 * i3d:
+                trial = _offset_passes(surface, xy, height, sd, i3d, lopt3d, bridge, k_ratio, close=False)
+                tried.append((max(trial[1]), len(np.unique(trial[0].line)), abs(sd - seed), sd))
+        covered = [t for t in tried if t[0] <= 0]
+        best = min(covered, key=lambda t: (t[1], t[2])) if covered else min(tried)
+        seed = best[3]
+    passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d, bridge, k_ratio)
     pts = passes[0]
     py = pts.values(xy[:, 1], surface)
     beam, laser = _laser_frames(surface, xy, pts.line, pts.x, py, lopt3d / flat.k)
@@ -287,7 +299,8 @@ def overscan(path: ScanPath, surface: Surface) -> ScanPath:
     from scipy.spatial import cKDTree
 
     lopt3d = path.laser_width
-    v = surface.vertices
+    # the surface sampled finely enough to find the corners beside the run ends
+    v = refine(surface, np.zeros((len(surface.vertices), 2)), 0.25 * lopt3d)[0].vertices
     _, nearest = cKDTree(path.position).query(v, workers=-1)  # the path point each vertex is nearest
     pos, index, on_part = [], [], []
     for r in path.runs():
@@ -383,38 +396,49 @@ def refine(surface: Surface, uv: np.ndarray, max_edge: float,
 
 
 def _offset_passes(surface: Surface, xy: np.ndarray, height: np.ndarray, seed: float,
-                   i3d: float, lopt3d: float, bridge: float) -> tuple[_Driven, tuple[float, float]]:
+                   i3d: float, lopt3d: float, bridge: float, k_ratio: float,
+                   close: bool = True) -> tuple[_Driven, tuple[float, float]]:
     """The adaptive passes from the level ``seed`` of ``height`` (see :func:`adaptive`), in
     travel order; and the distances from the outermost passes to the farthest surface beyond
     them, less half the laser width (positive where a strip is left uncovered; inf where the
-    passes stopped for want of progress), m."""
+    passes stopped for want of progress), m. With ``close``, where the surface ends less than
+    I3D but more than half a laser width beyond the last pass, a closing pass nearer than I3D
+    covers the strip. k_ratio: mean over smallest face scale of the flattening, ≥ 1."""
     first = _driven_points(surface, np.stack([xy[:, 0], height - seed], axis=1), np.zeros(1))
     found = {0: first}
     margins = []
     for direction in (1, -1):
         current, previous, k = first, None, 0
         while True:
-            field, reach = _offset_field(surface, height, current, i3d, lopt3d, direction, bridge)
+            field, reach, exact = _offset_field(surface, height, current, i3d, lopt3d, direction,
+                                                bridge, k_ratio)
             if previous is not None:  # not back towards the pass before (folds, outline ends)
-                ahead = np.flatnonzero(field > 0)
-                back, _ = _offset_field(surface, height, previous, i3d, lopt3d, direction, bridge,
-                                        rows=ahead, with_reach=False)
-                behind = ahead[back < field[ahead] + 1e-9]
+                ahead = np.flatnonzero((field > 0) & exact)  # far vertices are never behind
+                back, _, known = _offset_field(surface, height, previous, i3d, lopt3d, direction,
+                                               bridge, k_ratio, rows=ahead, with_reach=False)
+                behind = ahead[known & (back < field[ahead] + 1e-9)]
                 field[behind], reach[behind] = -np.inf, 0.0
             beyond = float(reach.max())  # farthest surface beyond the pass, from the pass itself
-            if beyond <= 0.5 * lopt3d or float(field.max()) < i3d or len(found) >= MAX_PASSES:
+            level = i3d
+            strip = float(field.max()) - 0.5 * lopt3d  # beyond the band, the pass ends prolonged
+            if close and beyond > 0.5 * lopt3d and float(field.max()) < i3d and strip > 0.1 * lopt3d:
+                # the surface ends less than I3D beyond the pass but a strip of more than a
+                # tenth of the laser width lies outside its band: one closing pass, nearer,
+                # with the farthest surface at the edge of its band
+                level = strip
+            if beyond <= 0.5 * lopt3d or float(field.max()) < level or len(found) >= MAX_PASSES:
                 margins.append(beyond - 0.5 * lopt3d)
                 break
             try:
                 nxt = _driven_points(surface, np.stack([xy[:, 0], np.maximum(field, -1.0)], axis=1),
-                                     np.array([i3d]))
+                                     np.array([level]))
             except InputError:  # no run of two points or more: nothing left to scan this way
                 margins.append(beyond - 0.5 * lopt3d)
                 break
             h_now = float(current.values(height, surface).mean())
             h_next = float(nxt.values(height, surface).mean()) \
                 if len(nxt.position) else h_now
-            if direction * (h_next - h_now) < 0.25 * i3d:  # no progress across the part: stop
+            if direction * (h_next - h_now) < 0.25 * level:  # no progress across the part: stop
                 margins.append(beyond - 0.5 * lopt3d)
                 break
             k += direction
@@ -444,8 +468,9 @@ def _offset_passes(surface: Surface, xy: np.ndarray, height: np.ndarray, seed: f
 
 
 def _offset_field(surface: Surface, height: np.ndarray, current: _Driven, i3d: float,
-                  lopt3d: float, direction: int, bridge: float, rows: np.ndarray | None = None,
-                  with_reach: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+                  lopt3d: float, direction: int, bridge: float, k_ratio: float = 1.0,
+                  rows: np.ndarray | None = None,
+                  with_reach: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
     """(V,) signed 3D distance from each vertex to the pass ``current``, m, positive on the
     ``direction`` side (+1: where the height h = k·y is above the pass). And (V,) the distance
     of the vertices on that side to the pass (0 on the other side): what its laser band must
@@ -494,16 +519,27 @@ def _offset_field(surface: Surface, height: np.ndarray, current: _Driven, i3d: f
         dense_h.append(hd)
         dense_real.append(on)
     dense_a, dense_ha, on_run = np.vstack(dense), np.concatenate(dense_h), np.concatenate(dense_real)
-    vertices = surface.vertices if rows is None else surface.vertices[rows]
-    hv = height if rows is None else height[rows]
-    d, j = cKDTree(dense_a).query(vertices, workers=-1)
-    dh = direction * (hv - dense_ha[j])
+    rows = np.arange(len(height)) if rows is None else rows
+    hv = height[rows]
+    # far in height, far away: along the surface the distance is at least (smallest face
+    # scale / k) × the height difference, so beyond this band a vertex is more than
+    # 2 (I3D + Lopt) away, and that bound stands for its distance (the cut and the coverage
+    # need no more; shortcuts across folds are not taken either, as below)
+    lo, hi = float(h_pts.min()), float(h_pts.max())
+    band = 2.0 * (i3d + lopt3d) * k_ratio
+    gap_h = np.where(hv > hi, hv - hi, np.where(hv < lo, hv - lo, 0.0))
+    inside = np.abs(gap_h) <= band
+    field = direction * gap_h / k_ratio
+    reach = np.abs(field)
+    sub = surface.vertices[rows[inside]]
+    d, j = cKDTree(dense_a).query(sub, workers=-1)
+    dh = direction * (hv[inside] - dense_ha[j])
     d = np.where(~on_run[j] | (np.abs(dh) > 2.0 * d + i3d), np.abs(dh), d)
-    field = np.where(dh >= 0, d, -d)
+    field[inside] = np.where(dh >= 0, d, -d)
     if not with_reach:
-        return field, None
-    reach, _ = cKDTree(np.vstack(real)).query(vertices, workers=-1)
-    return field, np.where(field > 0, reach, 0.0)
+        return field, None, inside
+    reach[inside], _ = cKDTree(np.vstack(real)).query(sub, workers=-1)
+    return field, np.where(field > 0, reach, 0.0), inside
 
 
 def _oriented_path(pts, beam, laser, strategy: str, scanner: Scanner, i3d: float) -> ScanPath:

@@ -135,6 +135,23 @@ def test_adaptive_on_concave_outlines_and_coarse_meshes(part, width):
     assert spacing.cv < 0.01 and spacing.mean == pytest.approx(i3d, rel=0.01)
 
 
+@pytest.mark.parametrize("height", [0.203, 0.21])
+def test_adaptive_covers_the_strips_beyond_its_outer_passes(height):
+    """A plate a little wider than whole intervals: the adaptive set is shifted half an interval
+    or closed with a nearer pass, so no strip is left outside the laser bands."""
+    import dataclasses
+
+    from postproc.model import Scanner
+
+    scanner = dataclasses.replace(Scanner(), laser_width=0.12)
+    plan = plan_mesh(plane(width=0.3, height=height, n=121, m=81),
+                     PlanSettings(strategy="adaptive", scanner=scanner))
+    _, m = simulation_report(plan)
+    assert m["coverage"] > 0.995
+    ys = plan.path.position[plan.path.on_part, 1]
+    assert ys.min() <= 0.06 + 1e-6 and ys.max() >= height - 0.06 - 1e-6  # bands reach both edges
+
+
 def test_simulate_command_outputs(cli, tmp_path):
     import trimesh
 
