@@ -279,8 +279,11 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
                 tried.append((max(trial[1]), len(np.unique(trial[0].line)), abs(sd - seed), sd))
         covered = [t for t in tried if t[0] <= 0]
         best = min(covered, key=lambda t: (t[1], t[2])) if covered else min(tried)
-        seed = best[3]
-    passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d, bridge, k_ratio)
+        if best[3] != seed or best[0] > 0:  # else the first set stands: nothing to close
+            seed = best[3]
+            passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d, bridge, k_ratio)
+    elif max(lo_margin, hi_margin) > 0:
+        passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d, bridge, k_ratio)
     pts = passes[0]
     py = pts.values(xy[:, 1], surface)
     beam, laser = _laser_frames(surface, xy, pts.line, pts.x, py, lopt3d / flat.k)
