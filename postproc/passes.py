@@ -247,12 +247,13 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
     the next pass exactly I3D away, the spacing the metric measures. The first pass is the
     middle one, placed as ISOvScan places its middle line (h = k·y, the flattening's
     cross-pass coordinate in 3D units on average); the others follow it both ways until the
-    laser band covers the part. The side of a pass and the order along it come from the
-    flattening; the pass ends are prolonged along their tangents so that the next pass keeps
-    its course up to the outline instead of curling round the ends. Orientation as in ISOvScan.
-    The planner then scans past slanted pass ends (:func:`overscan`). bridge: the gaps (m)
-    the planner will scan across (:func:`bridge_gaps`; default twice the laser width), which
-    the next pass then follows straight.
+    laser band covers the part (the set shifted half an interval, or closed by a nearer pass,
+    where a strip would be left over). The side of a pass and the order along it come from
+    the flattening; beyond the ends of a pass the next one keeps ISOvScan's straight course
+    (see :func:`_offset_field`). Coarse meshes are refined first (:func:`refine`).
+    Orientation as in ISOvScan. The planner then scans past slanted pass ends
+    (:func:`overscan`). bridge: the gaps (m) the planner will scan across
+    (:func:`bridge_gaps`; default twice the laser width), which the next pass follows straight.
     """
     lopt3d = scanner.laser_width
     bridge = 2.0 * lopt3d if bridge is None else bridge
