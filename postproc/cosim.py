@@ -69,6 +69,8 @@ class CosimResult:
         path whatever the lag."""
         from scipy.spatial import cKDTree
 
+        from .metrics import densify
+
         on = np.flatnonzero(self.scan)
         if len(on) == 0:
             return np.zeros(0)
@@ -77,11 +79,7 @@ class CosimResult:
         done = 0
         for block in np.split(on, np.flatnonzero(np.diff(on) > 1) + 1):
             rows = np.arange(max(0, block[0] - margin), min(len(self.t), block[-1] + margin + 1))
-            p = self.tcp_cmd[rows]
-            seg = np.diff(p, axis=0)
-            n = np.maximum(np.ceil(np.linalg.norm(seg, axis=1) / 1e-5).astype(int), 1)
-            t = np.concatenate([np.arange(k) / k for k in n]) if len(seg) else np.zeros(0)
-            dense = np.vstack([np.repeat(p[:-1], n, axis=0) + t[:, None] * np.repeat(seg, n, axis=0), p[-1:]])
+            dense, _ = densify(self.tcp_cmd[rows], 1e-5)
             out[done:done + len(block)], _ = cKDTree(dense).query(self.tcp_meas[block])
             done += len(block)
         return out

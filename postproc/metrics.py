@@ -45,13 +45,15 @@ def link_length(path: ScanPath) -> float:
                      for a, b in zip(runs[:-1], runs[1:])))
 
 
-def _densify(points: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
-    """Points along a polyline at most ``step`` apart; and a mask of the two end samples."""
+def densify(points: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points (M, 3) along the polyline ``points`` (n, 3), at most ``step`` (m) apart, its
+    vertices among them; and a mask (M,) of the two end samples."""
     seg = np.diff(points, axis=0)
     n = np.maximum(np.ceil(np.linalg.norm(seg, axis=1) / step).astype(int), 1)
-    t = np.concatenate([np.arange(k) / k for k in n])
-    start = np.repeat(points[:-1], n, axis=0)
-    dense = np.vstack([start + t[:, None] * np.repeat(seg, n, axis=0), points[-1:]])
+    first = np.repeat(np.cumsum(n) - n, n)
+    t = (np.arange(int(n.sum())) - first) / np.repeat(n, n)  # 0, 1/k, ..., (k-1)/k per segment
+    dense = np.vstack([np.repeat(points[:-1], n, axis=0) + t[:, None] * np.repeat(seg, n, axis=0),
+                       points[-1:]])
     end = np.zeros(len(dense), dtype=bool)
     end[[0, -1]] = True
     return dense, end
@@ -74,7 +76,7 @@ def pass_spacing(path: ScanPath, resolution: float | None = None) -> PassSpacing
     for p in sorted(by_pass):
         if p + 1 not in by_pass:
             continue
-        dense, end = zip(*(_densify(path.position[r], step) for r in by_pass[p + 1]))
+        dense, end = zip(*(densify(path.position[r], step) for r in by_pass[p + 1]))
         dense, end = np.vstack(dense), np.concatenate(end)
         idx = np.concatenate(by_pass[p])
         if path.on_part is not None:  # from the points on the part only (not the overscan)

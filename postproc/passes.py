@@ -489,7 +489,7 @@ def _offset_field(surface: Surface, height: np.ndarray, current: _Driven, i3d: f
     do, rather than curling round the run's end (concave outlines, slots)."""
     from scipy.spatial import cKDTree
 
-    from .metrics import _densify
+    from .metrics import densify
 
     step = i3d / 50.0  # nearest-sample error ≤ step² / (8 d): 6e-5 I3D at d = I3D
     h_pts = current.values(height, surface)
@@ -504,7 +504,7 @@ def _offset_field(surface: Surface, height: np.ndarray, current: _Driven, i3d: f
             chains.append(r)
     for r in chains:
         p, h = current.position[r], h_pts[r]
-        pts, _ = _densify(p, step)
+        pts, _ = densify(p, step)
         arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
         arc_d = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
         on = np.ones(len(pts), dtype=bool)
