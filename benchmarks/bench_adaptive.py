@@ -34,11 +34,11 @@ def sphere_cap(n: int, radius: float = 0.25, half_angle: float = 0.6):
 
 
 def main(argv: list[str] | None = None) -> int:
-    from postproc.flatten import flatten
-    from postproc.mesh import select_surface
-    from postproc.metrics import pass_spacing
+    from postproc.geometry.flatten import flatten
+    from postproc.geometry.mesh import select_surface
+    from postproc.planning.metrics import pass_spacing
     from postproc.model import Scanner
-    from postproc.passes import adaptive, isovscan
+    from postproc.planning.passes import adaptive, isovscan
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="41,81,161,321")

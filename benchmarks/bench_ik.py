@@ -27,7 +27,7 @@ def best_time(fn, repeat: int = 5) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from postproc.robot import list_robots, load_robot
+    from postproc.robot.arm import list_robots, load_robot
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robots", default=",".join(list_robots()))

@@ -38,7 +38,7 @@ def peak_rss_mb() -> float:
 def main(argv: list[str] | None = None) -> int:
     import igl
 
-    from postproc.flatten import conformal_energy, far_boundary_pair, lscm
+    from postproc.geometry.flatten import conformal_energy, far_boundary_pair, lscm
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--faces", default="100000,1000000", help="comma-separated mesh sizes")

@@ -26,7 +26,7 @@ Parts
     Open wavy sheets, 200 × 200 mm, z = A sin(2πx/λ) sin(2πy/λ) (paper §4.4, Fig. 18/19):
     low curvature with λ = 200 mm and A = 10.75 mm, high curvature with λ = 100 mm and
     A = 8.55 mm. The amplitudes were tuned by bisection so that the LSCM error e_LSCM measured with
-    ``postproc.flatten.flatten(select_surface(load_mesh(path)))`` is close to the paper's
+    ``postproc.geometry.flatten.flatten(select_surface(load_mesh(path)))`` is close to the paper's
     values: target 1.04 % (low) and 3.14 % (high).
 ``closed_part.stl``
     Closed watertight solid, 200 × 150 × 50 mm: a block with a flat bottom at z = 0 and a
@@ -48,7 +48,7 @@ Height = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 PARTS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "parts")
 
-#: Wave amplitudes (mm), tuned so that postproc.flatten gives e_LSCM ≈ 1.04 % and ≈ 3.14 %.
+#: Wave amplitudes (mm), tuned so that postproc.geometry.flatten gives e_LSCM ≈ 1.04 % and ≈ 3.14 %.
 LOW_AMPLITUDE = 10.75
 HIGH_AMPLITUDE = 8.55
 

@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     from postproc.export import coverage_figure
     from postproc.model import Scanner
     from postproc.pipeline import PlanSettings, plan_file, plan_report, simulation_report
-    from postproc.simulate import MISSED
+    from postproc.scanner.simulate import MISSED
 
     argv = sys.argv[1:] if argv is None else argv
     out_dir = Path(argv[0]) if argv else HERE / "figures"

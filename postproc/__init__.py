@@ -17,9 +17,9 @@ from typing import Any
 __version__ = "0.1.0"
 
 _API = {
-    "load_mesh": "mesh", "select_surface": "mesh",
-    "flatten": "flatten", "lscm": "flatten",
-    "isovscan": "passes", "zigzag": "passes",
+    "load_mesh": "geometry.mesh", "select_surface": "geometry.mesh",
+    "flatten": "geometry.flatten", "lscm": "geometry.flatten",
+    "isovscan": "planning.passes", "zigzag": "planning.passes",
     "plan_file": "pipeline", "plan_mesh": "pipeline", "plan_report": "pipeline",
     "PlanSettings": "pipeline", "Plan": "pipeline",
     "load_scanner": "config",

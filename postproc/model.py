@@ -64,9 +64,7 @@ class Surface:
 
     @functools.cached_property
     def topology(self):
-        """Unique edges and their faces (:class:`postproc.mesh.EdgeTopology`), computed once."""
-        from .mesh import edge_topology
-
+        """Unique edges and their faces (:class:`EdgeTopology`), computed once."""
         return edge_topology(self.faces)
 
     @property
@@ -75,6 +73,32 @@ class Surface:
         n = self.areas @ self.normals
         with np.errstate(invalid="ignore", divide="ignore"):
             return n / np.linalg.norm(n)  # NaN when the normals cancel out (a closed piece)
+
+
+@dataclasses.dataclass(frozen=True)
+class EdgeTopology:
+    """Unique edges of a triangle mesh.
+
+    edges: (E, 2) int64 vertex ids, smaller first, sorted.
+    face_edges: (F, 3) id of the edge from corner i to corner (i + 1) % 3 of each face.
+    edge_face_count: (E,) faces using each edge (1 boundary, 2 interior, more non-manifold).
+    """
+
+    edges: np.ndarray
+    face_edges: np.ndarray
+    edge_face_count: np.ndarray
+
+
+def edge_topology(faces: np.ndarray) -> EdgeTopology:
+    """Unique edges of ``faces`` (F, 3) and which faces use them."""
+    faces = np.asarray(faces, dtype=np.int64)
+    a, b = faces.reshape(-1), np.roll(faces, -1, axis=1).reshape(-1)
+    n = int(faces.max()) + 1 if faces.size else 1
+    keys = np.minimum(a, b) * n + np.maximum(a, b)  # one int64 per edge: fast 1D unique
+    uniq, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    edges = np.stack([uniq // n, uniq % n], axis=1)
+    return EdgeTopology(edges=edges, face_edges=inverse.reshape(-1, 3),
+                        edge_face_count=counts)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -108,7 +108,7 @@ def stage(name: str, timings: dict[str, float] | None = None, file: str | None =
 
 def plan_file(part: str | os.PathLike, settings: PlanSettings = PlanSettings()) -> Plan:
     """Read ``part`` and plan its scan path (see :func:`plan_mesh`)."""
-    from .mesh import load_mesh
+    from .geometry.mesh import load_mesh
 
     settings.validate()  # before reading a large file for nothing
     timings: dict[str, float] = {}
@@ -120,9 +120,9 @@ def plan_file(part: str | os.PathLike, settings: PlanSettings = PlanSettings()) 
 def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
               timings: dict[str, float] | None = None) -> Plan:
     """Select the surface, flatten it if needed, and plan the passes."""
-    from .flatten import flatten
-    from .mesh import select_surface
-    from .passes import adaptive, bridge_gaps, isovscan, overscan, zigzag
+    from .geometry.flatten import flatten
+    from .geometry.mesh import select_surface
+    from .planning.passes import adaptive, bridge_gaps, isovscan, overscan, zigzag
 
     settings.validate()
     timings = {} if timings is None else timings
@@ -150,7 +150,7 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
 def plan_report(plan: Plan) -> dict:
     """The plan's figures as a JSON-ready dict (lengths in mm, areas in mm²)."""
     from . import __version__
-    from .metrics import link_length, pass_spacing, scan_length
+    from .planning.metrics import link_length, pass_spacing, scan_length
 
     s, flat, path = plan.settings, plan.flattening, plan.path
     spacing = pass_spacing(path)
@@ -190,7 +190,7 @@ def _clear_of(mesh: Mesh, standoff: float, tolerance: float = 2e-3):
     """For bridge_gaps: a point is clear when the ray from the scanner (``standoff`` back
     along the beam axis) meets no face of the part more than ``tolerance`` before it."""
     def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:
-        from .simulate import first_hits
+        from .scanner.simulate import first_hits
 
         return first_hits(mesh, points - standoff * beam, beam) >= standoff - tolerance
     return clear
@@ -204,8 +204,8 @@ def _rounded(x: float | None, digits: int = 6) -> float | None:
 def _isovscan_beside(plan: Plan) -> dict:
     """Plain ISOvScan's pass spacing on the same surface (gaps bridged the same way), to show
     beside the adaptive one."""
-    from .metrics import pass_spacing
-    from .passes import bridge_gaps, isovscan
+    from .planning.metrics import pass_spacing
+    from .planning.passes import bridge_gaps, isovscan
 
     s = plan.settings
     plain = pass_spacing(bridge_gaps(isovscan(plan.surface, plan.flattening, s.scanner, s.interval),
@@ -222,8 +222,8 @@ class RobotPlan:
     """
 
     plan: Plan
-    robot: object  # postproc.robot.Robot (kept loose to avoid importing Pinocchio here)
-    cell: object   # postproc.cell.Cell
+    robot: object  # postproc.robot.arm.Robot (kept loose to avoid importing Pinocchio here)
+    cell: object   # postproc.robot.cell.Cell
     tool: np.ndarray
     joints: JointPath
     placement: str
@@ -235,9 +235,9 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
 
     path: the path to solve, by default the plan's own (the conditioned path for timing).
     """
-    from .branches import place_part, solve_path
-    from .cell import Cell, default_mount, translation
-    from .robot import load_robot
+    from .robot.arm import load_robot
+    from .robot.branches import place_part, solve_path
+    from .robot.cell import Cell, default_mount, translation
 
     timings = plan.timings if timings is None else timings
     cell = Cell() if cell is None else cell
@@ -295,9 +295,9 @@ class TimedPlan:
     """The plan smoothed (``toolpath``), solved on the robot (``robot_plan``) and timed."""
 
     robot_plan: RobotPlan
-    toolpath: object   # postproc.conditioning.ToolPath
-    trajectory: object  # postproc.timing.Trajectory
-    timing: object     # postproc.timing.TimingSettings
+    toolpath: object   # postproc.motion.conditioning.ToolPath
+    trajectory: object  # postproc.motion.timing.Trajectory
+    timing: object     # postproc.motion.timing.TimingSettings
 
 
 def scan_speed_of(scanner: Scanner) -> float:
@@ -309,8 +309,8 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
                scan_speed: float | None = None, override: float = 1.0,
                rate: float = 250.0) -> TimedPlan:
     """Condition the path, solve the IK on it, and time it (TOPP-RA + ruckig)."""
-    from .conditioning import Conditioning, condition
-    from .timing import TimingSettings, time_path
+    from .motion.conditioning import Conditioning, condition
+    from .motion.timing import TimingSettings, time_path
 
     timings = plan.timings
     settings = TimingSettings(scan_speed=scan_speed or scan_speed_of(plan.settings.scanner),
@@ -379,7 +379,7 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
                       max_view_angle: float = math.radians(60.0), frame_spacing: float | None = None):
     """Simulate the digitizing of the plan's path (or ``path``, with the laser on where
     ``scanning``; laser frames ``frame_spacing`` m apart) and return (coverage, metrics)."""
-    from .simulate import SimSettings, coverage_metrics, simulate
+    from .scanner.simulate import SimSettings, coverage_metrics, simulate
 
     path = plan.path if path is None else path
     cov = simulate(plan.mesh, plan.surface, path, plan.settings.scanner,

@@ -11,8 +11,8 @@ from conftest import REPO
 
 
 def golden_files(robot: str) -> dict[str, str]:
-    from postproc.dialects import dialect
-    from postproc.program import build_program
+    from postproc.emit.dialects import dialect
+    from postproc.emit.program import build_program
     from test_programs import small_plan
 
     tp = small_plan(robot)

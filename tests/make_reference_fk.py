@@ -41,7 +41,7 @@ def reference_fk(model: str, q: np.ndarray) -> np.ndarray:
 
 
 def main() -> int:
-    from postproc.robot import load_robot
+    from postproc.robot.arm import load_robot
 
     table = {}
     for model in REFERENCES:

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from conftest import REPO, plane
-from postproc.branches import _plan_pass, place_part, solve_path, tcp_poses
-from postproc.cell import Motion, default_mount, load_cell, pose, translation
+from postproc.robot.branches import _plan_pass, place_part, solve_path, tcp_poses
+from postproc.robot.cell import Motion, default_mount, load_cell, pose, translation
 from postproc.errors import CheckError, InputError
-from postproc.flatten import flatten
-from postproc.mesh import select_surface
+from postproc.geometry.flatten import flatten
+from postproc.geometry.mesh import select_surface
 from postproc.model import Scanner
-from postproc.opw import wrap
-from postproc.passes import isovscan
-from postproc.robot import load_robot
+from postproc.robot.opw import wrap
+from postproc.planning.passes import isovscan
+from postproc.robot.arm import load_robot
 
 ZEPHYR = Scanner()
 

@@ -11,7 +11,7 @@ import pytest
 
 from conftest import REPO
 from postproc.errors import InputError
-from postproc.program import zyx_angles
+from postproc.emit.program import zyx_angles
 
 ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx"}
 MAIN = {"melfa": ".prg", "kuka": ".src"}
@@ -173,7 +173,7 @@ def test_joint_limits_fail_and_undefined_positions_are_refused_naming_them(cli, 
 def test_linear_move_through_the_wrist_singularity_fails(cli, tmp_path):
     """A hand-written program: two poses with θ5 = ±20° (the other joints equal), a linear move
     between them."""
-    from postproc.robot import load_robot
+    from postproc.robot.arm import load_robot
 
     robot = load_robot("rv-7frl")
     q = np.radians([0.0, 10.0, 100.0, 0.0, 20.0, 0.0])
@@ -195,8 +195,8 @@ def test_linear_move_through_the_wrist_singularity_fails(cli, tmp_path):
 def test_kuka_turn_flags_of_joints_at_zero_match(cli, tmp_path):
     """Positions written from joint vectors with axes at exactly 0° (their T bit is then a
     matter of rounding) are found with the flags the writer gave them."""
-    from postproc.dialects import krl
-    from postproc.robot import load_robot
+    from postproc.emit.dialects import krl
+    from postproc.robot.arm import load_robot
 
     robot = load_robot("kr6-r900-sixx")
     qs = np.radians([[0, -90, 90, 0, 45, 0], [0, -80, 100, 0, -30, 0], [10, -90, 90, 0, 60, 0],
@@ -274,7 +274,7 @@ def test_unreadable_programs_exit_2(cli, tmp_path, plate):
 
 
 def test_krl_reader_takes_literals_partial_aggregates_and_case():
-    from postproc.dialects import krl
+    from postproc.emit.dialects import krl
 
     src = "\n".join([
         "def demo( )", "$tool = {x 0, y 0, z 160, a 0, b 0, c 0}", "$vel.cp = 0.05",
@@ -299,7 +299,7 @@ def test_krl_reader_takes_literals_partial_aggregates_and_case():
 
 
 def test_melfa_reader_takes_hex_flags_offsets_and_unnumbered_lines():
-    from postproc.dialects import melfa
+    from postproc.emit.dialects import melfa
 
     text = "\n".join(["Tool (0,0,100,0,0,0)", "Ovrd 50", "JOvrd 80", "Mov P1, -50", "Spd 20",
                       "Cnt 1,1,1", "Mvs P1 Wth M_Out(2)=1", "Dly 0.5", "M_Out(2)=0", "Mvs P2", "Hlt",

@@ -28,7 +28,7 @@ def test_ik_csv_report_and_summary(cli, tmp_path):
     assert "placed automatically" in r["placement"] and "scanpost ik" in run.err
     assert np.array(r["tool_pose"]).shape == (4, 4) and r["tool_pose"][2][3] == 160.0  # mm
     # the joints put the TCP on the planned driven points with the beam along VC
-    from postproc.robot import load_robot
+    from postproc.robot.arm import load_robot
 
     path_csv = tmp_path / "path.csv"
     assert cli("plan", PARTS / "test_surface.stl", "-q", "-o", path_csv).code == 0

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from conftest import cylinder, grid_mesh, plane, sphere_cap
-from postproc.flatten import conformal_energy, far_boundary_pair, flatten, lscm
-from postproc.mesh import select_surface
+from postproc.geometry.flatten import conformal_energy, far_boundary_pair, flatten, lscm
+from postproc.geometry.mesh import select_surface
 from postproc.model import Mesh
 
 

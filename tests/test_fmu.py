@@ -16,10 +16,10 @@ import pytest
 from conftest import REPO
 from postproc.cli import main
 from postproc.errors import InputError
-from postproc.fmu import (META_FILE, MODEL_IDENTIFIER, TABLE_FILE, TrajectorySamples, build_fmu,
+from postproc.offline.fmu import (META_FILE, MODEL_IDENTIFIER, TABLE_FILE, TrajectorySamples, build_fmu,
                           build_trajectory_fmu, find_compiler, trajectory_c_source, trajectory_guid,
                           trajectory_meta, trajectory_model_description, trajectory_table)
-from postproc.robot import load_robot
+from postproc.robot.arm import load_robot
 
 PARTS = REPO / "examples" / "parts"
 PLANT = Path(__file__).parent / "data" / "servo_plant"
@@ -205,7 +205,7 @@ CONNECT = ",".join(f"q{j}=u{j}" for j in range(1, 7))
 
 
 def test_ramp_lag_of_a_critically_damped_servo(ramp, plants, tmp_path):
-    from postproc.cosim import cosim_report, cosimulate
+    from postproc.offline.cosim import cosim_report, cosimulate
 
     samples, path = ramp
     result = cosimulate(str(path), str(plants["slow"]), connect=dict(p.split("=") for p in CONNECT.split(",")))

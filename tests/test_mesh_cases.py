@@ -10,7 +10,7 @@ import sys
 import numpy as np
 
 from conftest import REPO, cylinder, plane, write_stl
-from postproc.mesh import load_mesh, select_surface
+from postproc.geometry.mesh import load_mesh, select_surface
 from postproc.model import Mesh
 
 PARTS = REPO / "examples" / "parts"

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from conftest import cylinder, grid_faces, plane, sphere_cap
-from postproc.flatten import flatten
-from postproc.mesh import select_surface
-from postproc.metrics import pass_spacing, scan_length
+from postproc.geometry.flatten import flatten
+from postproc.geometry.mesh import select_surface
+from postproc.planning.metrics import pass_spacing, scan_length
 from postproc.model import Mesh, Scanner
-from postproc.passes import isovscan, long_axis_frame, zigzag
+from postproc.planning.passes import isovscan, long_axis_frame, zigzag
 
 ZEPHYR = Scanner()
 I3D = ZEPHYR.laser_width * (1 - ZEPHYR.overlap)

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from conftest import REPO, plane
-from postproc.cell import Cell, pose
-from postproc.dialects import dialect
+from postproc.robot.cell import Cell, pose
+from postproc.emit.dialects import dialect
 from postproc.pipeline import PlanSettings, plan_mesh, plan_timed
-from postproc.program import ProgramSettings, build_program, zyx_angles, zyx_matrix
+from postproc.emit.program import ProgramSettings, build_program, zyx_angles, zyx_matrix
 
 GOLDEN = REPO / "tests" / "golden"
 PARTS = REPO / "examples" / "parts"
@@ -207,8 +207,8 @@ def test_output_names_are_kept_and_sub_programs_never_overwrite_them(cli, tmp_pa
 
 
 def test_krl_status_bit_1_is_the_a3_criterion():
-    from postproc.dialects.krl import status_turn
-    from postproc.robot import load_robot
+    from postproc.emit.dialects.krl import status_turn
+    from postproc.robot.arm import load_robot
 
     robot = load_robot("kr6-r900-sixx")
     up = np.radians([0, -90, 90, 0, 45, 0])  # the usual pose: S = 2
@@ -227,7 +227,7 @@ def test_model_and_cell_mistakes_are_caught_before_any_work(cli, tmp_path):
     assert run.code == 2 and "joint 3" in run.err and run.out == ""
     import shutil
 
-    from postproc.robot import robots_dir
+    from postproc.robot.arm import robots_dir
 
     folder = tmp_path / "rv-bad"
     shutil.copytree(robots_dir() / "rv-4fr", folder)

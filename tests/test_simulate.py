@@ -11,7 +11,7 @@ import pytest
 from conftest import REPO, plane, sphere_cap
 from postproc.model import Mesh
 from postproc.pipeline import PlanSettings, plan_file, plan_mesh, plan_report, simulation_report
-from postproc.simulate import MISSED, ONCE, OVERLAP
+from postproc.scanner.simulate import MISSED, ONCE, OVERLAP
 
 PARTS = REPO / "examples" / "parts"
 
@@ -116,7 +116,7 @@ def test_adaptive_on_concave_outlines_and_coarse_meshes(part, width):
     interval); a mesh of a few big faces is refined so that the offset field is a distance."""
     import dataclasses
 
-    from postproc.metrics import pass_spacing
+    from postproc.planning.metrics import pass_spacing
     from postproc.model import Scanner
 
     mesh = _slotted_plate() if part == "slotted plate" else _coarse_curved()

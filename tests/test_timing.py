@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from conftest import REPO, cylinder, plane
-from postproc.conditioning import Conditioning, condition
+from postproc.motion.conditioning import Conditioning, condition
 from postproc.pipeline import PlanSettings, plan_mesh, plan_timed, timing_report
-from postproc.robot import load_robot
+from postproc.robot.arm import load_robot
 
 PARTS = REPO / "examples" / "parts"
 

@@ -6,7 +6,7 @@ import argparse
 import dataclasses
 import math
 
-from ..mesh import UNITS
+from ..geometry.mesh import UNITS
 from ..model import Scanner
 from ..pipeline import STRATEGIES, PlanSettings
 
@@ -87,7 +87,7 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
 
 def add_robot(parser: argparse.ArgumentParser) -> None:
     """--robot, --robot-model and --cell."""
-    from ..robot import ALIASES
+    from ..robot.arm import ALIASES
 
     g = parser.add_argument_group("robot and cell")
     g.add_argument("--robot", choices=sorted(ALIASES), required=True,

@@ -35,7 +35,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def read_program(path: str, robot: str) -> dict[str, str]:
     """The program file and the files it needs beside it, ``{file name: text}``, main first."""
-    from ..dialects import dialect
+    from ..emit.dialects import dialect
 
     suffix = PROGRAMS[robot]
     if os.path.splitext(path)[1].lower() != suffix:
@@ -95,11 +95,11 @@ def read_program(path: str, robot: str) -> dict[str, str]:
 def run(args: argparse.Namespace) -> int:
     import logging
 
-    from ..check import check_program
-    from ..dialects import dialect
+    from ..emit.dialects import dialect
     from ..export import report_json
     from ..fileio import write_all
-    from ..robot import load_robot
+    from ..offline.check import check_program
+    from ..robot.arm import load_robot
 
     if args.report and os.path.splitext(args.report)[1].lower() != ".json":
         raise InputError("give a .json file name", file=args.report, stage="settings")

@@ -56,9 +56,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cosim import cosim_report, cosimulate
     from ..export import report_json
     from ..fileio import write_all
+    from ..offline.cosim import cosim_report, cosimulate
 
     if args.report and os.path.splitext(args.report)[1].lower() != ".json":
         raise InputError("give a .json file name", file=args.report, stage="settings")

@@ -40,10 +40,10 @@ def joints_csv(joints) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cell import load_cell
     from ..export import report_json
     from ..fileio import write_all
     from ..pipeline import plan_file, plan_report, plan_robot, robot_report
+    from ..robot.cell import load_cell
 
     if args.output and os.path.splitext(args.output)[1].lower() != ".csv":
         raise InputError("the joints are written as CSV: give a .csv file name", file=args.output,

@@ -82,7 +82,7 @@ def trajectory_csv(traj) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cell import load_cell
+    from ..robot.cell import load_cell
 
     suffix = {"melfa": ".prg", "kuka": ".src", "robodk": ".py"}[args.robot]
     if args.output and os.path.splitext(args.output)[1].lower() != suffix:
@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("the trajectory is written as CSV: give a .csv file name",
                          file=args.trajectory, stage="settings")
     if args.fmu:  # the FMU's binary is compiled at export time: find a compiler before any work
-        from ..fmu import find_compiler
+        from ..offline.fmu import find_compiler
 
         if os.path.splitext(args.fmu)[1].lower() != ".fmu":
             raise InputError("give a .fmu file name", file=args.fmu, stage="settings")
@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _check_robot(controller: str, model: str, delay_ms: float) -> None:
     """Before any work: the model suits the controller language and its program rules."""
-    from ..robot import load_robot
+    from ..robot.arm import load_robot
 
     robot = load_robot(model)
     wanted = {"melfa": "melfa", "kuka": "krl"}.get(controller)
@@ -177,13 +177,12 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     import dataclasses
     import math
 
-    from ..conditioning import Conditioning
-    from ..dialects import dialect
+    from ..emit.dialects import dialect
+    from ..emit.program import ProgramSettings, build_program
     from ..export import report_json
     from ..fileio import write_all
-    from ..pipeline import (plan_file, plan_report, plan_timed, robot_report, simulation_report,
-                            stage, timing_report)
-    from ..program import ProgramSettings, build_program
+    from ..motion.conditioning import Conditioning
+    from ..pipeline import plan_file, plan_report, plan_timed, robot_report, simulation_report, stage, timing_report
 
     plan = plan_file(args.part, settings)
     cond = dataclasses.replace(Conditioning(), run_in=None,
@@ -236,7 +235,7 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     if args.report:
         files[args.report] = report_json(report)
     if args.fmu:
-        from ..fmu import TrajectorySamples, build_trajectory_fmu
+        from ..offline.fmu import TrajectorySamples, build_trajectory_fmu
 
         with stage("fmu", plan.timings):
             files[args.fmu] = build_trajectory_fmu(TrajectorySamples.from_trajectory(

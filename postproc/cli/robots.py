@@ -16,7 +16,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..robot import ALIASES, list_robots, load_robot
+    from ..robot.arm import ALIASES, list_robots, load_robot
 
     rows = [load_robot(name).describe() for name in list_robots()]
     if args.json:

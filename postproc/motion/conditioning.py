@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
-from .model import ScanPath
+from ..errors import InputError
+from ..model import ScanPath
 
 log = logging.getLogger("scanpost")
 

@@ -24,10 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import CheckError
+from ..model import JointPath, ScanPath
+from .arm import Robot
 from .cell import Motion, pose
-from .errors import CheckError
-from .model import JointPath, ScanPath
-from .robot import Robot
 
 SOFT_LIMIT = math.radians(15.0)
 SOFT_WRIST = math.radians(20.0)

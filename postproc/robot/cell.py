@@ -38,7 +38,7 @@ import os
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 
 def pose(xyz: np.ndarray | list[float], rpy: np.ndarray | list[float]) -> np.ndarray:
@@ -113,7 +113,7 @@ _SECTIONS = {
 
 def load_cell(path: str | os.PathLike) -> Cell:
     """Read a cell TOML file (see the module docstring)."""
-    from .config import read_toml
+    from ..config import read_toml
 
     name = os.fspath(path)
     data = read_toml(name, "cell")

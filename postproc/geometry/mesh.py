@@ -12,12 +12,11 @@ from __future__ import annotations
 import logging
 import math
 import os
-from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
-from .model import Mesh, Surface
+from ..errors import InputError
+from ..model import EdgeTopology, Mesh, Surface, edge_topology
 
 log = logging.getLogger("scanpost")
 
@@ -143,32 +142,6 @@ def _check_size(vertices: np.ndarray, units: str, name: str) -> None:
     raise InputError(
         f"the part measures {diag * 1e3:.4g} mm across when read in {units}, outside the "
         f"{lo * 1e3:g} mm to {hi:g} m that scanpost accepts{hint}", file=name, stage="read")
-
-
-@dataclass(frozen=True)
-class EdgeTopology:
-    """Unique edges of a triangle mesh.
-
-    edges: (E, 2) int64 vertex ids, smaller first, sorted.
-    face_edges: (F, 3) id of the edge from corner i to corner (i + 1) % 3 of each face.
-    edge_face_count: (E,) faces using each edge (1 boundary, 2 interior, more non-manifold).
-    """
-
-    edges: np.ndarray
-    face_edges: np.ndarray
-    edge_face_count: np.ndarray
-
-
-def edge_topology(faces: np.ndarray) -> EdgeTopology:
-    """Unique edges of ``faces`` (F, 3) and which faces use them."""
-    faces = np.asarray(faces, dtype=np.int64)
-    a, b = faces.reshape(-1), np.roll(faces, -1, axis=1).reshape(-1)
-    n = int(faces.max()) + 1 if faces.size else 1
-    keys = np.minimum(a, b) * n + np.maximum(a, b)  # one int64 per edge: fast 1D unique
-    uniq, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
-    edges = np.stack([uniq // n, uniq % n], axis=1)
-    return EdgeTopology(edges=edges, face_edges=inverse.reshape(-1, 3),
-                        edge_face_count=counts)
 
 
 def face_components(faces: np.ndarray, topo: EdgeTopology | None = None) -> np.ndarray:

@@ -25,9 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
-from .mesh import EdgeTopology
-from .model import Flattening, Scanner, ScanPath, Surface
+from ..errors import InputError
+from ..model import EdgeTopology, Flattening, Scanner, ScanPath, Surface
 
 #: more passes than this is taken for a unit mistake in the settings
 MAX_PASSES = 2000
@@ -345,7 +344,7 @@ def refine(surface: Surface, uv: np.ndarray, max_edge: float,
     neighbours split the same edges), with the flattening ``uv`` (V, 2) carried along
     linearly. The geometry is unchanged: coarse CAD meshes get faces small enough for a
     distance field interpolated linearly over them to be one. Returns (surface, uv)."""
-    from .mesh import edge_topology
+    from ..geometry.mesh import edge_topology
 
     v, f, n, ids, uv = surface.vertices, surface.faces, surface.normals, surface.face_ids, uv
     for _ in range(64):

@@ -23,7 +23,7 @@ from string import Template
 
 import numpy as np
 
-from ..errors import InputError
+from ...errors import InputError
 from ..program import Program, Step, split_runs, zyx_angles, zyx_matrix
 from . import NUMBER, Instruction, ParsedProgram, ReadBack, numbers, template
 
@@ -53,7 +53,7 @@ def flags(robot, q: np.ndarray) -> tuple[int, int]:
 
 def config_of(robot, q: np.ndarray) -> np.ndarray:
     """(n, 2) int: (FL1, FL2) of joint vectors q (n, 6) rad — the configuration, then the turns."""
-    from ..robot import posture
+    from ...robot.arm import posture
 
     q = np.atleast_2d(q)
     front, up = posture(robot, q)

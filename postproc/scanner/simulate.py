@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import Mesh, Scanner, ScanPath, Surface
+from ..model import Mesh, Scanner, ScanPath, Surface
 
 MISSED, ONCE, OVERLAP = 0, 1, 2
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import ScanPath
+from ..model import ScanPath
 
 
 @dataclass(frozen=True)

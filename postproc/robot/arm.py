@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 from .opw import N_BRANCHES, NotOPW, OPWParams
 
 #: the controller names of the CLI and their default model
@@ -28,7 +28,7 @@ ALIASES = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "robodk": "kr6-r900-sixx
 
 
 def robots_dir() -> Path:
-    from .resources import data_dir
+    from ..resources import data_dir
 
     return data_dir("robots")
 

@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import CheckError
-from .model import JointPath, runs_of
+from ..errors import CheckError
+from ..model import JointPath, runs_of
 
 log = logging.getLogger("scanpost")
 

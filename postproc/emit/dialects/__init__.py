@@ -113,6 +113,6 @@ def numbers(text: str) -> list[float]:
 
 def template(name: str) -> str:
     """Text of a program skeleton in the shipped templates/ folder."""
-    from ..resources import data_dir
+    from ...resources import data_dir
 
     return (data_dir("templates") / name).read_text()

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,7 @@ def _deg(x: float) -> str:
 
 def _solve_target(robot, config_of, flange: np.ndarray, flags, current) -> tuple[np.ndarray | None, str | None]:
     """Joints for a joint move to ``flange`` (4, 4): (q, None) or (None, why not)."""
-    from . import opw
+    from ..robot import opw
 
     raw = opw.ik(robot.opw, flange[None])[0]
     raw = raw[~np.isnan(raw[:, 0])]
@@ -167,7 +167,7 @@ def _beyond(robot, q: np.ndarray, turns: bool = False) -> str:
 def _follow(robot, flanges: np.ndarray, q0: np.ndarray, settings: CheckSettings):
     """Follow the flange poses (n, 4, 4) from q0 with the nearest closed-form solution.
     Returns (q (k, 6), k, why it stopped or None); k < n when it stopped early."""
-    from . import opw
+    from ..robot import opw
 
     raw = opw.ik(robot.opw, flanges)
     two_pi = 2 * math.pi
@@ -205,9 +205,9 @@ def _line(a: np.ndarray, b: np.ndarray, settings: CheckSettings) -> np.ndarray:
 
 
 def check_program(program, robot, dialect, settings: CheckSettings = CheckSettings()) -> CheckResult:
-    """Run the checks on a :class:`~postproc.dialects.ParsedProgram` for ``robot``.
+    """Run the checks on a :class:`~postproc.emit.dialects.ParsedProgram` for ``robot``.
 
-    dialect: the dialect module (``postproc.dialects.melfa`` or ``krl``): its
+    dialect: the dialect module (``postproc.emit.dialects.melfa`` or ``krl``): its
     ``config_of(robot, q) -> (n, 2)`` flags of joint vectors, and ``LINEAR_KEEPS_CONFIG``,
     whether a linear move must arrive with its target's configuration flag (MELFA Mvs keeps
     the posture; KRL LIN ignores S and T).
@@ -308,7 +308,7 @@ def check_program(program, robot, dialect, settings: CheckSettings = CheckSettin
 
 def _cycle_time(robot, pieces: list, wait_end: float) -> float:
     """Joint moves with ruckig, linear chains with TOPP-RA (see the module docstring)."""
-    from .timing import _ruckig_move, time_run
+    from ..motion.timing import _ruckig_move, time_run
 
     lim = robot.limits
     total = wait_end

@@ -21,7 +21,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 from .fmu import META_FILE, SCAN_OUTPUT
 
 log = logging.getLogger("scanpost")
@@ -69,7 +69,7 @@ class CosimResult:
         path whatever the lag."""
         from scipy.spatial import cKDTree
 
-        from .metrics import densify
+        from ..planning.metrics import densify
 
         on = np.flatnonzero(self.scan)
         if len(on) == 0:
@@ -206,8 +206,13 @@ def _callbacks(sink: list[str]):
     from ctypes import byref
 
     import fmpy
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage)
+    from fmpy.fmi2 import (
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+        printLogMessage,
+    )
     from fmpy.logging import addLoggerProxy
 
     if not _LOGGER:
@@ -287,7 +292,7 @@ def cosimulate(trajectory_fmu: str, plant_fmu: str, connect: dict[str, str] | No
                measured: list[str] | None = None, step: float | None = None) -> CosimResult:
     """Run the trajectory FMU against the plant FMU with a fixed step (default: the
     trajectory's sample period) from 0 to its cycle time; see :class:`CosimResult`."""
-    from .robot import load_robot
+    from ..robot.arm import load_robot
 
     traj = open_fmu(trajectory_fmu, "trajectory")
     meta = read_meta(trajectory_fmu)

@@ -24,8 +24,8 @@ from string import Template
 
 import numpy as np
 
+from ...errors import InputError
 from ..program import Program, Step, split_runs, zyx_angles, zyx_matrix
-from ..errors import InputError
 from . import NUMBER, Instruction, ParsedProgram, ReadBack, template
 
 NAME_LIMIT = 24
@@ -50,7 +50,7 @@ def config_of(robot, q: np.ndarray) -> np.ndarray:
     """(n, 2) int: (S, T) of joint vectors q (n, 6) rad — the configuration, then the turns.
     S bit 1 is the joint criterion A3 ≥ φ, φ the A3 angle with the arm stretched (upper arm
     and the line elbow → wrist centre aligned)."""
-    from ..robot import posture
+    from ...robot.arm import posture
 
     q = np.atleast_2d(q)
     front, _ = posture(robot, q)

@@ -15,12 +15,12 @@ The real 2V×2V form of the same system factorises several times slower.
 
 from __future__ import annotations
 
-import numpy as np
-
 import logging
 
-from .errors import InputError
-from .model import Flattening, Surface
+import numpy as np
+
+from ..errors import InputError
+from ..model import Flattening, Surface
 
 log = logging.getLogger("scanpost")
 

@@ -26,8 +26,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import CheckError
-from .model import runs_of
+from ..errors import CheckError
+from ..model import runs_of
 
 
 @dataclass(frozen=True)
@@ -167,7 +167,7 @@ def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSetting
     name: the program's file name, whose stem (sanitised) becomes the program name (KRL needs
     DEF and the file to agree); by default the part's file name.
     """
-    from . import __version__
+    from .. import __version__
 
     rp = tp.robot_plan
     joints = rp.joints
@@ -245,6 +245,6 @@ def zyx_angles(rot: np.ndarray) -> np.ndarray:
 
 def zyx_matrix(roll_deg: float, pitch_deg: float, yaw_deg: float) -> np.ndarray:
     """(3, 3) R = Rz(yaw)·Ry(pitch)·Rx(roll), angles in degrees (inverse of zyx_angles)."""
-    from .cell import pose
+    from ..robot.cell import pose
 
     return pose((0, 0, 0), np.radians([roll_deg, pitch_deg, yaw_deg]))[:3, :3]

@@ -1,0 +1,1 @@
+"""Programs: the controller-neutral program and one dialect per controller language."""

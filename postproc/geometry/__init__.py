@@ -1,0 +1,1 @@
+"""Geometry: read, repair and select the part mesh; flatten it (LSCM)."""

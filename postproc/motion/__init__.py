@@ -1,0 +1,1 @@
+"""Motion: smoothing (B-splines) and timing (TOPP-RA, ruckig)."""

@@ -1,0 +1,1 @@
+"""Offline tools: FMU export, co-simulation, checking of programs."""

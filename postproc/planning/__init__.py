@@ -1,0 +1,1 @@
+"""Planning: passes (ISOvScan, zigzag, adaptive), bridging, path metrics."""

@@ -1,0 +1,1 @@
+"""The robot: models and kinematics (Pinocchio, OPW), the cell, branch choice and placement."""

@@ -1,0 +1,1 @@
+"""The scanner: the digitizing simulator."""
