@@ -1,14 +1,23 @@
 """Digitizing simulator: sweep the laser line along a scan path and see what it digitizes.
 
-At every laser frame (one per line pitch along each run, or closer where the mesh is finer)
-the scanner sits at C0 = CE − d*·VC and fans its laser in the plane of VC and VL, wide
-enough to be Lopt across at the standoff d*. Rays are cast against the whole part (so the
-part occludes itself; embree is used when the ``embreex`` package is there). A face of the
-scanned surface is digitized by a pass when a ray of that pass hits it first, with the hit
-inside the admissible distance range (depth along the beam axis) and the view angle (between
-the ray and the face normal) at most ``max_view_angle``. The camera's own line of sight is
-not modelled. Per face: the number of passes, the mean distance, the smallest view angle and
-the class missed / once / overlap.
+The scanned surface is covered with area-uniform sample points (each face split into m²
+equal sub-triangles, one sample at the centroid of each, m chosen from the face's area), so
+that coverage is an area share that does not depend on how the part was meshed. The laser
+line is swept continuously along each run of the path: at a point of the run the scanner
+sits at C0 = CE − d*·VC and its laser fan lies in the plane of VC and VL, apex at C0, Lopt
+wide at the standoff d*; between path points C0, VC and VL are interpolated linearly. A
+sample is digitized by a pass when the fan of that pass sweeps over it and
+
+- its depth along the beam axis is inside the admissible distance range,
+- the view angle (between the ray from C0 and the sample's normal) is at most
+  ``max_view_angle``,
+- the ray from C0 meets no face of the whole part before it (the part occludes itself;
+  embree is used when the ``embreex`` package is there).
+
+The camera's own line of sight is not modelled. A sample that no pass digitizes gets the
+reason that stopped the nearest miss: ``occluded`` (swept, in range and angle, the ray
+blocked) before ``view angle`` before ``out of range`` before ``not swept`` (no laser line
+passed over it). Per face the class (missed, once, overlap) is the one of most of its area.
 """
 
 from __future__ import annotations
@@ -21,29 +30,60 @@ import numpy as np
 from ..model import Mesh, Scanner, ScanPath, Surface
 
 MISSED, ONCE, OVERLAP = 0, 1, 2
+#: why a sample was not digitized (index 0: it was)
+REASONS = ("digitized", "not swept", "out of range", "view angle", "occluded")
+DIGITIZED, NOT_SWEPT, OUT_OF_RANGE, VIEW_ANGLE, OCCLUDED = range(5)
+#: the fan is followed in pieces of this many path steps (a sweep that is nearly straight)
+_CHUNK = 48
 
 
 @dataclass(frozen=True)
 class SimSettings:
-    """max_view_angle: rad. frame_spacing: m between laser frames (None: the scanner's line
-    pitch, or 0.3 × the median edge where the mesh is finer). ray_spacing: m between rays at
-    the standoff (None: the same)."""
+    """max_view_angle: rad. frame_spacing: largest step between interpolated laser lines
+    along a run, m (None: the scanner's line pitch). sample_spacing: edge of the sub-triangles
+    that carry one sample each, m (None: 1.5 mm, coarser on large parts so that there are at
+    most ``max_samples``)."""
 
     max_view_angle: float = math.radians(60.0)
     frame_spacing: float | None = None
-    ray_spacing: float | None = None
+    sample_spacing: float | None = None
+    max_samples: int = 200_000
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Sample points of a surface: points (S, 3) m, normals (S, 3) unit, face (S,) the face
+    of the surface each lies on, weight (S,) the area each stands for, m² (sums to the
+    surface's area)."""
+
+    points: np.ndarray
+    normals: np.ndarray
+    face: np.ndarray
+    weight: np.ndarray
 
 
 @dataclass(frozen=True)
 class Coverage:
-    """The simulation's result, per face of the scanned surface (F,).
+    """The simulation's result.
 
-    passes: how many passes digitized the face. distance: mean scanning distance of its
-    valid hits, m (NaN if none). view_angle: smallest view angle of its valid hits, rad.
-    klass: MISSED, ONCE or OVERLAP. digitized: (P, F) bool, face digitized by pass p.
-    frames: number of laser frames, rays: rays cast.
+    samples: the :class:`Samples`. sample_passes: (S,) how many passes digitized each sample.
+    reason: (S,) index into ``REASONS`` (0: digitized). sample_pass_pairs: (K, 2) (pass,
+    sample) for every pass that digitized a sample. depth: (S,) scanning depth along the beam
+    axis of the first pass that digitized the sample, m (NaN if none). view: (S,) its
+    smallest view angle, rad (NaN if none).
+    Per face of the surface (F,): passes (the passes that digitized most of its area),
+    distance (mean depth of its digitized samples, m, NaN if none), view_angle (smallest, rad),
+    klass (MISSED, ONCE or OVERLAP, by most of its area); digitized (P, F) bool, most of the
+    face digitized by pass p.
+    frames: laser lines along the path at the frame spacing; rays: occlusion rays cast.
     """
 
+    samples: Samples
+    sample_passes: np.ndarray
+    reason: np.ndarray
+    sample_pass_pairs: np.ndarray
+    depth: np.ndarray
+    view: np.ndarray
     passes: np.ndarray
     distance: np.ndarray
     view_angle: np.ndarray
@@ -51,6 +91,10 @@ class Coverage:
     digitized: np.ndarray
     frames: int
     rays: int
+
+    def area(self, mask: np.ndarray) -> float:
+        """Area of the samples in ``mask`` (S,) bool, m²."""
+        return float(self.samples.weight[mask].sum())
 
 
 def _caster(mesh: Mesh):
@@ -67,40 +111,110 @@ def _caster(mesh: Mesh):
         return RayMeshIntersector(tm)
 
 
-def first_hits(mesh: Mesh, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
+def first_hits(mesh: Mesh, origins: np.ndarray, directions: np.ndarray, caster=None) -> np.ndarray:
     """(n,) distance along each ray (origins, unit directions (n, 3)) to the first face of
-    ``mesh`` it hits, m; inf where it hits none."""
+    ``mesh`` it hits, m; inf where it hits none. caster: a ray caster of ``mesh`` to reuse."""
     t = np.full(len(origins), np.inf)
     if len(origins) == 0:
         return t
-    loc, ray, _ = _caster(mesh).intersects_location(origins, directions, multiple_hits=False)
-    t[ray] = np.einsum("ij,ij->i", loc - origins[ray], directions[ray])
+    caster = caster or _caster(mesh)
+    for a in range(0, len(origins), 500_000):
+        o, d = origins[a:a + 500_000], directions[a:a + 500_000]
+        loc, ray, _ = caster.intersects_location(o, d, multiple_hits=False)
+        t[a + ray] = np.einsum("ij,ij->i", loc - o[ray], d[ray])
     return t
 
 
-def _frames(path: ScanPath, spacing: float, mask: np.ndarray | None):
-    """Laser frames along each run at ``spacing``: (pass, CE, VC, VL) arrays, interpolated
-    linearly between path points (directions renormalised). mask: points where the laser is
-    on (None: everywhere)."""
-    out_p, out_c, out_vc, out_vl = [], [], [], []
+def _subdivision(m: int) -> np.ndarray:
+    """(m², 3) barycentric centroids of the m² equal sub-triangles of a triangle."""
+    i, j = np.meshgrid(np.arange(m), np.arange(m), indexing="ij")
+    up = (i + j) <= m - 1
+    down = (i + j) <= m - 2
+    a = np.r_[i[up] + 1 / 3, i[down] + 2 / 3] / m
+    b = np.r_[j[up] + 1 / 3, j[down] + 2 / 3] / m
+    return np.stack([1 - a - b, a, b], 1)
+
+
+def sample_surface(surface: Surface, spacing: float) -> Samples:
+    """Area-uniform samples of ``surface``: each face split into m² equal sub-triangles of
+    about ``spacing`` (m) edge, a sample at each centroid (deterministic)."""
+    cell = spacing * spacing * math.sqrt(3) / 4
+    m = np.clip(np.ceil(np.sqrt(surface.areas / cell)), 1, 256).astype(np.int64)
+    points, normals, face, weight = [], [], [], []
+    tri = surface.vertices[surface.faces]  # (F, 3, 3)
+    for k in np.unique(m):
+        f = np.flatnonzero(m == k)
+        bary = _subdivision(int(k))  # (k², 3)
+        points.append(np.einsum("sc,fcx->fsx", bary, tri[f]).reshape(-1, 3))
+        normals.append(np.repeat(surface.normals[f], len(bary), axis=0))
+        face.append(np.repeat(f, len(bary)))
+        weight.append(np.repeat(surface.areas[f] / len(bary), len(bary)))
+    order = np.argsort(np.concatenate(face), kind="stable")  # samples grouped by face, in order
+    return Samples(points=np.concatenate(points)[order], normals=np.concatenate(normals)[order],
+                   face=np.concatenate(face)[order], weight=np.concatenate(weight)[order])
+
+
+def _sweep(path: ScanPath, step: float, mask: np.ndarray | None):
+    """The laser line along each run, at most ``step`` apart: a list of (pass, C0 (m, 3),
+    VC, VL, W) per run, W the unit normal of the laser plane pointing along the travel.
+    mask: points where the laser is on (None: everywhere); each stretch of it is a run."""
+    out = []
     for run in path.runs():
-        if mask is not None:
-            run = run[mask[run]]
-        if len(run) < 2:
-            continue
-        pos = path.position[run]
-        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))]
-        si = np.arange(0.0, s[-1] + 1e-12, spacing)
-        interp = lambda a: np.stack([np.interp(si, s, a[:, k]) for k in range(3)], 1)  # noqa: E731
-        vc, vl = interp(path.beam_axis[run]), interp(path.laser_dir[run])
-        vc /= np.linalg.norm(vc, axis=1, keepdims=True)
-        vl -= np.einsum("ij,ij->i", vl, vc)[:, None] * vc
-        vl /= np.linalg.norm(vl, axis=1, keepdims=True)
-        out_p.append(np.full(len(si), path.pass_index[run[0]]))
-        out_c.append(interp(pos))
-        out_vc.append(vc)
-        out_vl.append(vl)
-    return (np.concatenate(out_p), np.vstack(out_c), np.vstack(out_vc), np.vstack(out_vl))
+        on = np.ones(len(run), dtype=bool) if mask is None else mask[run]
+        edges = np.flatnonzero(np.diff(np.r_[0, on.astype(int), 0]))
+        for a, b in zip(edges[::2], edges[1::2]):
+            rows = run[a:b]
+            if len(rows) < 2:
+                continue
+            pos = path.position[rows]
+            s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))]
+            if s[-1] <= 0:
+                continue
+            n = max(2, int(math.ceil(s[-1] / step)) + 1)
+            si = np.linspace(0.0, s[-1], n)
+
+            def interp(a: np.ndarray) -> np.ndarray:
+                return np.stack([np.interp(si, s, a[:, k]) for k in range(3)], 1)
+
+            ce, vc, vl = interp(pos), interp(path.beam_axis[rows]), interp(path.laser_dir[rows])
+            vc /= np.linalg.norm(vc, axis=1, keepdims=True)
+            vl -= np.einsum("ij,ij->i", vl, vc)[:, None] * vc
+            vl /= np.linalg.norm(vl, axis=1, keepdims=True)
+            w = np.cross(vc, vl)
+            tangent = np.gradient(ce, axis=0)
+            w *= np.where(np.einsum("ij,ij->i", w, tangent) < 0, -1.0, 1.0)[:, None]
+            out.append((int(path.pass_index[rows[0]]), ce - path.standoff * vc, vc, vl, w))
+    return out
+
+
+def _crossings(points: np.ndarray, ids: np.ndarray, c0: np.ndarray, w: np.ndarray):
+    """Where the laser plane of one piece of a run (C0, W: (m, 3)) passes through the
+    points ``ids``: (sample ids, frame index k, fraction t in [0, 1] towards k + 1), one
+    crossing per sample at most (bisection between the piece's end frames, the sweep being
+    monotone over a nearly straight piece)."""
+    p = points[ids]
+
+    def side(k: np.ndarray) -> np.ndarray:
+        return np.einsum("ij,ij->i", p - c0[k], w[k])
+
+    lo = np.zeros(len(ids), dtype=np.int64)
+    hi = np.full(len(ids), len(c0) - 1, dtype=np.int64)
+    s_lo, s_hi = side(lo), side(hi)
+    keep = (s_lo >= 0) & (s_hi <= 0) & ~((s_lo == 0) & (s_hi == 0))  # passed from ahead to behind
+    ids, lo, hi, s_lo, s_hi, p = ids[keep], lo[keep], hi[keep], s_lo[keep], s_hi[keep], p[keep]
+    while True:
+        open_ = hi - lo > 1
+        if not open_.any():
+            break
+        mid = (lo + hi) // 2
+        s_mid = np.einsum("ij,ij->i", p - c0[mid], w[mid])
+        ahead = open_ & (s_mid >= 0)
+        behind = open_ & (s_mid < 0)
+        lo, s_lo = np.where(ahead, mid, lo), np.where(ahead, s_mid, s_lo)
+        hi, s_hi = np.where(behind, mid, hi), np.where(behind, s_mid, s_hi)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(s_lo - s_hi > 0, s_lo / (s_lo - s_hi), 0.0)
+    return ids, lo, np.clip(t, 0.0, 1.0)
 
 
 def simulate(mesh: Mesh, surface: Surface, path: ScanPath, scanner: Scanner,
@@ -109,91 +223,155 @@ def simulate(mesh: Mesh, surface: Surface, path: ScanPath, scanner: Scanner,
 
     scanning: (N,) bool, where the laser is on along the path (None: all of it).
     """
-    edges = np.linalg.norm(surface.vertices[surface.faces[:, 1]] - surface.vertices[surface.faces[:, 0]], axis=1)
-    fine = 0.3 * float(np.median(edges))
-    frame_step = settings.frame_spacing or min(scanner.line_pitch, fine)
-    ray_step = settings.ray_spacing or min(scanner.line_pitch, fine)
-    pas, ce, vc, vl = _frames(path, frame_step, scanning)
+    from scipy.spatial import cKDTree
+
+    total = float(surface.areas.sum())
+    spacing = settings.sample_spacing or max(1.5e-3, math.sqrt(total / settings.max_samples / (math.sqrt(3) / 4)))
+    samples = sample_surface(surface, spacing)
+    n_s = len(samples.points)
+    step = settings.frame_spacing or scanner.line_pitch
+    runs = _sweep(path, min(step, scanner.line_pitch), scanning)
     d_star = path.standoff
-    half = math.atan(0.5 * path.laser_width / d_star)
-    n_rays = max(3, int(math.ceil(path.laser_width / ray_step)) + 1)
-    phi = np.linspace(-half, half, n_rays)
-    origin = ce - d_star * vc
-    dirs = (np.cos(phi)[None, :, None] * vc[:, None, :] + np.sin(phi)[None, :, None] * vl[:, None, :])
-    origins = np.repeat(origin, n_rays, axis=0)
-    dirs = dirs.reshape(-1, 3)
-    ray_pass = np.repeat(pas, n_rays)
-    ray_axis = np.repeat(vc, n_rays, axis=0)
+    tan_half = 0.5 * path.laser_width / d_star
+    dmin, dmax = scanner.distance_min, scanner.distance_max
+    # farthest a digitizable point can be from the driven point CE
+    radius = max(math.hypot(dmax - d_star, dmax * tan_half), math.hypot(d_star - dmin, dmin * tan_half)) + 1e-3
+    tree = cKDTree(samples.points)
+    cos_view = math.cos(settings.max_view_angle)
 
-    caster = _caster(mesh)
-    hit_face = np.full(len(dirs), -1, dtype=np.int64)
-    hit_point = np.full((len(dirs), 3), np.nan)
-    chunk = 200_000
-    for a in range(0, len(dirs), chunk):
-        loc, ray, tri = caster.intersects_location(origins[a:a + chunk], dirs[a:a + chunk],
-                                                   multiple_hits=False)
-        hit_face[a + ray] = tri
-        hit_point[a + ray] = loc
+    found: list[tuple[np.ndarray, ...]] = []  # (sample, pass, C0, direction, distance, depth, reason)
+    frames = 0
+    for pas, c0, vc, vl, w in runs:
+        frames += len(c0)
+        for a in range(0, len(c0) - 1, _CHUNK):
+            b = min(a + _CHUNK, len(c0) - 1)
+            ce = c0[a:b + 1] + d_star * vc[a:b + 1]  # candidates: near the driven points of the piece
+            reach = 0.5 * float(np.linalg.norm(np.diff(ce, axis=0), axis=1).sum()) + radius
+            near = np.asarray(tree.query_ball_point(0.5 * (ce[0] + ce[-1]), reach), dtype=np.int64)
+            if len(near) == 0:
+                continue
+            ids, k, t = _crossings(samples.points, near, c0[a:b + 1], w[a:b + 1])
+            if len(ids) == 0:
+                continue
+            k = k + a
+            o = c0[k] + t[:, None] * (c0[k + 1] - c0[k])
+            axis = vc[k] + t[:, None] * (vc[k + 1] - vc[k])
+            axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+            line = vl[k] + t[:, None] * (vl[k + 1] - vl[k])
+            ray = samples.points[ids] - o
+            depth = np.einsum("ij,ij->i", ray, axis)
+            lateral = np.abs(np.einsum("ij,ij->i", ray, line)) / np.linalg.norm(line, axis=1)
+            fan = (depth > 0) & (lateral <= depth * tan_half)
+            ids, o, ray, depth = ids[fan], o[fan], ray[fan], depth[fan]
+            dist = np.linalg.norm(ray, axis=1)
+            u = ray / dist[:, None]
+            cos_v = -np.einsum("ij,ij->i", u, samples.normals[ids])
+            reason = np.where((depth < dmin) | (depth > dmax), OUT_OF_RANGE,
+                              np.where(cos_v < cos_view - 1e-12, VIEW_ANGLE, DIGITIZED))
+            found.append((ids, np.full(len(ids), pas), o, u, dist, depth, reason, cos_v))
 
-    # map part faces to surface faces
-    to_surface = np.full(len(mesh.faces), -1, dtype=np.int64)
-    to_surface[surface.face_ids] = np.arange(len(surface.faces))
-    f = np.where(hit_face >= 0, to_surface[np.maximum(hit_face, 0)], -1)
-    ok = f >= 0
-    depth = np.einsum("ij,ij->i", hit_point - origins, ray_axis)
-    normals = surface.normals[np.maximum(f, 0)]
-    view = np.arccos(np.clip(-np.einsum("ij,ij->i", dirs, normals), -1, 1))
-    ok &= (depth >= scanner.distance_min) & (depth <= scanner.distance_max)
-    ok &= view <= settings.max_view_angle
-    n_pass = int(pas.max()) + 1 if len(pas) else 0
+    if found:
+        ids, pas, o, u, dist, depth, reason, cos_v = (np.concatenate(x) for x in zip(*found))
+    else:
+        ids = pas = np.zeros(0, dtype=np.int64)
+        o = u = np.zeros((0, 3))
+        dist = depth = cos_v = np.zeros(0)
+        reason = np.zeros(0, dtype=np.int64)
+    cast = np.flatnonzero(reason == DIGITIZED)
+    hit = first_hits(mesh, o[cast], u[cast])
+    blocked = hit < dist[cast] - (1e-4 + 1e-4 * dist[cast])
+    reason[cast[blocked]] = OCCLUDED
+    good = reason == DIGITIZED
+
+    n_pass = path.n_passes
+    pairs = np.unique(np.stack([pas[good], ids[good]], 1), axis=0) if good.any() else np.zeros((0, 2), np.int64)
+    sample_passes = np.bincount(pairs[:, 1], minlength=n_s) if len(pairs) else np.zeros(n_s, np.int64)
+    # the reason of a sample never digitized: its nearest miss (occluded > view > range > not swept)
+    why = np.full(n_s, NOT_SWEPT, dtype=np.int64)
+    bad = ~good
+    if bad.any():
+        np.maximum.at(why, ids[bad], reason[bad])
+    why[sample_passes > 0] = DIGITIZED
+    first = np.full(n_s, np.nan)
+    view = np.full(n_s, np.nan)
+    if good.any():
+        order = np.lexsort((-cos_v[good], ids[good]))
+        g_ids = ids[good][order]
+        head = np.r_[True, g_ids[1:] != g_ids[:-1]]
+        first[g_ids[head]] = depth[good][order][head]
+        view[g_ids[head]] = np.arccos(np.clip(cos_v[good][order][head], -1, 1))
+    return _per_face(surface, samples, pairs, sample_passes, why, first, view, n_pass, frames, len(cast))
+
+
+def _per_face(surface: Surface, samples: Samples, pairs: np.ndarray, sample_passes: np.ndarray,
+              why: np.ndarray, depth: np.ndarray, view: np.ndarray, n_pass: int, frames: int,
+              rays: int) -> Coverage:
+    """The per-face summary of the samples: what holds for most of each face's area."""
     n_face = len(surface.faces)
+    w, f = samples.weight, samples.face
+    area = np.bincount(f, weights=w, minlength=n_face)
+    half = 0.5 * area - 1e-18
+    covered = np.bincount(f, weights=w * (sample_passes > 0), minlength=n_face) > half
+    overlap = np.bincount(f, weights=w * (sample_passes > 1), minlength=n_face) > half
     digitized = np.zeros((n_pass, n_face), dtype=bool)
-    digitized[ray_pass[ok], f[ok]] = True
-    count = np.bincount(f[ok], minlength=n_face)
+    if len(pairs):
+        share = np.zeros((n_pass, n_face))
+        np.add.at(share, (pairs[:, 0], f[pairs[:, 1]]), w[pairs[:, 1]])
+        digitized = share > half[None, :]
+    ok = sample_passes > 0
     with np.errstate(invalid="ignore"):
-        distance = np.bincount(f[ok], weights=depth[ok], minlength=n_face) / count
-    view_min = np.full(n_face, np.nan)
+        distance = np.bincount(f[ok], weights=depth[ok], minlength=n_face) / np.bincount(f[ok], minlength=n_face)
+    view_angle = np.full(n_face, np.nan)
     if ok.any():
         order = np.lexsort((view[ok], f[ok]))
         ff = f[ok][order]
-        first = np.r_[True, ff[1:] != ff[:-1]]
-        view_min[ff[first]] = view[ok][order][first]
-    passes = digitized.sum(axis=0)
-    klass = np.where(passes == 0, MISSED, np.where(passes == 1, ONCE, OVERLAP))
-    return Coverage(passes=passes, distance=distance, view_angle=view_min, klass=klass,
-                    digitized=digitized, frames=len(pas), rays=len(dirs))
+        head = np.r_[True, ff[1:] != ff[:-1]]
+        view_angle[ff[head]] = view[ok][order][head]
+    klass = np.where(overlap, OVERLAP, np.where(covered, ONCE, MISSED))
+    return Coverage(samples=samples, sample_passes=sample_passes, reason=why, sample_pass_pairs=pairs,
+                    depth=depth, view=view, passes=digitized.sum(axis=0), distance=distance,
+                    view_angle=view_angle, klass=klass, digitized=digitized, frames=frames, rays=rays)
 
 
 def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length: float = 0.01) -> dict:
-    """coverage and overlap_fraction (area fractions), the overlap width between adjacent
-    passes (mean, std in mm over ``bin_length`` stretches along the pass, zeros included)."""
+    """coverage, overlap_fraction and missed_fraction (area shares, from the samples), the
+    area missed for each reason (mm²), the overlap width between adjacent passes (mean, std
+    in mm over ``bin_length`` stretches along the pass, zeros included)."""
     from scipy.spatial import cKDTree
 
-    area = surface.areas
-    total = float(area.sum())
+    w = cov.samples.weight
+    total = float(w.sum())
+    pairs = cov.sample_pass_pairs
     widths = []
-    centroids = surface.vertices[surface.faces].mean(axis=1)
-    for p in range(cov.digitized.shape[0] - 1):
+    for p in range(path.n_passes - 1):
         rows = np.flatnonzero(path.pass_index == p)
         if len(rows) < 2:
             continue
         pos = path.position[rows]
         s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))]
-        both = cov.digitized[p] & cov.digitized[p + 1]
+        mine = np.zeros(len(w), dtype=bool)
+        nxt = np.zeros(len(w), dtype=bool)
+        mine[pairs[pairs[:, 0] == p, 1]] = True
+        nxt[pairs[pairs[:, 0] == p + 1, 1]] = True
+        both = np.flatnonzero(mine & nxt)
         n_bins = max(1, int(s[-1] / bin_length))
-        w = np.zeros(n_bins)
-        if both.any():
-            _, j = cKDTree(pos).query(centroids[both])
+        width = np.zeros(n_bins)
+        if len(both):
+            _, j = cKDTree(pos).query(cov.samples.points[both])
             b = np.minimum((s[j] / bin_length).astype(int), n_bins - 1)
-            w = np.bincount(b, weights=area[both], minlength=n_bins) / bin_length
-        widths.append(w[1:-1] if n_bins > 2 else w)  # the end bins are cut by the outline
+            width = np.bincount(b, weights=w[both], minlength=n_bins) / bin_length
+        widths.append(width[1:-1] if n_bins > 2 else width)  # the end bins are cut by the outline
     widths = np.concatenate(widths) if widths else np.zeros(0)
+    missed = cov.sample_passes == 0
     return {
-        "coverage": float(area[cov.klass != MISSED].sum() / total),
-        "overlap_fraction": float(area[cov.klass == OVERLAP].sum() / total),
-        "missed_fraction": float(area[cov.klass == MISSED].sum() / total),
+        "coverage": float(w[~missed].sum() / total),
+        "overlap_fraction": float(w[cov.sample_passes > 1].sum() / total),
+        "missed_fraction": float(w[missed].sum() / total),
+        "missed_area_mm2": {REASONS[r]: round(float(w[cov.reason == r].sum()) * 1e6, 3)
+                            for r in range(1, len(REASONS))},
         "overlap_width_mean_mm": float(widths.mean() * 1e3) if len(widths) else None,
         "overlap_width_std_mm": float(widths.std() * 1e3) if len(widths) else None,
         "laser_frames": cov.frames,
+        "coverage_samples": int(len(w)),
         "rays": cov.rays,
     }
