@@ -34,6 +34,30 @@ class Mesh:
 
 
 @dataclasses.dataclass(frozen=True)
+class Part:
+    """The part mesh repaired and oriented (:func:`postproc.geometry.mesh.prepare`).
+
+    vertices: (V, 3) float64, m (as read). faces: (F, 3) int64, wound so that the normals of
+    closed pieces point out (open sheets: the side most of their area had in the file).
+    normals: (F, 3) unit face normals. areas: (F,) m². face_ids: (F,) index of each face in
+    the mesh as read. piece: (F,) connected piece of each face. solid: (P,) per piece, closed
+    or nearly closed. source: the file it came from.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    normals: np.ndarray
+    areas: np.ndarray
+    face_ids: np.ndarray
+    piece: np.ndarray
+    solid: np.ndarray
+    source: str = "<mesh>"
+
+    def __post_init__(self) -> None:
+        _frozen(self.vertices, self.faces, self.normals, self.areas, self.face_ids, self.piece, self.solid)
+
+
+@dataclasses.dataclass(frozen=True)
 class Surface:
     """The disk-like patch to scan: connected, manifold, with at least one boundary loop.
 
@@ -167,7 +191,8 @@ class ScanPath:
     strategy: "isovscan", "zigzag" or "adaptive". pass_interval: I3D, m. laser_width: Lopt, m.
     standoff: d*, m. on_part: (N,) bool, False for the points scanned off the part: across a
     bridged gap, or past a pass's end beyond the outline (the adaptive strategy's overscan);
-    None: every point is on the part.
+    None: every point is on the part. patch_index: (N,) int64, 0-based patch of each point
+    (whole-part plans); None: one patch.
     """
 
     position: np.ndarray
@@ -180,10 +205,11 @@ class ScanPath:
     laser_width: float
     standoff: float
     on_part: np.ndarray | None = None
+    patch_index: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         _frozen(self.position, self.laser_dir, self.beam_axis, self.pass_index,
-                self.segment_index, *([] if self.on_part is None else [self.on_part]))
+                self.segment_index, *[a for a in (self.on_part, self.patch_index) if a is not None])
 
     @property
     def scanner_origin(self) -> np.ndarray:
@@ -197,6 +223,26 @@ class ScanPath:
     def runs(self) -> list[np.ndarray]:
         """Index arrays of the continuous runs (one per pass segment), in travel order."""
         return runs_of(self.pass_index, self.segment_index)
+
+
+@dataclasses.dataclass(frozen=True)
+class Patch:
+    """One patch of a plan: a piece of the part's surface planned on its own.
+
+    surface: its faces (``face_ids`` index the mesh as read). flattening: its LSCM map, or
+    None (the zigzag, or no passes of its own). view: (3,) unit mean beam direction of its
+    passes, from the scanner to the part (the reversed mean normal when it has none).
+    passes: how many passes it has. note: why it has none ("" when it has).
+    """
+
+    surface: Surface
+    flattening: Flattening | None
+    view: np.ndarray
+    passes: int
+    note: str = ""
+
+    def __post_init__(self) -> None:
+        _frozen(self.view)
 
 
 def runs_of(pass_index: np.ndarray, segment_index: np.ndarray) -> list[np.ndarray]:

@@ -15,7 +15,7 @@ import numpy as np
 
 from .config import validate_scanner
 from .errors import InputError, ScanpostError
-from .model import Flattening, JointPath, Mesh, Scanner, ScanPath, Surface
+from .model import Flattening, JointPath, Mesh, Patch, Scanner, ScanPath, Surface
 
 STRATEGIES = ("isovscan", "zigzag", "adaptive")
 
@@ -32,6 +32,10 @@ class PlanSettings:
     flatten_always: compute the LSCM flattening even for the zigzag (e.g. for ``--uv-mesh``).
     bridge: largest gap in a pass (m) that is scanned straight across (holes, notches) rather
     than splitting the pass; None: twice the laser width; 0: never.
+    up: direction from the part towards the scanner for whole-part plans (the part rests with
+    it up); None: +z of the file. Without ``view``, closed parts, meshes of several pieces
+    and sheets that wrap round are planned whole, in patches; ``up`` asks for that on an
+    open sheet too.
     """
 
     scanner: Scanner = Scanner()
@@ -42,6 +46,7 @@ class PlanSettings:
     units: str = "mm"
     flatten_always: bool = False
     bridge: float | None = None
+    up: tuple[float, float, float] | None = None
 
     def validate(self) -> PlanSettings:
         validate_scanner(self.scanner)
@@ -57,6 +62,13 @@ class PlanSettings:
         if not (0 < self.max_angle <= math.pi):
             raise InputError(f"--max-angle must be in (0, 180] degrees, not "
                              f"{math.degrees(self.max_angle):g}", stage="settings")
+        if self.up is not None:
+            from .geometry.segment import unit_up
+
+            unit_up(self.up)
+        if self.view is not None and self.up is not None:
+            raise InputError("--view plans one patch and --up the whole part: give one of them",
+                             stage="settings")
         return self
 
     @property
@@ -74,9 +86,16 @@ class PlanSettings:
 
 @dataclasses.dataclass(frozen=True)
 class Plan:
-    """The planner's result: the surface, its flattening (None if not computed), the path,
-    the seconds each stage took (``timings``, for logs; not part of any output file), and
-    the part mesh the surface was selected from."""
+    """The planner's result.
+
+    surface: the surface the plan is judged on: its one patch, or for a whole-part plan every
+    scannable face of the part. flattening: the one patch's (None if not computed, or with
+    several patches). path: the scan path (``patch_index`` set). settings. timings: seconds per
+    stage (for logs; not in any output file). mesh: the part as read. patches: the
+    :class:`Patch` list, in travel order of those with passes. segmentation: a whole-part
+    plan's :class:`~postproc.geometry.segment.Segmentation` (None for one patch). up: (3,)
+    the part's up for placement (None: the path's mean beam axis reversed).
+    """
 
     surface: Surface
     flattening: Flattening | None
@@ -84,6 +103,9 @@ class Plan:
     settings: PlanSettings
     timings: dict[str, float]
     mesh: Mesh | None = None
+    patches: tuple[Patch, ...] = ()
+    segmentation: object | None = None
+    up: np.ndarray | None = None
 
 
 #: called with each stage's name when it starts (the CLI's progress bar listens here)
@@ -119,16 +141,36 @@ def plan_file(part: str | os.PathLike, settings: PlanSettings = PlanSettings()) 
 
 def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
               timings: dict[str, float] | None = None) -> Plan:
-    """Select the surface, flatten it if needed, and plan the passes."""
-    from .geometry.flatten import flatten
-    from .geometry.mesh import select_surface
-    from .planning.passes import adaptive, bridge_gaps, isovscan, overscan, zigzag
+    """Plan the scan path of ``mesh``: one surface (``settings.view``, or an open sheet seen
+    from one side), or else the whole part in patches (:func:`plan_part`)."""
+    from .geometry.mesh import is_sheet, prepare, select_surface
 
     settings.validate()
     timings = {} if timings is None else timings
     src = mesh.source
     with stage("select", timings, src):
-        surface = select_surface(mesh, settings.view, settings.max_angle)
+        part = prepare(mesh)
+        whole = settings.view is None and (settings.up is not None or not is_sheet(part))
+        surface = None if whole else select_surface(part, settings.view, settings.max_angle)
+    if whole:
+        return plan_part(part, mesh, settings, timings)
+    flat, path = _plan_surface(surface, mesh, settings, timings)
+    path = dataclasses.replace(path, patch_index=np.zeros(len(path.position), dtype=np.int64))
+    patch = Patch(surface=surface, flattening=flat, view=_mean_beam(path, surface), passes=path.n_passes)
+    return Plan(surface=surface, flattening=flat, path=path, settings=settings, timings=timings,
+                mesh=mesh, patches=(patch,))
+
+
+def _plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
+                  timings: dict[str, float], run_on: bool = False) -> tuple[Flattening | None, ScanPath]:
+    """Flatten one surface if the strategy needs it and plan its passes (gaps bridged).
+    run_on: prolong the pass ends over the outline where the surface beside them reaches on
+    (:func:`~postproc.planning.passes.overscan`) with every strategy, not only the adaptive one:
+    patches cut out of a whole part have notched outlines."""
+    from .geometry.flatten import flatten
+    from .planning.passes import adaptive, bridge_gaps, isovscan, overscan, zigzag
+
+    src = mesh.source
     flat = None
     if settings.strategy in ("isovscan", "adaptive") or settings.flatten_always:
         with stage("flatten", timings, src):
@@ -140,11 +182,137 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
             path = adaptive(surface, flat, settings.scanner, settings.interval, settings.max_bridge)
         else:
             path = zigzag(surface, settings.scanner, settings.interval)
-        path = bridge_gaps(path, settings.max_bridge, clear=_clear_of(mesh, settings.scanner.standoff))
-        if settings.strategy == "adaptive":  # its passes meet the outline at a slant
-            path = overscan(path, surface)
-    return Plan(surface=surface, flattening=flat, path=path, settings=settings, timings=timings,
-                mesh=mesh)
+        clear = _clear_of(mesh, settings.scanner.standoff)
+        path = bridge_gaps(path, settings.max_bridge, clear=clear)
+        if settings.strategy == "adaptive" or run_on:  # passes that meet the outline at a slant
+            path = overscan(path, surface, clear=clear if run_on else None)
+    return flat, path
+
+
+def _mean_beam(path: ScanPath | None, surface: Surface) -> np.ndarray:
+    """(3,) unit mean beam direction of a path, or the reversed mean normal without one."""
+    v = path.beam_axis.sum(axis=0) if path is not None and len(path.position) else -(surface.areas @ surface.normals)
+    return v / np.linalg.norm(v)
+
+
+#: a patch smaller than this many laser footprints (Lopt × I3D) gets passes of its own only
+#: where the passes of the others leave it undigitized ...
+SMALL_PATCH = 1.0
+#: ... which they do when they digitize at least this share of it; and never below this many
+#: footprints (a counterbore ring, a facet of scan noise)
+COVERED_BY_OTHERS = 0.9
+MIN_PATCH = 0.02
+
+
+def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float]) -> Plan:
+    """Plan the whole part as it rests (``settings.up``, default +z): its scannable surface
+    segmented into patches (:mod:`postproc.geometry.segment`), each planned with the
+    strategy along its own long side (a patch that cannot be flattened is split by its
+    normals); patches smaller than a laser footprint get passes of their own only where the
+    others' leave them undigitized, the largest first; the patches are ordered to shorten the
+    linking moves (:mod:`postproc.planning.ordering`)."""
+    from .geometry.mesh import surface_of
+    from .geometry.segment import segment
+    from .planning.ordering import concatenate, order_patches, travel
+
+    src = mesh.source
+    s = settings
+    with stage("select", timings, src):
+        seg = segment(part, s.up if s.up is not None else (0.0, 0.0, 1.0), s.max_angle, s.scanner.distance_max)
+        scannable = surface_of(part, np.flatnonzero(seg.scannable))
+    footprint = s.scanner.laser_width * s.interval
+    area = [float(part.areas[f].sum()) for f in seg.patches]
+    big = [f for f, x in zip(seg.patches, area) if x >= SMALL_PATCH * footprint] or seg.patches[:1]
+    small = seg.patches[len(big):]
+    planned: list[tuple[Surface, Flattening | None, ScanPath]] = []
+    notes: list[tuple[Surface, str]] = []
+    for faces in big:
+        _plan_patch(part, faces, mesh, s, timings, planned, notes)
+    if small:
+        with stage("passes", timings, src):
+            _plan_small(part, small, mesh, s, timings, planned, notes, MIN_PATCH * footprint)
+    if not planned:
+        raise InputError("no patch of the part could be planned: " +
+                         "; ".join(n for _, n in notes[:3]), file=src, stage="passes")
+    with stage("passes", timings, src):
+        tour = order_patches([p for _, _, p in planned], seg.up)
+        paths = [travel(planned[k][2], rev, back) for k, rev, back in tour]
+        path = concatenate(paths, list(range(len(tour))))
+    patches = [Patch(surface=planned[k][0], flattening=planned[k][1], view=_mean_beam(p, planned[k][0]),
+                     passes=p.n_passes) for (k, _, _), p in zip(tour, paths)]
+    patches += [Patch(surface=surf, flattening=None, view=_mean_beam(None, surf), passes=0, note=note)
+                for surf, note in notes]
+    flat = patches[0].flattening if len(patches) == 1 else None
+    return Plan(surface=scannable, flattening=flat, path=path, settings=s, timings=timings, mesh=mesh,
+                patches=tuple(patches), segmentation=seg, up=seg.up)
+
+
+def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: dict[str, float],
+                planned: list, notes: list, depth: int = 0) -> bool:
+    """Plan one patch into ``planned`` (surface, flattening, path); a patch that cannot be
+    flattened (or folds) is split by its normals and its pieces planned; what cannot be
+    planned goes to ``notes`` with the reason. True if anything was planned."""
+    from .geometry.mesh import surface_of
+    from .geometry.segment import split_by_normals
+
+    surf = surface_of(part, faces)
+    try:
+        flat, path = _plan_surface(surf, mesh, s, timings, run_on=True)
+        problem = None if flat is None or flat.flipped_faces == 0 else \
+            f"its flattening folds ({flat.flipped_faces} faces turned over)"
+    except ScanpostError as exc:
+        flat, path, problem = None, None, exc.problem
+    if problem is not None and depth < 3:
+        pieces = split_by_normals(part, faces)
+        if len(pieces) > 1:
+            results = [_plan_patch(part, p, mesh, s, timings, planned, notes, depth + 1) for p in pieces]
+            return any(results)
+    if problem is None and path.n_passes == 0:
+        problem = "no pass fits on it"
+    if problem is not None:
+        notes.append((surf, f"not planned: {problem}"))
+        return False
+    planned.append((surf, flat, path))
+    return True
+
+
+def _plan_small(part, small: list[np.ndarray], mesh: Mesh, s: PlanSettings, timings: dict[str, float],
+                planned: list, notes: list, min_area: float) -> None:
+    """The patches smaller than a footprint: each is left to the passes planned so far where
+    they digitize ``COVERED_BY_OTHERS`` of it (simulated); otherwise the largest left is
+    planned (at least ``min_area``, m²) and the rest judged again with its passes."""
+    from .geometry.mesh import surface_of
+    from .planning.ordering import concatenate
+    from .scanner.simulate import simulate
+
+    union = surface_of(part, np.concatenate(small))
+    which = np.repeat(np.arange(len(small)), [len(f) for f in small])
+    done = None
+    todo = set(range(len(small)))
+    new = [p for _, _, p in planned]
+    while True:
+        if new:
+            cov = simulate(mesh, union, concatenate(new, list(range(len(new)))), s.scanner)
+            hit = cov.sample_passes > 0
+            done = hit if done is None else done | hit
+            w, of = cov.samples.weight, which[cov.samples.face]
+            total = np.bincount(of, weights=w, minlength=len(small))
+            share = np.bincount(of, weights=w * done, minlength=len(small)) / np.maximum(total, 1e-300)
+        elif done is None:
+            share = np.zeros(len(small))
+        areas = [float(part.areas[small[i]].sum()) for i in range(len(small))]
+        wanted = [i for i in sorted(todo) if share[i] < COVERED_BY_OTHERS and areas[i] >= min_area]
+        if not wanted:
+            break
+        i = max(wanted, key=lambda j: (areas[j], -j))
+        todo.discard(i)
+        before = len(planned)
+        _plan_patch(part, small[i], mesh, s, timings, planned, notes)
+        new = [p for _, _, p in planned[before:]]
+    for i in sorted(todo):
+        why = "covered by the passes of other patches" if share[i] >= COVERED_BY_OTHERS else \
+            "smaller than a laser footprint and not covered by the passes of other patches"
+        notes.append((surface_of(part, small[i]), f"{why} ({100 * share[i]:.0f} % digitized by them)"))
 
 
 def plan_report(plan: Plan) -> dict:
@@ -183,6 +351,13 @@ def plan_report(plan: Plan) -> dict:
         "pass_spacing_mean_mm": r(spacing.mean * 1e3, 4),
         "pass_spacing_cv": r(spacing.cv, 6),
         **(_isovscan_beside(plan) if s.strategy == "adaptive" else {}),
+        "up": None if plan.up is None else [r(float(x), 6) for x in plan.up],
+        "scannable_area_mm2": r(plan.surface.area * 1e6, 3),
+        "patches": [{"patch": i + 1, "faces": int(len(p.surface.faces)),
+                     "area_mm2": r(p.surface.area * 1e6, 3),
+                     "view": [r(float(x), 6) for x in p.view], "passes": p.passes,
+                     "e_lscm": r(p.flattening.e_lscm, 9) if p.flattening else None,
+                     **({"note": p.note} if p.note else {})} for i, p in enumerate(plan.patches)],
     }
 
 
@@ -190,7 +365,7 @@ def _clear_of(mesh: Mesh, standoff: float, tolerance: float = 2e-3):
     """For bridge_gaps: a point is clear when the ray from the scanner (``standoff`` back
     along the beam axis) meets no face of the part more than ``tolerance`` before it."""
     def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:
-        from .scanner.simulate import first_hits
+        from .geometry.rays import first_hits
 
         return first_hits(mesh, points - standoff * beam, beam) >= standoff - tolerance
     return clear
@@ -203,10 +378,12 @@ def _rounded(x: float | None, digits: int = 6) -> float | None:
 
 def _isovscan_beside(plan: Plan) -> dict:
     """Plain ISOvScan's pass spacing on the same surface (gaps bridged the same way), to show
-    beside the adaptive one."""
+    beside the adaptive one (plans of one flattened patch)."""
     from .planning.metrics import pass_spacing
     from .planning.passes import bridge_gaps, isovscan
 
+    if plan.flattening is None or len(plan.patches) > 1:
+        return {"isovscan_pass_spacing_mean_mm": None, "isovscan_pass_spacing_cv": None}
     s = plan.settings
     plain = pass_spacing(bridge_gaps(isovscan(plan.surface, plan.flattening, s.scanner, s.interval),
                                      s.max_bridge, clear=_clear_of(plan.mesh, s.scanner.standoff)))
@@ -378,11 +555,39 @@ def timing_report(tp: TimedPlan) -> dict:
 def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.ndarray | None = None,
                       max_view_angle: float = math.radians(60.0), frame_spacing: float | None = None):
     """Simulate the digitizing of the plan's path (or ``path``, with the laser on where
-    ``scanning``; laser frames ``frame_spacing`` m apart) and return (coverage, metrics)."""
-    from .scanner.simulate import SimSettings, coverage_metrics, simulate
+    ``scanning``; laser frames ``frame_spacing`` m apart) on the plan's surface and return
+    (coverage, metrics): the coverage metrics, the area left undigitized by reason
+    (``uncovered_area_mm2``: the simulator's reasons; area not swept on faces of no planned
+    patch counts as ``not in any patch``) and each patch's share digitized."""
+    from .scanner.simulate import NOT_SWEPT, REASONS, SimSettings, coverage_metrics, simulate
 
     path = plan.path if path is None else path
     cov = simulate(plan.mesh, plan.surface, path, plan.settings.scanner,
                    SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing), scanning)
     metrics = coverage_metrics(plan.surface, path, cov)
-    return cov, {k: (round(v, 6) if isinstance(v, float) else v) for k, v in metrics.items()}
+    # which patch each sample lies in (through the faces of the mesh as read)
+    patch_of = np.full(len(plan.mesh.faces), -1, dtype=np.int64)
+    for i, p in enumerate(plan.patches):
+        patch_of[p.surface.face_ids] = i
+    sample_patch = patch_of[plan.surface.face_ids[cov.samples.face]]
+    planned = np.array([p.passes > 0 for p in plan.patches] + [False])  # index -1: no patch
+    w = cov.samples.weight
+    missed = cov.sample_passes == 0
+    why = np.array(REASONS, dtype=object)[cov.reason]
+    why[missed & (cov.reason == NOT_SWEPT) & ~planned[sample_patch]] = "not in any patch"
+    uncovered = {k: 0.0 for k in ("not swept", "not in any patch", "occluded", "out of range", "view angle")}
+    for k in uncovered:
+        uncovered[k] = round(float(w[missed & (why == k)].sum()) * 1e6, 3)
+    patch_area = np.bincount(sample_patch + 1, weights=w, minlength=len(plan.patches) + 1)[1:]
+    patch_done = np.bincount(sample_patch + 1, weights=w * ~missed, minlength=len(plan.patches) + 1)[1:]
+    metrics = {k: (round(v, 6) if isinstance(v, float) else v) for k, v in metrics.items()}
+    metrics["uncovered_area_mm2"] = uncovered
+    metrics["patch_coverage"] = [round(float(d / a), 6) if a > 0 else None for d, a in zip(patch_done, patch_area)]
+    return cov, metrics
+
+
+def report_with_coverage(report: dict, metrics: dict) -> dict:
+    """The plan report with the simulated figures, each patch's coverage inside its entry."""
+    out = {**report, **{k: v for k, v in metrics.items() if k != "patch_coverage"}}
+    out["patches"] = [{**p, "coverage": c} for p, c in zip(report["patches"], metrics["patch_coverage"])]
+    return out

@@ -3,6 +3,8 @@ no output file left behind."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -82,12 +84,27 @@ def test_non_manifold_edge(cli, tmp_path):
     top = len(mesh.vertices)
     v = np.vstack([mesh.vertices, (mesh.vertices[a] + mesh.vertices[b]) / 2 + [0, 0, 0.05]])
     f = write_stl(Mesh(v, np.vstack([mesh.faces, [[a, b, top]]])), tmp_path / "fin.stl")
-    check_fails(cli, tmp_path, [f], "fin.stl", "non-manifold edges", "mm")
+    run = cli("plan", f, "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
+    assert run.code == 0, run.err
+    assert "1 non-manifold edges" in run.err and "dropped 1 faces" in run.err
+    # the fin (standing off the plate) went, the plate stayed whole: its area is all there
+    r = json.loads((tmp_path / "r.json").read_text())
+    assert r["surface_faces"] == len(mesh.faces) and r["surface_area_mm2"] == pytest.approx(300 * 200)
 
 
 def test_closed_surface_without_selection(cli, tmp_path):
+    """A closed part is planned whole (its top, with +z up); one surface of it needs --view."""
     f = write_stl(closed_box(), tmp_path / "box.stl")
-    check_fails(cli, tmp_path, [f], "box.stl", "closed surface", "--view")
+    check_fails(cli, tmp_path, [f, "--up", "0,0,1", "--view", "0,0,1"], "--view", "--up")
+    run = cli("plan", f, "--up", "0,0,0")
+    assert run.code == 2 and "--up" in run.err and "three numbers" in run.err and run.out == ""
+    run = cli("plan", f, "--up", "1,0,0", "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
+    assert run.code == 0, run.err  # resting on its side: the +x face (80 × 50 mm) is the top
+    assert json.loads((tmp_path / "r.json").read_text())["scannable_area_mm2"] == pytest.approx(80 * 50)
+    run = cli("plan", f, "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
+    assert run.code == 0, run.err
+    r = json.loads((tmp_path / "r.json").read_text())
+    assert r["scannable_area_mm2"] == pytest.approx(100 * 80) and len(r["patches"]) == 1
 
 
 def test_empty_selection(cli, tmp_path):

@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from conftest import REPO, cylinder, plane, write_stl
 from postproc.geometry.mesh import load_mesh, select_surface
@@ -33,8 +34,9 @@ def test_cracked_solid_is_still_scanned_from_outside(cli, tmp_path):
     data = read_path(run.out)
     assert data[:, 4].min() > 40  # on the curved top (41–50 mm), not the bottom at z = 0
     assert (data[:, 10] < 0).all()  # looking down
-    run = cli("plan", cracked)
-    assert run.code == 2 and "closed surface" in run.err
+    whole = cli("plan", cracked)  # planned whole with +z up: the same top
+    assert whole.code == 0, whole.err
+    assert read_path(whole.out)[:, 4].min() > 40
 
 
 def test_zero_area_sliver_does_not_open_a_solid(cli, tmp_path):
@@ -49,9 +51,11 @@ def test_zero_area_sliver_does_not_open_a_solid(cli, tmp_path):
     obj = tmp_path / "sliver.obj"
     obj.write_text("".join(f"v {float(x) * 1e3!r} {float(y) * 1e3!r} {float(z) * 1e3!r}\n" for x, y, z in verts)
                    + "".join(f"f {p + 1} {q + 1} {r + 1}\n" for p, q, r in faces))
-    run = cli("plan", obj, "-o", tmp_path / "p.csv")
-    assert run.code == 2 and "closed surface" in run.err and "--view" in run.err
-    assert not (tmp_path / "p.csv").exists()
+    run = cli("plan", obj, "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
+    assert run.code == 0 and "degenerate" in run.err
+    r = json.loads((tmp_path / "r.json").read_text())  # still a solid: only its top is scanned
+    assert r["scannable_area_mm2"] == pytest.approx(r["patches"][0]["area_mm2"], rel=1e-6)
+    assert read_path((tmp_path / "p.csv").read_text())[:, 4].min() > 40
 
 
 def test_open_sheet_keeps_the_winding_of_most_of_its_area():
@@ -65,15 +69,25 @@ def test_open_sheet_keeps_the_winding_of_most_of_its_area():
 def test_tube_is_refused_in_the_flatten_stage(cli, tmp_path):
     mesh = cylinder(radius=0.04, length=0.2, angle=2 * np.pi, n=21, m=65)  # seam welded on reading
     f = write_stl(mesh, tmp_path / "tube.stl")
-    run = cli("plan", f, "-o", tmp_path / "p.csv")
+    run = cli("plan", f, "--view", "0,0,1", "--max-angle", "180", "-o", tmp_path / "p.csv")
     assert run.code == 2 and "flatten" in run.err and ("folds" in run.err or "developable" in run.err)
     assert len(run.err.strip().splitlines()) == 1
+    run = cli("plan", f, "-o", tmp_path / "p.csv")  # whole: the top of the tube, seen from above
+    assert run.code == 0, run.err
+    data = read_path(run.out if run.out else (tmp_path / "p.csv").read_text())
+    assert (data[:, 10] < -0.4).all() and data[:, 4].min() > 0
 
 
 def test_folded_quad_gives_a_clean_error(cli, tmp_path):
     f = tmp_path / "bowtie.obj"
     f.write_text("v 0 0 0\nv 100 0 0\nv 0 100 0\nv 100 100 0\nf 1 2 3 4\n")
     run = cli("plan", f, "-o", tmp_path / "p.csv", "--report", tmp_path / "r.json")
+    assert run.code == 0, run.err  # whole: its two triangles fold, one looks up and is planned
+    assert json.loads((tmp_path / "r.json").read_text())["scannable_area_mm2"] == pytest.approx(5000)
+    (tmp_path / "p.csv").unlink()
+    (tmp_path / "r.json").unlink()
+    run = cli("plan", f, "--view", "0,0,1", "--max-angle", "180", "-o", tmp_path / "p.csv",
+              "--report", tmp_path / "r.json")
     assert run.code == 2 and run.out == ""
     assert run.err.startswith("scanpost: error: ") and "Traceback" not in run.err
     assert not (tmp_path / "p.csv").exists() and not (tmp_path / "r.json").exists()

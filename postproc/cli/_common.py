@@ -42,11 +42,16 @@ def add_planning(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("part")
     g.add_argument("--units", choices=list(UNITS), default="mm",
                    help="length unit of the mesh file (default: mm)")
+    g.add_argument("--up", type=_vector, metavar="X,Y,Z",
+                   help="the part's up as it rests (part frame, towards the scanner; default: the "
+                        "file's +z, or the cell's [part] up): closed parts, meshes of several "
+                        "pieces and sheets that wrap round are scanned whole, in patches")
     g.add_argument("--view", type=_vector, metavar="X,Y,Z",
-                   help="scan the faces that look towards this direction (part frame, from the "
-                        "part to the scanner); needed for closed parts")
+                   help="scan only the faces that look towards this direction (part frame, from "
+                        "the part to the scanner): one patch")
     g.add_argument("--max-angle", type=_number, default=60.0, metavar="DEG",
-                   help="with --view: largest angle between a face normal and the view (default 60)")
+                   help="largest angle between a face normal and up (or --view) for a face to be "
+                        "scanned (default 60)")
     g = parser.add_argument_group("scanner and passes")
     g.add_argument("--scanner", metavar="FILE",
                    help="scanner description (TOML); default: the Kreon Zephyr II of the paper")
@@ -81,7 +86,8 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
         scanner=scanner, strategy=args.strategy,
         pass_interval=None if args.pass_interval is None else args.pass_interval * 1e-3,
         view=args.view, max_angle=math.radians(args.max_angle), units=args.units,
-        bridge=None if args.bridge is None else args.bridge * 1e-3, **extra)
+        bridge=None if args.bridge is None else args.bridge * 1e-3,
+        up=args.up if args.up is not None else extra.pop("up", None), **extra)
     return settings.validate()
 
 

@@ -48,8 +48,8 @@ def run(args: argparse.Namespace) -> int:
     if args.output and os.path.splitext(args.output)[1].lower() != ".csv":
         raise InputError("the joints are written as CSV: give a .csv file name", file=args.output,
                          stage="settings")
-    settings = settings_from_args(args)
     cell = load_cell(args.cell) if args.cell else None
+    settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up))
     plan = plan_file(args.part, settings)
     rp = plan_robot(plan, args.robot_model or (cell.robot_model if cell and cell.robot_model else None)
                     or args.robot, cell)

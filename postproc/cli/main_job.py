@@ -119,8 +119,8 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("a KRL program is named after its file: the name must be letters, "
                              "digits and '_', start with a letter, at most 24 characters",
                              file=args.output, stage="settings")
-    settings = settings_from_args(args)
     cell = load_cell(args.cell) if args.cell else None
+    settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up))
     model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot
     _check_robot(args.robot, model, args.trigger_delay)
     with _progress_bar(args.quiet > 0, len(STAGES) + bool(args.fmu)):
@@ -182,7 +182,8 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     from ..export import report_json
     from ..fileio import write_all
     from ..motion.conditioning import Conditioning
-    from ..pipeline import plan_file, plan_report, plan_timed, robot_report, simulation_report, stage, timing_report
+    from ..pipeline import (plan_file, plan_report, plan_timed, report_with_coverage, robot_report,
+                            simulation_report, stage, timing_report)
 
     plan = plan_file(args.part, settings)
     cond = dataclasses.replace(Conditioning(), run_in=None,
@@ -195,7 +196,8 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     with stage("simulate", plan.timings, args.part):
         _, coverage = simulation_report(plan, tp.toolpath.path, tp.toolpath.scanning,
                                         frame_spacing=pitch if pitch > plan.settings.scanner.line_pitch else None)
-    report = {**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp), **coverage}
+    report = report_with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp)},
+                                  coverage)
     psettings = ProgramSettings(output=args.output_port, delay_on=args.trigger_delay * 1e-3,
                                 delay_off=args.trigger_delay * 1e-3,
                                 tolerance=args.program_tolerance * 1e-3,

@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..export import coverage_figure, coverage_ply, report_json
     from ..fileio import write_all
-    from ..pipeline import plan_file, plan_report, simulation_report, stage
+    from ..pipeline import plan_file, plan_report, report_with_coverage, simulation_report, stage
 
     for name, suffix in ((args.report, ".json"), (args.coverage_mesh, ".ply"), (args.figure, ".png")):
         if name and os.path.splitext(name)[1].lower() != suffix:
@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     plan = plan_file(args.part, settings)
     with stage("simulate", plan.timings, args.part):
         cov, metrics = simulation_report(plan, max_view_angle=math.radians(args.max_view_angle))
-    report = {**plan_report(plan), **metrics}
+    report = report_with_coverage(plan_report(plan), metrics)
     files: dict[str, str | bytes] = {}
     if args.report:
         files[args.report] = report_json(report)

@@ -9,6 +9,7 @@ to have a boundary.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import os
@@ -16,7 +17,7 @@ import os
 import numpy as np
 
 from ..errors import InputError
-from ..model import EdgeTopology, Mesh, Surface, edge_topology
+from ..model import EdgeTopology, Mesh, Part, Surface, edge_topology
 
 log = logging.getLogger("scanpost")
 
@@ -239,58 +240,163 @@ def _drop_duplicate_faces(faces: np.ndarray, n_vertices: int) -> np.ndarray:
     return keep
 
 
-def select_surface(mesh: Mesh, view: tuple[float, float, float] | np.ndarray | None = None,
-                   max_angle: float = math.radians(60.0)) -> Surface:
-    """Select the surface to scan and check that it can be flattened.
+#: separate pieces with less than this share of the part's area are taken for debris
+TINY_PIECE = 0.002
 
-    Parameters
-    ----------
-    mesh: the part, metres.
-    view: direction from the part towards the scanner (any length). When given, only the
-        faces whose outward normal is within ``max_angle`` of it are kept; needed for closed
-        parts. When omitted the whole mesh is used (it must have a boundary).
-    max_angle: radians.
 
-    The largest connected component (by area) of what remains is returned, with normals
-    pointing to the scanner side. Degenerate (zero-area) faces are dropped with a warning.
+def prepare(mesh: Mesh) -> Part:
+    """Repair and orient the part mesh, warning with a count for everything it drops.
 
-    Raises
-    ------
-    InputError: non-manifold edges, a closed surface without ``view``, an empty selection,
-    a selection without boundary.
+    Duplicate and degenerate (zero-area) faces are dropped; a non-manifold edge (more than
+    two faces, as real scans and boolean exports have) keeps the two faces closest to
+    coplanar and loses the others; separate pieces with less
+    than ``TINY_PIECE`` of the area are ignored. The winding is made consistent and, per
+    piece, closed (or nearly closed) pieces get outward normals; open sheets keep the side
+    most of their area had in the file.
+
+    Raises InputError when no face is left.
     """
     src = mesh.source
     vertices, faces = mesh.vertices, mesh.faces
     face_ids = np.arange(len(faces))
 
+    def drop(keep: np.ndarray, what: str) -> None:
+        nonlocal faces, face_ids
+        if not keep.all():
+            log.warning("%s: select: %s", src, what)
+            faces, face_ids = faces[keep], face_ids[keep]
+        if len(faces) == 0:
+            raise InputError("no usable face is left after the repairs", file=src, stage="select")
+
     unique = _drop_duplicate_faces(faces, len(vertices))
-    if not unique.all():
-        log.warning("%s: select: dropped %d duplicate faces", src, int((~unique).sum()))
-        faces, face_ids = faces[unique], face_ids[unique]
+    drop(unique, f"dropped {int((~unique).sum())} duplicate faces")
     closed = bool((edge_topology(faces).edge_face_count == 2).all())  # before dropping slivers
 
-    normals, areas = _face_geometry(vertices, faces)
+    _, areas = _face_geometry(vertices, faces)
     scale = float(np.linalg.norm(np.ptp(vertices, axis=0)))
     degenerate = ~(areas > 1e-12 * scale * scale) | (faces[:, 0] == faces[:, 1]) | \
         (faces[:, 1] == faces[:, 2]) | (faces[:, 2] == faces[:, 0])
-    if degenerate.any():
-        log.warning("%s: select: dropped %d degenerate (zero-area) faces", src, int(degenerate.sum()))
-        faces, face_ids = faces[~degenerate], face_ids[~degenerate]
-        if len(faces) == 0:
-            raise InputError("every face is degenerate (zero area)", file=src, stage="select")
+    drop(~degenerate, f"dropped {int(degenerate.sum())} degenerate (zero-area) faces")
 
     topo = edge_topology(faces)
-    _check_manifold(vertices, topo, src)
+    n_bad = int((topo.edge_face_count > 2).sum())
+    if n_bad:
+        keep = _manifold_faces(topo, _face_geometry(vertices, faces)[0])
+        drop(keep, f"{n_bad} non-manifold edges (shared by more than two faces): dropped "
+                   f"{int((~keep).sum())} faces to leave two on each")
+
     faces, piece, solid = _orient(vertices, faces, closed)
     normals, areas = _face_geometry(vertices, faces)
+    piece_area = np.bincount(piece, weights=areas)
+    tiny = piece_area < TINY_PIECE * piece_area.sum()
+    if tiny.any():
+        keep = ~tiny[piece]
+        log.warning("%s: select: ignored %d small separate pieces (%d faces, %.4g mm² in all)",
+                    src, int(tiny.sum()), int((~keep).sum()), piece_area[tiny].sum() * 1e6)
+        faces, face_ids, normals, areas = faces[keep], face_ids[keep], normals[keep], areas[keep]
+        renumber = np.cumsum(~tiny) - 1
+        piece, solid = renumber[piece[keep]], solid[~tiny]
+    return Part(vertices=vertices, faces=faces, normals=normals, areas=areas, face_ids=face_ids,
+                piece=piece, solid=solid, source=src)
 
+
+def _manifold_faces(topo: EdgeTopology, normals: np.ndarray) -> np.ndarray:
+    """(F,) mask of the faces to keep so that no edge has more than two faces: first a face
+    on several over-full edges goes (one face mends them all), then on each edge left the two
+    faces closest to coplanar (the surface going on through the edge; a fin or a flap stands
+    off it) stay, the others go."""
+    keep = np.ones(len(topo.face_edges), dtype=bool)
+    count = topo.edge_face_count.copy()
+    cand = np.flatnonzero((count > 2)[topo.face_edges].sum(axis=1) >= 2)
+    while len(cand):
+        score = (count[topo.face_edges[cand]] > 2).sum(axis=1) * keep[cand]
+        worst = int(np.argmax(score))
+        if score[worst] < 2:
+            break
+        keep[cand[worst]] = False
+        count[topo.face_edges[cand[worst]]] -= 1
+    bad = np.flatnonzero(count > 2)
+    edge_of = topo.face_edges.reshape(-1)
+    on = np.isin(edge_of, bad)
+    edges, faces = edge_of[on], np.repeat(np.arange(len(topo.face_edges)), 3)[on]
+    order = np.argsort(edges, kind="stable")
+    edges, faces = edges[order], faces[order]
+    for group in np.split(faces, np.flatnonzero(np.diff(edges)) + 1):
+        group = group[keep[group]]
+        if len(group) <= 2:
+            continue
+        n = normals[group]
+        with np.errstate(invalid="ignore"):
+            match = np.nan_to_num(np.abs(n @ n.T), nan=-1.0)
+        np.fill_diagonal(match, -1.0)
+        i, j = np.unravel_index(int(np.argmax(match)), match.shape)
+        drop = np.ones(len(group), dtype=bool)
+        drop[[i, j]] = False
+        keep[group[drop]] = False
+    return keep
+
+
+def surface_of(part: Part, faces: np.ndarray) -> Surface:
+    """The :class:`Surface` of the part's faces ``faces`` (indices into ``part.faces``), with
+    its own vertices; raises InputError when it has no boundary."""
+    sub = part.faces[faces]
+    used, inverse = np.unique(sub, return_inverse=True)
+    local = inverse.reshape(-1, 3).astype(np.int64)
+    loops = boundary_loop_count(edge_topology(local))
+    if loops == 0:
+        raise InputError("the selected surface is closed (it has no boundary); narrow the "
+                         "selection with --view and --max-angle", file=part.source, stage="select")
+    return Surface(vertices=np.ascontiguousarray(part.vertices[used]), faces=local,
+                   normals=np.ascontiguousarray(part.normals[faces]),
+                   areas=np.ascontiguousarray(part.areas[faces]),
+                   boundary_loops=loops, source=part.source, face_ids=part.face_ids[faces])
+
+
+def is_sheet(part: Part, share: float = 0.95) -> bool:
+    """True for one open piece that can be seen from one side: at least ``share`` of its
+    area faces (within 90° of) its area-weighted mean normal, as a height field does.
+    Closed solids, several pieces and sheets that wrap round (a tube, a scan of a whole
+    object) are not."""
+    if len(part.solid) != 1 or part.solid[0]:
+        return False
+    mean = part.areas @ part.normals
+    if not np.linalg.norm(mean) > 0:
+        return False
+    facing = part.normals @ mean > 0
+    return float(part.areas[facing].sum()) >= share * float(part.areas.sum())
+
+
+def select_surface(mesh: Mesh | Part, view: tuple[float, float, float] | np.ndarray | None = None,
+                   max_angle: float = math.radians(60.0)) -> Surface:
+    """Select one surface to scan and check that it can be flattened.
+
+    Parameters
+    ----------
+    mesh: the part, metres (read, or already prepared by :func:`prepare`).
+    view: direction from the part towards the scanner (any length). When given, only the
+        faces whose outward normal is within ``max_angle`` of it are kept; needed for closed
+        parts. When omitted the whole mesh is used (it must have a boundary).
+    max_angle: radians.
+
+    The mesh is repaired and oriented (:func:`prepare`); the largest connected component (by
+    area) of what is selected is returned, with normals pointing to the scanner side.
+
+    Raises
+    ------
+    InputError: a closed surface without ``view``, an empty selection, a selection without
+    boundary.
+    """
+    part = mesh if isinstance(mesh, Part) else prepare(mesh)
+    src = part.source
+    faces, normals, areas, piece = part.faces.copy(), part.normals.copy(), part.areas, part.piece
+    keep = np.ones(len(faces), dtype=bool)
     if view is not None:
         v = np.asarray(view, dtype=np.float64).reshape(-1)
         if v.shape != (3,) or not np.isfinite(v).all() or np.linalg.norm(v) == 0:
             raise InputError(f"--view must be three numbers, not all zero: {view!r}",
                              file=src, stage="select")
         v = v / np.linalg.norm(v)
-        for c in np.flatnonzero(~solid):  # an open sheet wound away from the view: turn it over
+        for c in np.flatnonzero(~part.solid):  # an open sheet wound away from the view: turn it over
             sel = piece == c
             if float(areas[sel] @ normals[sel] @ v) < 0:
                 faces[sel] = faces[sel][:, ::-1]
@@ -301,46 +407,22 @@ def select_surface(mesh: Mesh, view: tuple[float, float, float] | np.ndarray | N
                 f"no face has its normal within {math.degrees(max_angle):g}° of the view "
                 f"direction {_fmt_vec(v)}; check --view or raise --max-angle",
                 file=src, stage="select")
-        faces, face_ids, normals, areas = faces[keep], face_ids[keep], normals[keep], areas[keep]
-        topo = edge_topology(faces)
-    elif solid.all():
+    elif part.solid.all():
         raise InputError(
             "the mesh is a closed surface, which cannot be flattened as one patch; choose the "
             "face to scan with --view X,Y,Z (direction towards the scanner) and --max-angle DEG",
             file=src, stage="select")
-
-    labels = face_components(faces, topo)
+    part = dataclasses.replace(part, faces=faces, normals=normals)
+    chosen = np.flatnonzero(keep)
+    labels = face_components(faces[chosen])
     n_comp = int(labels.max()) + 1
     if n_comp > 1:
-        comp_area = np.bincount(labels, weights=areas)
+        comp_area = np.bincount(labels, weights=areas[chosen])
         best = int(np.argmax(comp_area))
         log.warning("%s: select: the surface has %d separate pieces; scanning the largest "
                     "(%.1f %% of the area)", src, n_comp, 100 * comp_area[best] / comp_area.sum())
-        keep = labels == best
-        faces, face_ids, normals, areas = faces[keep], face_ids[keep], normals[keep], areas[keep]
-        topo = edge_topology(faces)
-
-    loops = boundary_loop_count(topo)
-    if loops == 0:
-        raise InputError("the selected surface is closed (it has no boundary); narrow the "
-                         "selection with --view and --max-angle", file=src, stage="select")
-
-    used, inverse = np.unique(faces, return_inverse=True)
-    return Surface(vertices=np.ascontiguousarray(vertices[used]),
-                   faces=inverse.reshape(-1, 3).astype(np.int64),
-                   normals=np.ascontiguousarray(normals), areas=np.ascontiguousarray(areas),
-                   boundary_loops=loops, source=src, face_ids=face_ids)
-
-
-def _check_manifold(vertices: np.ndarray, topo: EdgeTopology, src: str) -> None:
-    bad = np.flatnonzero(topo.edge_face_count > 2)
-    if len(bad) == 0:
-        return
-    a, b = topo.edges[bad[0]]
-    raise InputError(
-        f"{len(bad)} non-manifold edges (shared by more than two faces), e.g. the edge from "
-        f"{_fmt_vec(vertices[a] * 1e3)} mm to {_fmt_vec(vertices[b] * 1e3)} mm",
-        file=src, stage="select")
+        chosen = chosen[labels == best]
+    return surface_of(part, chosen)
 
 
 def _fmt_vec(v: np.ndarray) -> str:

@@ -134,12 +134,19 @@ def condition(path: ScanPath, settings: Conditioning = Conditioning()) -> ToolPa
         dense_t = np.linspace(0.0, span, max(200, 20 * int(span / settings.step) + 1))
         dense = curve(dense_t)[:, :3]
         arc_dense = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))]
-        count = max(2, int(math.ceil(arc_dense[-1] / settings.step)) + 1)
-        arc = np.linspace(0.0, arc_dense[-1], count)
-        f = curve(np.interp(arc, arc_dense, dense_t))
+        # a uniform grid with the laser's on and off points on it, so that the scan covers
+        # exactly the driven run (the run-in and run-out shortened by less than a step)
+        on, off = np.interp([t_raw[0], t_raw[-1]], dense_t, arc_dense)
+        n_scan = max(1, int(math.ceil((off - on) / settings.step)))
+        h = (off - on) / n_scan
+        k_in, k_out = int(math.floor(on / h + 1e-9)), int(math.floor((arc_dense[-1] - off) / h + 1e-9))
+        arc_abs = on + h * np.arange(-k_in, n_scan + k_out + 1)
+        arc = arc_abs - arc_abs[0]
+        count = len(arc)
+        f = curve(np.interp(arc_abs, arc_dense, dense_t))
         c = _normalize(f[:, 3:6])
         l_ = _normalize(f[:, 6:9] - np.einsum("ij,ij->i", f[:, 6:9], c)[:, None] * c)
-        on, off = np.interp([t_raw[0], t_raw[-1]], dense_t, arc_dense)
+        on, off = on - arc_abs[0], off - arc_abs[0]
         out["pos"].append(f[:, :3])
         out["vc"].append(c)
         out["vl"].append(l_)

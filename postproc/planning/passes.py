@@ -290,7 +290,7 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
     return _oriented_path(pts, beam, laser, "adaptive", scanner, i3d)
 
 
-def overscan(path: ScanPath, surface: Surface) -> ScanPath:
+def overscan(path: ScanPath, surface: Surface, clear=None) -> ScanPath:
     """Prolong each run past its ends along its end tangent, keeping the end's orientation,
     as far as the surface beside the end (within half the laser width of the pass line)
     reaches forward: where a pass meets the outline at a slant, the corner beside its end is
@@ -298,7 +298,8 @@ def overscan(path: ScanPath, surface: Surface) -> ScanPath:
     laser width of the run (half the run if shorter). Only the surface nearer to this end than
     to any other point of the path counts, so no run overscans across a gap onto surface that
     another run scans. Apply it after :func:`bridge_gaps`, so that only the ends left are
-    prolonged. The points added have ``on_part`` False."""
+    prolonged. The points added have ``on_part`` False. clear: as for :func:`bridge_gaps`; a
+    prolongation stops before the first point that is not clear (it would run into a boss)."""
     from scipy.spatial import cKDTree
 
     lopt3d = path.laser_width
@@ -323,7 +324,11 @@ def overscan(path: ScanPath, surface: Surface) -> ScanPath:
                     & (nearest == end))  # not surface that another run (across a gap) is nearer
             reach = min(float(ahead[near].max(initial=0.0)), lopt3d)
             n = int(math.ceil(reach / max(step, 1e-6))) if reach > 1e-3 * lopt3d else 0
-            ext.append(path.position[end] + np.outer(reach * np.arange(1, n + 1) / max(n, 1), t))
+            more = path.position[end] + np.outer(reach * np.arange(1, n + 1) / max(n, 1), t)
+            if clear is not None and n:
+                ok = clear(more, np.tile(path.beam_axis[end], (n, 1)))
+                more = more[:int(np.argmin(ok)) if not ok.all() else n]
+            ext.append(more)
         pos.append(np.vstack([ext[0][::-1], path.position[r], ext[1]]))
         index.append(np.r_[np.full(len(ext[0]), r[0]), r, np.full(len(ext[1]), r[-1])])
         on = np.ones(len(pos[-1]), dtype=bool) if path.on_part is None else path.on_part[index[-1]].copy()

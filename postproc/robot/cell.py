@@ -19,11 +19,13 @@ A cell file::
     place = "auto"                 # or "fixed" with xyz_mm / rpy_deg (part frame in the world)
     xyz_mm = [450, 0, 100]
     rpy_deg = [0, 0, 0]
+    up = [0, 0, 1]                 # the part's up as it rests (part frame); --up wins
     [scanner]
     mount_xyz_mm = [0, 0, 100]     # flange → scanner origin
     mount_rpy_deg = [0, 0, 0]
     [motion]
     approach_mm = 50               # approach and retract along the beam axis
+    clearance_mm = 50              # between patches: the scanner this far above the part's top
     joint_margin_deg = 2           # keep this far from every joint limit
     max_joint_step_deg = 30        # continuity bound between neighbouring points
     singularity_deg = 5            # keep |θ5| (wrist) above this
@@ -61,9 +63,12 @@ def translation(x: float, y: float, z: float) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class Motion:
-    """Motion settings. approach: m. joint_margin, max_joint_step, singularity: rad."""
+    """Motion settings. approach: m. clearance: m, the height of the scanner origin above the
+    part's top while it crosses from one patch to another. joint_margin, max_joint_step,
+    singularity: rad."""
 
     approach: float = 0.05
+    clearance: float = 0.05
     joint_margin: float = math.radians(2.0)
     max_joint_step: float = math.radians(30.0)
     singularity: float = math.radians(5.0)
@@ -76,6 +81,7 @@ class Cell:
 
     robot_model: model name or None (the command line's choice). base: (4, 4) robot base in
     the world. part: (4, 4) part frame in the world, or None for automatic placement.
+    up: (3,) the part's up as it rests, in the part frame, or None (the command line's).
     mount: (4, 4) flange → scanner origin, or None for the robot's default mount.
     home: (6,) rad or None for the robot's home. motion: :class:`Motion`.
     """
@@ -83,6 +89,7 @@ class Cell:
     robot_model: str | None = None
     base: np.ndarray = dataclasses.field(default_factory=lambda: np.eye(4))
     part: np.ndarray | None = None
+    up: np.ndarray | None = None
     mount: np.ndarray | None = None
     home: np.ndarray | None = None
     motion: Motion = Motion()
@@ -105,9 +112,10 @@ def default_mount(tool_axis_is_x: bool, offset: float = 0.100) -> np.ndarray:
 
 _SECTIONS = {
     "robot": {"model", "base_xyz_mm", "base_rpy_deg", "home_deg"},
-    "part": {"place", "xyz_mm", "rpy_deg"},
+    "part": {"place", "xyz_mm", "rpy_deg", "up"},
     "scanner": {"mount_xyz_mm", "mount_rpy_deg"},
-    "motion": {"approach_mm", "joint_margin_deg", "max_joint_step_deg", "singularity_deg", "flip_laser"},
+    "motion": {"approach_mm", "clearance_mm", "joint_margin_deg", "max_joint_step_deg", "singularity_deg",
+               "flip_laser"},
 }
 
 
@@ -168,12 +176,16 @@ def load_cell(path: str | os.PathLike) -> Cell:
     if not isinstance(flip, bool):
         raise err("[motion] flip_laser must be true or false")
     d = Motion()
+    up = vec("part", "up", 3, None)
+    if up is not None and not any(up):
+        raise err("[part] up must not be all zero")
     motion = Motion(approach=num("motion", "approach_mm", d.approach * 1e3) * 1e-3,
+                    clearance=num("motion", "clearance_mm", d.clearance * 1e3) * 1e-3,
                     joint_margin=math.radians(num("motion", "joint_margin_deg", math.degrees(d.joint_margin))),
                     max_joint_step=math.radians(num("motion", "max_joint_step_deg", math.degrees(d.max_joint_step))),
                     singularity=math.radians(num("motion", "singularity_deg", math.degrees(d.singularity))),
                     flip_laser=flip)
     if motion.max_joint_step <= 0:
         raise err("[motion] max_joint_step_deg must be positive")
-    return Cell(robot_model=model, base=base, part=part, mount=mount,
+    return Cell(robot_model=model, base=base, part=part, up=None if up is None else np.array(up), mount=mount,
                 home=None if home is None else np.radians(home), motion=motion)

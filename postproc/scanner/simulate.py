@@ -15,9 +15,10 @@ sample is digitized by a pass when the fan of that pass sweeps over it and
   embree is used when the ``embreex`` package is there).
 
 The camera's own line of sight is not modelled. A sample that no pass digitizes gets the
-reason that stopped the nearest miss: ``occluded`` (swept, in range and angle, the ray
-blocked) before ``view angle`` before ``out of range`` before ``not swept`` (no laser line
-passed over it). Per face the class (missed, once, overlap) is the one of most of its area.
+reason of its nearest miss: ``view angle`` (swept, in sight and in range, seen too
+obliquely) before ``out of range`` (in sight, too near or too far) before ``occluded`` (the
+part blocks the ray) before ``not swept`` (no laser line passed over it). Per face the class
+(missed, once, overlap) is the one of most of its area.
 """
 
 from __future__ import annotations
@@ -27,12 +28,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry.rays import first_hits
 from ..model import Mesh, Scanner, ScanPath, Surface
 
 MISSED, ONCE, OVERLAP = 0, 1, 2
 #: why a sample was not digitized (index 0: it was)
-REASONS = ("digitized", "not swept", "out of range", "view angle", "occluded")
-DIGITIZED, NOT_SWEPT, OUT_OF_RANGE, VIEW_ANGLE, OCCLUDED = range(5)
+REASONS = ("digitized", "not swept", "occluded", "out of range", "view angle")
+DIGITIZED, NOT_SWEPT, OCCLUDED, OUT_OF_RANGE, VIEW_ANGLE = range(5)
 #: the fan is followed in pieces of this many path steps (a sweep that is nearly straight)
 _CHUNK = 48
 
@@ -95,34 +97,6 @@ class Coverage:
     def area(self, mask: np.ndarray) -> float:
         """Area of the samples in ``mask`` (S,) bool, m²."""
         return float(self.samples.weight[mask].sum())
-
-
-def _caster(mesh: Mesh):
-    import trimesh
-
-    tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False, validate=False)
-    try:
-        from trimesh.ray.ray_pyembree import RayMeshIntersector
-
-        return RayMeshIntersector(tm)
-    except Exception:  # no embree here: trimesh's own (slower) intersector
-        from trimesh.ray.ray_triangle import RayMeshIntersector
-
-        return RayMeshIntersector(tm)
-
-
-def first_hits(mesh: Mesh, origins: np.ndarray, directions: np.ndarray, caster=None) -> np.ndarray:
-    """(n,) distance along each ray (origins, unit directions (n, 3)) to the first face of
-    ``mesh`` it hits, m; inf where it hits none. caster: a ray caster of ``mesh`` to reuse."""
-    t = np.full(len(origins), np.inf)
-    if len(origins) == 0:
-        return t
-    caster = caster or _caster(mesh)
-    for a in range(0, len(origins), 500_000):
-        o, d = origins[a:a + 500_000], directions[a:a + 500_000]
-        loc, ray, _ = caster.intersects_location(o, d, multiple_hits=False)
-        t[a + ray] = np.einsum("ij,ij->i", loc - o[ray], d[ray])
-    return t
 
 
 def _subdivision(m: int) -> np.ndarray:
@@ -277,16 +251,14 @@ def simulate(mesh: Mesh, surface: Surface, path: ScanPath, scanner: Scanner,
         o = u = np.zeros((0, 3))
         dist = depth = cos_v = np.zeros(0)
         reason = np.zeros(0, dtype=np.int64)
-    cast = np.flatnonzero(reason == DIGITIZED)
-    hit = first_hits(mesh, o[cast], u[cast])
-    blocked = hit < dist[cast] - (1e-4 + 1e-4 * dist[cast])
-    reason[cast[blocked]] = OCCLUDED
+    hit = first_hits(mesh, o, u)  # every ray of the fan that reaches a sample
+    reason[hit < dist - (1e-4 + 1e-4 * dist)] = OCCLUDED
     good = reason == DIGITIZED
 
     n_pass = path.n_passes
     pairs = np.unique(np.stack([pas[good], ids[good]], 1), axis=0) if good.any() else np.zeros((0, 2), np.int64)
     sample_passes = np.bincount(pairs[:, 1], minlength=n_s) if len(pairs) else np.zeros(n_s, np.int64)
-    # the reason of a sample never digitized: its nearest miss (occluded > view > range > not swept)
+    # the reason of a sample never digitized: its nearest miss (view > range > occluded > not swept)
     why = np.full(n_s, NOT_SWEPT, dtype=np.int64)
     bad = ~good
     if bad.any():
@@ -300,7 +272,7 @@ def simulate(mesh: Mesh, surface: Surface, path: ScanPath, scanner: Scanner,
         head = np.r_[True, g_ids[1:] != g_ids[:-1]]
         first[g_ids[head]] = depth[good][order][head]
         view[g_ids[head]] = np.arccos(np.clip(cos_v[good][order][head], -1, 1))
-    return _per_face(surface, samples, pairs, sample_passes, why, first, view, n_pass, frames, len(cast))
+    return _per_face(surface, samples, pairs, sample_passes, why, first, view, n_pass, frames, len(o))
 
 
 def _per_face(surface: Surface, samples: Samples, pairs: np.ndarray, sample_passes: np.ndarray,
@@ -335,7 +307,7 @@ def _per_face(surface: Surface, samples: Samples, pairs: np.ndarray, sample_pass
 
 def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length: float = 0.01) -> dict:
     """coverage, overlap_fraction and missed_fraction (area shares, from the samples), the
-    area missed for each reason (mm²), the overlap width between adjacent passes (mean, std
+    overlap width between adjacent passes (mean, std
     in mm over ``bin_length`` stretches along the pass, zeros included)."""
     from scipy.spatial import cKDTree
 
@@ -367,8 +339,6 @@ def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length
         "coverage": float(w[~missed].sum() / total),
         "overlap_fraction": float(w[cov.sample_passes > 1].sum() / total),
         "missed_fraction": float(w[missed].sum() / total),
-        "missed_area_mm2": {REASONS[r]: round(float(w[cov.reason == r].sum()) * 1e6, 3)
-                            for r in range(1, len(REASONS))},
         "overlap_width_mean_mm": float(widths.mean() * 1e3) if len(widths) else None,
         "overlap_width_std_mm": float(widths.std() * 1e3) if len(widths) else None,
         "laser_frames": cov.frames,

@@ -1,0 +1,51 @@
+"""Ray casting against a mesh (embree through trimesh when ``embreex`` is installed)."""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+
+from ..model import Mesh
+
+#: id(mesh) -> (weak reference to the mesh, its ray caster): one BVH per mesh
+_CASTERS: dict[int, tuple[weakref.ref, object]] = {}
+
+
+def caster_of(mesh: Mesh):
+    """The ray caster of ``mesh``, built once while the mesh lives."""
+    key = id(mesh)
+    held = _CASTERS.get(key)
+    if held is not None and held[0]() is mesh:
+        return held[1]
+    caster = _caster(mesh)
+    _CASTERS[key] = (weakref.ref(mesh, lambda _, key=key: _CASTERS.pop(key, None)), caster)
+    return caster
+
+
+def _caster(mesh: Mesh):
+    import trimesh
+
+    tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False, validate=False)
+    try:
+        from trimesh.ray.ray_pyembree import RayMeshIntersector
+
+        return RayMeshIntersector(tm)
+    except Exception:  # no embree here: trimesh's own (slower) intersector
+        from trimesh.ray.ray_triangle import RayMeshIntersector
+
+        return RayMeshIntersector(tm)
+
+
+def first_hits(mesh: Mesh, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """(n,) distance along each ray (origins, unit directions (n, 3)) to the first face of
+    ``mesh`` it hits, m; inf where it hits none."""
+    t = np.full(len(origins), np.inf)
+    if len(origins) == 0:
+        return t
+    caster = caster_of(mesh)
+    for a in range(0, len(origins), 500_000):
+        o, d = origins[a:a + 500_000], directions[a:a + 500_000]
+        loc, ray, _ = caster.intersects_location(o, d, multiple_hits=False)
+        t[a + ray] = np.einsum("ij,ij->i", loc - o[ray], d[ray])
+    return t
