@@ -264,7 +264,8 @@ class JointPath:
     (z = beam axis, x = laser line, origin the driven point), m. part_pose: (4, 4) part frame
     in the robot base frame. tool: (4, 4) flange → TCP. home: (6,) rad. robot_model: name.
     limit_margin: (N,) smallest distance to a joint limit, rad. wrist: (N,) |θ5| of the
-    wrist (distance to the wrist singularity), rad.
+    wrist (distance to the wrist singularity), rad. links: per run, how far its via poses back
+    off along the beam axis before and after it (:class:`~postproc.robot.links.RunLinks`).
     """
 
     q: np.ndarray
@@ -279,6 +280,7 @@ class JointPath:
     robot_model: str
     limit_margin: np.ndarray
     wrist: np.ndarray
+    links: tuple = ()
 
     def __post_init__(self) -> None:
         _frozen(self.q, self.pass_index, self.segment_index, self.config, self.flipped,

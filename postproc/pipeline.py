@@ -413,8 +413,10 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
     path: the path to solve, by default the plan's own (the conditioned path for timing).
     """
     from .robot.arm import load_robot
-    from .robot.branches import place_part, solve_path
+    from .robot.branches import solve_path
     from .robot.cell import Cell, default_mount, translation
+    from .robot.links import backoffs
+    from .robot.placement import place_part
 
     timings = plan.timings if timings is None else timings
     cell = Cell() if cell is None else cell
@@ -429,13 +431,17 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
                          f"outside its limits {math.degrees(robot.limits.lower[j]):.1f}°.."
                          f"{math.degrees(robot.limits.upper[j]):.1f}°", stage="cell", joint=j + 1)
     part = cell.part_in_base()
+    path = path or plan.path
+    up = plan.up if plan.up is not None else -_mean_beam(path, plan.surface)
+    top = float((plan.mesh.vertices @ up).max())
+    links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance)
     with stage("ik", timings, plan.surface.source):
         if part is None:
-            placement, joints = place_part(robot, path or plan.path, tool, cell.motion, home)
-            where = f"placed automatically ({placement.feasible} of {placement.tried} tried " \
-                    f"placements feasible): {placement.description}"
+            placement, joints = place_part(robot, path, tool, cell.motion, home, links, up)
+            where = f"placed automatically ({placement.feasible} of {placement.tried} scored " \
+                    f"placements reach every pass): {placement.description}"
         else:
-            joints = solve_path(robot, path or plan.path, part, tool, cell.motion, home)
+            joints = solve_path(robot, path, part, tool, cell.motion, home, links)
             where = "placed as the cell file says"
     return RobotPlan(plan=plan, robot=robot, cell=cell, tool=tool, joints=joints, placement=where)
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import REPO, plane
-from postproc.robot.branches import _plan_pass, place_part, solve_path, tcp_poses
+from postproc.robot.branches import _plan_pass, solve_path, tcp_poses
+from postproc.robot.placement import place_part
 from postproc.robot.cell import Motion, default_mount, load_cell, pose, translation
 from postproc.errors import CheckError, InputError
 from postproc.geometry.flatten import flatten
@@ -200,6 +201,6 @@ def test_every_example_part_is_placed_for_the_default_robots():
 
 def test_approach_pose_out_of_reach_is_caught_in_the_ik_stage(plate_path):
     robot = load_robot("rv-7frl")
-    with pytest.raises(CheckError, match="approach or retract") as err:
+    with pytest.raises(CheckError, match="approach, retract") as err:
         solve_path(robot, plate_path, in_front(robot), tool_for(robot), Motion(approach=2.0))
     assert err.value.pass_index == 1 and err.value.point_index == 1

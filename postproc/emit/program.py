@@ -4,14 +4,17 @@ The vocabulary is the one of offline post-processors: a joint move to home, join
 moves to targets, a speed per linear move, an output switched at the start of a move. Every
 run becomes
 
-    MoveJ approach (TCP backed off along the beam axis)  →  MoveJ run-in start
+    [MoveJ down from the clearance height]  →  MoveJ approach (TCP backed off along the beam
+    axis)  →  MoveJ run-in start
     → MoveL scan start (run-in, at scan speed)  → [laser on] MoveL … scan points (blended)
     → MoveL scan end → [laser off] MoveL run-out end (exact stop) → MoveJ retract
+    → [MoveJ up to the clearance height]
 
 (joint moves where the timing stage times rest-to-rest joint moves, so that the estimated
 cycle time is the program's)
 
-with home at both ends. Scan points are the conditioned path, thinned where straight-line
+with home at both ends; the moves to and from the clearance height (before the first run,
+after the last and between patches; :mod:`postproc.robot.links`) where the part needs them. Scan points are the conditioned path, thinned where straight-line
 interpolation between kept points stays within the program tolerance. Targets are TCP poses
 in the robot base frame (the program's tool is the scanner TCP); each carries the joints the
 IK chose, from which the dialects derive their configuration flags.
@@ -26,7 +29,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import CheckError
 from ..model import runs_of
 
 
@@ -169,35 +171,26 @@ def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSetting
     """
     from .. import __version__
 
+    from ..motion.timing import via_targets
+
     rp = tp.robot_plan
     joints = rp.joints
     scanning = tp.toolpath.scanning
-    approach = rp.cell.motion.approach
     runs = runs_of(joints.pass_index, joints.segment_index)
-    back = np.eye(4)
-    back[2, 3] = -approach
-    tool_inv = np.linalg.inv(rp.tool)
     v_scan = tp.timing.scan_speed
-
-    def nearest(pose: np.ndarray, q_ref: np.ndarray, what: str, run: tuple[int, int]) -> Target:
-        sol = rp.robot.ik((pose @ tool_inv)[None])[0] if rp.robot.opw is not None else \
-            rp.robot.ik_numeric((pose @ tool_inv)[None], seed=q_ref[None])
-        ok = ~np.isnan(sol[:, 0])
-        if not ok.any():
-            raise CheckError(f"the {what} pose is out of reach", stage="program",
-                             pass_index=run[0])
-        best = sol[ok][int(np.argmin(np.abs(sol[ok] - q_ref).max(axis=1)))]
-        return Target(pose=pose, q=best)
+    links = joints.links or [None] * len(runs)
 
     steps: list[Step] = [Step("home", q=joints.home, comment="home")]
-    for rows in runs:
+    for rows, lk in zip(runs, links):
         run = (int(joints.pass_index[rows[0]]) + 1, int(joints.segment_index[rows[0]]) + 1)
         on = rows[scanning[rows]]
         first_on, last_on = int(on[0]), int(on[-1])
         tcp, q = joints.tcp, joints.q
         label = f"pass {run[0]}" + (f" segment {run[1]}" if run[1] > 1 else "")
-        steps.append(Step("movej", nearest(tcp[rows[0]] @ back, q[rows[0]], "approach", run),
-                          comment=f"{label}: approach", run=run))
+        before, after = via_targets(rp.robot, joints, rows, lk, rp.cell.motion.approach)
+        for i, (pose, qv) in enumerate(before):
+            what = "approach" if i == len(before) - 1 else "down from the clearance height"
+            steps.append(Step("movej", Target(pose, qv), comment=f"{label}: {what}", run=run))
         steps.append(Step("movej", Target(tcp[rows[0]], q[rows[0]]),
                           comment=f"{label}: run-in start", run=run))
         steps.append(Step("movel", Target(tcp[first_on], q[first_on]), speed=v_scan, blend=True,
@@ -212,8 +205,9 @@ def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSetting
         steps.append(Step("movel", Target(tcp[rows[-1]], q[rows[-1]]), speed=v_scan, blend=False,
                           output=(settings.output, False), delay=settings.delay_off,
                           comment=f"{label}: scanning ends, run-out", run=run))
-        steps.append(Step("movej", nearest(tcp[rows[-1]] @ back, q[rows[-1]], "retract", run),
-                          comment=f"{label}: retract", run=run))
+        for i, (pose, qv) in enumerate(after):
+            what = "retract" if i == 0 else "up to the clearance height"
+            steps.append(Step("movej", Target(pose, qv), comment=f"{label}: {what}", run=run))
     steps.append(Step("home", q=joints.home, comment="home"))
 
     sc = rp.plan.settings.scanner

@@ -9,10 +9,12 @@ exceeds it. Each timed run is sampled at 1 kHz and checked against the limits (+
 fails the run is timed again with slightly tighter limits and a denser grid.
 
 Between runs the robot moves rest to rest with ruckig (jerk-limited, time-optimal, in joint
-space, as the program's joint moves): to the pose backed off from the run's end along the
-beam axis by the approach distance, to the pose backed off from the next run's start, and
-onto it; from home before the first run and back home after the last. Open-source ruckig has no intermediate
-waypoints, so every linking move is one state-to-state trajectory.
+space, as the program's joint moves) through the via poses of :mod:`postproc.robot.links`:
+to the pose backed off from the run's end along the beam axis by the approach distance (and
+up to the clearance height where the next run is on another patch), across to the next run's
+via poses and onto it; from home before the first run and back home after the last.
+Open-source ruckig has no intermediate waypoints, so every linking move is one
+state-to-state trajectory.
 """
 
 from __future__ import annotations
@@ -172,19 +174,49 @@ def _nearest_branch(robot, flange: np.ndarray, q_ref: np.ndarray) -> np.ndarray 
     return sol[ok][int(np.argmin(d))]
 
 
+def via_targets(robot, joints: JointPath, rows: np.ndarray, links, approach: float = 0.05
+                ) -> tuple[list[tuple[np.ndarray, np.ndarray]], list[tuple[np.ndarray, np.ndarray]]]:
+    """The via poses of one run (``links``, a :class:`~postproc.robot.links.RunLinks`; None:
+    the approach distance only) before its start and after its end, as (TCP pose (4, 4) in
+    the base frame, joints (6,)) — the IK solution nearest the run's end (same configuration).
+    Raises CheckError when one is out of reach."""
+    from ..robot.branches import via_poses
+    from ..robot.links import RunLinks
+
+    tool_inv = np.linalg.inv(joints.tool)
+    if links is None:
+        links = RunLinks(((approach, 0.0),), ((approach, 0.0),))
+    out = []
+    for row, pairs in ((rows[0], links.before), (rows[-1], links.after)):
+        off = np.array([b for b, _ in pairs])
+        rise = np.array([h * np.asarray(links.up) for _, h in pairs]).reshape(-1, 3)
+        poses = via_poses(np.repeat(joints.tcp[row][None], len(pairs), axis=0), joints.part_pose, off, rise)
+        ref = joints.q[row]
+        qs = []
+        for pose in poses:
+            qv = _nearest_branch(robot, pose @ tool_inv, ref)
+            if qv is None:
+                raise CheckError("a via pose of the linking moves (approach, retract or the rise to the "
+                                 "clearance height) is out of reach", stage="timing",
+                                 pass_index=int(joints.pass_index[row]) + 1)
+            qs.append((pose, qv))
+        out.append(qs)
+    return out[0], out[1]
+
+
 def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
-              settings: TimingSettings, approach: float) -> Trajectory:
+              settings: TimingSettings, approach: float = 0.05) -> Trajectory:
     """Time the conditioned joint path (see the module docstring).
 
-    joints: the IK of the conditioned path (rows in travel order, runs with run-in/out).
-    arc: (N,) arc length of each row from its run start, m. scanning: (N,) laser on.
-    approach: retract/approach distance along the beam axis, m.
+    joints: the IK of the conditioned path (rows in travel order, runs with run-in/out), with
+    the via poses of each run's linking moves (``joints.links``). arc: (N,) arc length of each
+    row from its run start, m. scanning: (N,) laser on. approach: the approach/retract
+    distance along the beam axis where ``joints`` has no links, m.
     """
     lim = robot.limits
     k = settings.override
     vmax, amax, jmax = lim.velocity * k, lim.acceleration * k, lim.jerk * k
     runs = runs_of(joints.pass_index, joints.segment_index)
-    tool_inv = np.linalg.inv(joints.tool)
     v_scan = settings.scan_speed
 
     moves: list[Move] = []
@@ -205,18 +237,13 @@ def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
         link_time += traj.duration
         current = target
 
-    for rows in runs:
+    links = joints.links or [None] * len(runs)
+    for rows, lk in zip(runs, links):
         p_no, s_no = int(joints.pass_index[rows[0]]) + 1, int(joints.segment_index[rows[0]]) + 1
         q, s = joints.q[rows], arc[rows]
-        # approach: the TCP backed off along the beam axis, same arm configuration
-        back = np.eye(4)
-        back[2, 3] = -approach
-        q_app = _nearest_branch(robot, joints.tcp[rows[0]] @ back @ tool_inv, q[0])
-        q_ret = _nearest_branch(robot, joints.tcp[rows[-1]] @ back @ tool_inv, q[-1])
-        if q_app is None or q_ret is None:
-            raise CheckError(f"the approach or retract pose {approach * 1e3:g} mm back along the "
-                             "beam axis is out of reach", stage="timing", pass_index=p_no)
-        add_link(q_app, p_no, s_no)
+        before, after = via_targets(robot, joints, rows, lk, approach)
+        for _, qv in before:  # down from the clearance height, then onto the run, same configuration
+            add_link(qv, p_no, s_no)
         add_link(q[0], p_no, s_no)
         traj, t_grid = time_run(q, s, vmax, amax, v_scan, pass_no=p_no)
         on = np.flatnonzero(scanning[rows])
@@ -237,7 +264,8 @@ def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
         moves.append(Move("scan", p_no, s_no, clock, traj.duration, _eval_toppra(traj), (t_on, t_off)))
         clock += traj.duration
         current = q[-1]
-        add_link(q_ret, p_no, s_no)
+        for _, qv in after:  # the retract, then up to the clearance height
+            add_link(qv, p_no, s_no)
     add_link(joints.home, 0, 0)
 
     t, q, qd, qdd, scan = _sample(moves, clock, settings.rate)

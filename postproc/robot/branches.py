@@ -27,12 +27,10 @@ import numpy as np
 from ..errors import CheckError
 from ..model import JointPath, ScanPath
 from .arm import Robot
-from .cell import Motion, pose
+from .cell import Motion
 
 SOFT_LIMIT = math.radians(15.0)
 SOFT_WRIST = math.radians(20.0)
-#: a placement keeping this far from joint limits and the wrist singularity ends the search
-GOOD_ENOUGH = math.radians(30.0)
 
 
 def tcp_poses(path: ScanPath, part_pose: np.ndarray, flipped: bool = False) -> np.ndarray:
@@ -79,13 +77,15 @@ def _margins(robot: Robot, q: np.ndarray) -> np.ndarray:
 
 def _plan_pass(robot: Robot, q_branch: np.ndarray, motion: Motion, rows: np.ndarray,
                flange: np.ndarray, q_back: np.ndarray | None = None,
-               ends: np.ndarray | None = None) -> _Candidate | _Failure:
+               ends: np.ndarray | None = None, segment: np.ndarray | None = None) -> _Candidate | _Failure:
     """Make one configuration's joint values over a pass feasible, or say why not.
 
     q_branch: (n, 6) the configuration's closed-form solutions in (−π, π] at each point.
-    q_back: (n, 6) the same configuration's solutions with the TCP backed off along the beam
-    axis by the approach distance; ends: the points where a run starts or ends, whose
-    approach or retract pose must then be reachable too.
+    q_back: (m, 6) the same configuration's solutions at the via poses of the pass's runs
+    (the TCP backed off along the beam axis: approach, retract, the rise to the clearance
+    height); ends: (m,) the point of the pass each via pose backs off from. They must be
+    reachable within the limits too. segment: (n,) the segment of each point; the joints may
+    jump between segments (a linking move joins them).
     """
     lo, hi = robot.limits.lower + motion.joint_margin, robot.limits.upper - motion.joint_margin
     missing = np.flatnonzero(np.isnan(q_branch[:, 0]))
@@ -96,6 +96,8 @@ def _plan_pass(robot: Robot, q_branch: np.ndarray, motion: Motion, rows: np.ndar
                            f"{p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f} mm)")
     q = np.unwrap(q_branch, axis=0)
     steps = np.abs(np.diff(q, axis=0))
+    if segment is not None:
+        steps[np.diff(segment) != 0] = 0.0  # between segments: a linking move
     big = np.argwhere(steps > motion.max_joint_step)
     wrist = _wrist_angle(robot, q)
     near = np.flatnonzero(wrist < motion.singularity)
@@ -129,56 +131,84 @@ def _plan_pass(robot: Robot, q_branch: np.ndarray, motion: Motion, rows: np.ndar
     mid = 0.5 * (lo + hi)
     k = np.clip(np.round((mid - 0.5 * (q.min(axis=0) + q.max(axis=0))) / two_pi), k_lo, k_hi)
     q = q + two_pi * k
-    if q_back is not None and ends is not None:  # approach and retract in the same configuration
-        qa = q_back[ends]
+    if q_back is not None and ends is not None and len(ends):  # via poses in the same configuration
+        qa = q_back
         qa = qa + two_pi * np.round((q[ends] - qa) / two_pi)  # the turn nearest the pass
         bad = ~((qa >= lo) & (qa <= hi)).all(axis=1)  # NaN (out of reach) counts as bad
         if bad.any():
             i = int(ends[np.flatnonzero(bad)[0]])
-            return _Failure(i, f"the approach or retract pose {motion.approach * 1e3:g} mm back along "
-                               "the beam axis is out of reach or beyond the joint limits here")
+            return _Failure(i, "a via pose backed off along the beam axis (approach, retract or the "
+                               "rise to the clearance height) is out of reach or beyond the joint "
+                               "limits here")
     margin = _margins(robot, q).min(axis=1)
-    travel = float(np.abs(np.diff(q, axis=0)).sum())
+    travel = float(steps.sum())
     soft = np.clip((SOFT_LIMIT - _margins(robot, q)) / SOFT_LIMIT, 0, None) ** 2
     soft_w = np.clip((SOFT_WRIST - wrist) / SOFT_WRIST, 0, None) ** 2
     cost = travel + 0.05 * float(soft.sum() + soft_w.sum())
     return _Candidate(config=-1, flipped=False, q=q, cost=cost, margin=margin, wrist=wrist)
 
 
+def via_rows(path: ScanPath, links) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The via poses of ``links`` (one :class:`~postproc.robot.links.RunLinks` per run) as
+    (rows (m,) the path point each starts from, back-off (m,) m, rise (m, 3) m, part frame)."""
+    rows, off, rise = [], [], []
+    for r, lk in zip(path.runs(), links):
+        for row, vias in ((int(r[0]), lk.before), (int(r[-1]), lk.after)):
+            for b, h in vias:
+                rows.append(row)
+                off.append(b)
+                rise.append(h * np.asarray(lk.up))
+    return (np.array(rows, dtype=np.int64), np.array(off, dtype=float),
+            np.array(rise, dtype=float).reshape(-1, 3))
+
+
+def via_poses(tcp: np.ndarray, part_pose: np.ndarray, off: np.ndarray, rise: np.ndarray) -> np.ndarray:
+    """(m, 4, 4) the via TCP poses (base frame) of the TCP poses ``tcp`` (m, 4, 4): backed off
+    by ``off`` (m,) along their beam axis and raised by ``rise`` (m, 3) (part frame)."""
+    out = np.array(tcp, float, copy=True)
+    out[:, :3, 3] += -off[:, None] * out[:, :3, 2] + rise @ part_pose[:3, :3].T
+    return out
+
+
 def solve_path(robot: Robot, path: ScanPath, part_pose: np.ndarray, tool: np.ndarray,
-               motion: Motion = Motion(), home: np.ndarray | None = None) -> JointPath:
+               motion: Motion = Motion(), home: np.ndarray | None = None, links=None) -> JointPath:
     """Joint values for every driven point (see the module docstring).
 
     part_pose: (4, 4) part frame in the robot base frame. tool: (4, 4) flange → TCP.
+    links: the back-offs of each run (:func:`~postproc.robot.links.backoffs`), whose via poses
+    must be reachable in the run's configuration; default: the approach distance only.
     Raises CheckError naming the pass, point and joint that no choice can satisfy.
     """
     from . import opw
+    from .links import RunLinks
 
     home = robot.home if home is None else np.asarray(home, float)
     flips = (False, True) if motion.flip_laser else (False,)
     tool_inv = np.linalg.inv(tool)
     tcp = {f: tcp_poses(path, part_pose, f) for f in flips}
     flange = {f: tcp[f] @ tool_inv for f in flips}
-    back = np.eye(4)
-    back[2, 3] = -motion.approach
+    if links is None:
+        links = [RunLinks(((motion.approach, 0.0),), ((motion.approach, 0.0),)) for _ in path.runs()]
+    v_rows, v_off, v_rise = via_rows(path, links)
     if robot.opw is not None:
         base = {f: opw.ik(robot.opw, flange[f]) for f in flips}
-        backed = {f: opw.ik(robot.opw, tcp[f] @ back @ tool_inv) for f in flips}
+        backed = {f: opw.ik(robot.opw, via_poses(tcp[f][v_rows], part_pose, v_off, v_rise) @ tool_inv)
+                  for f in flips}
     passes = [np.flatnonzero(path.pass_index == p) for p in range(path.n_passes)]
 
     options: list[list[_Candidate]] = []
     for p, rows in enumerate(passes):
         found: list[_Candidate] = []
         failures: list[_Failure] = []
+        mine = np.flatnonzero(path.pass_index[v_rows] == p)
+        ends = np.searchsorted(rows, v_rows[mine])  # the pass point each via backs off from
         for f in flips:
-            seg = path.segment_index[rows]
-            ends = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]] | np.r_[seg[1:] != seg[:-1], True])
             if robot.opw is None:
                 configs = [(-1, robot.ik_numeric(flange[f][rows], seed=None), None)]
             else:
-                configs = [(c, base[f][rows, c], backed[f][rows, c]) for c in range(8)]
+                configs = [(c, base[f][rows, c], backed[f][mine, c]) for c in range(8)]
             for c, qb, qk in configs:
-                r = _plan_pass(robot, qb, motion, rows, flange[f], qk, ends)
+                r = _plan_pass(robot, qb, motion, rows, flange[f], qk, ends, path.segment_index[rows])
                 if isinstance(r, _Failure):
                     failures.append(r)
                 else:
@@ -220,85 +250,4 @@ def solve_path(robot: Robot, path: ScanPath, part_pose: np.ndarray, tool: np.nda
     return JointPath(q=q, pass_index=path.pass_index.copy(), segment_index=path.segment_index.copy(),
                      config=config, flipped=flipped, tcp=tcp_out, part_pose=np.array(part_pose, float),
                      tool=np.array(tool, float), home=np.array(home, float), robot_model=robot.name,
-                     limit_margin=margin, wrist=wrist)
-
-
-@dataclass(frozen=True)
-class Placement:
-    """Where the part went and why: pose (4, 4) in the base frame, the tried candidates."""
-
-    part_pose: np.ndarray
-    description: str
-    tried: int
-    feasible: int
-
-
-def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = Motion(),
-               home: np.ndarray | None = None) -> tuple[Placement, JointPath]:
-    """Search a few placements of the part in front of the robot (scanned side up, passes
-    along or across the robot's x axis, a grid of distances and heights, in a fixed order)
-    and keep the one whose path stays farthest from the joint limits and the wrist
-    singularity; the first that keeps 30° from both ends the search."""
-    beam = path.beam_axis.mean(axis=0)
-    beam /= np.linalg.norm(beam)
-    up = _align(-beam, np.array([0.0, 0.0, 1.0]))  # the scanner looks down at the part
-    pts = path.position @ up[:3, :3].T
-    centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
-    top = float(pts[:, 2].max() - centre[2])
-    reach = robot.reach
-    shoulder = robot.opw.c1 if robot.opw is not None else float(robot.fk(robot.home)[0, 2, 3])
-    best: tuple[float, np.ndarray, str, JointPath] | None = None
-    tried = feasible = 0
-    furthest: tuple[tuple[int, int], CheckError] | None = None  # the failure that got furthest
-    for yaw in (0.0, math.pi / 2):
-        for fx in (0.45, 0.55, 0.65, 0.35, 0.75):
-            for dz in (-0.35, -0.2, -0.05, -0.5):
-                tried += 1
-                x = fx * reach
-                z = shoulder + dz * reach - top
-                placed = pose((x, 0.0, z), (0.0, 0.0, yaw)) @ pose(-centre, (0, 0, 0)) @ up
-                try:
-                    jp = solve_path(robot, path, placed, tool, motion, home)
-                except CheckError as exc:
-                    progress = (exc.pass_index or 0, exc.point_index or 0)
-                    if furthest is None or progress > furthest[0]:
-                        furthest = (progress, exc)
-                    continue
-                feasible += 1
-                score = min(float(jp.limit_margin.min()), float(jp.wrist.min()))
-                good = score >= GOOD_ENOUGH
-                if best is None or score > best[0] + 1e-9:
-                    what = (f"scanned side up, centre at x = {x * 1e3:.0f} mm, y = 0, z = {z * 1e3:.0f} mm "
-                            f"in the robot base frame, turned {math.degrees(yaw):.0f}° about z; the path "
-                            f"keeps {math.degrees(float(jp.limit_margin.min())):.1f}° from the joint "
-                            f"limits and {math.degrees(float(jp.wrist.min())):.1f}° from the wrist singularity")
-                    best = (score, placed, what, jp)
-                if good:
-                    break
-            if best is not None and best[0] >= GOOD_ENOUGH:
-                break
-        if best is not None and best[0] >= GOOD_ENOUGH:
-            break
-    if best is None:
-        msg = "no automatic placement lets the robot scan the whole path"
-        if furthest is not None:
-            msg += f"; the one that got furthest fails at {furthest[1]}"
-        raise CheckError(msg, stage="placement")
-    _, placed, what, jp = best
-    return Placement(placed, what, tried, feasible), jp
-
-
-def _align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(4, 4) the smallest rotation taking unit vector a to unit vector b."""
-    v = np.cross(a, b)
-    c = float(a @ b)
-    out = np.eye(4)
-    if np.linalg.norm(v) < 1e-12:
-        if c < 0:  # opposite: half a turn about any perpendicular axis
-            axis = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 1.0, 0])
-            axis /= np.linalg.norm(axis)
-            out[:3, :3] = 2 * np.outer(axis, axis) - np.eye(3)
-        return out
-    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    out[:3, :3] = np.eye(3) + vx + vx @ vx / (1 + c)
-    return out
+                     limit_margin=margin, wrist=wrist, links=tuple(links))

@@ -1,0 +1,61 @@
+"""The via poses of the linking moves around each run.
+
+Every run is entered from its approach pose and left to its retract pose: the TCP backed off
+along the beam axis by the approach distance. Where the robot goes from one patch to another
+— and before the first run and after the last — it then rises straight up (the part's up,
+orientation kept) until the scanner origin C0 is ``clearance`` above the part's top, crosses
+at that height and comes down the same way onto the next run. A via pose is therefore a run
+end's TCP pose backed off along its beam axis and raised along up, in the run's arm
+configuration; this module gives the two distances.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import ScanPath, runs_of
+
+
+@dataclass(frozen=True)
+class RunLinks:
+    """The via poses of one run as (back off along the beam axis, rise along up) pairs, m:
+    ``before`` from its first point (moved through in order, the last being the approach
+    pose), ``after`` from its last point (the first being the retract pose). up: (3,) the
+    rise's direction in the part frame."""
+
+    before: tuple[tuple[float, float], ...]
+    after: tuple[tuple[float, float], ...]
+    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+
+
+def backoffs(path: ScanPath, up: np.ndarray, top: float, approach: float, clearance: float,
+             patch_index: np.ndarray | None = None) -> list[RunLinks]:
+    """The back-offs of every run of ``path`` (part frame).
+
+    up: (3,) unit, the part's up (part frame). top: the part's highest point along up, m.
+    approach: the approach/retract distance, m. clearance: the scanner origin's height above
+    the top while crossing between patches, m. patch_index: (N,) patch of each point (default
+    the path's own; None there: one patch).
+    """
+    runs = runs_of(path.pass_index, path.segment_index)
+    patch = path.patch_index if patch_index is None else patch_index
+    patch = np.zeros(len(path.position), dtype=np.int64) if patch is None else patch
+    height = top + clearance
+
+    def rise(i: int) -> float:
+        c0 = path.position[i] - (path.standoff + approach) * path.beam_axis[i]  # at the approach pose
+        need = height - float(c0 @ up)
+        return need if need > 1e-4 else 0.0
+
+    out = []
+    u = tuple(float(x) for x in up)
+    for k, r in enumerate(runs):
+        first = k == 0 or patch[runs[k - 1][-1]] != patch[r[0]]
+        last = k == len(runs) - 1 or patch[runs[k + 1][0]] != patch[r[-1]]
+        rb, ra = rise(int(r[0])) if first else 0.0, rise(int(r[-1])) if last else 0.0
+        out.append(RunLinks(before=((approach, rb), (approach, 0.0)) if rb else ((approach, 0.0),),
+                            after=((approach, 0.0), (approach, ra)) if ra else ((approach, 0.0),), up=u))
+    return out
+

@@ -1,0 +1,311 @@
+"""Automatic placement of the part in front of the robot.
+
+The part rests upright — its ``up`` (whole-part plans; otherwise its path's mean beam axis
+reversed) along the base's +z — and is placed by three numbers: how far its path's centre is
+from axis 1 (in front of the robot, along the base's x), the height of its path's top, and its
+turn about the vertical. A placement is scored on a sample of the path (the run ends, points
+about every 15 mm, and the via poses of the linking moves) in closed form: for each pass the
+best arm configuration and laser flip, the smallest of its distance to the joint limits (after
+the best whole turns of each joint, less the margin) and to the wrist singularity (less the
+threshold); unreachable points score below every reachable placement, by their share. The
+placement's score is its worst pass's. The search is global then local — scipy's Sobol
+sequence over the three numbers, then Nelder–Mead from the best few — and the best
+placements are then solved in full (:func:`~postproc.robot.branches.solve_path`: continuity,
+the checks that name pass and point) until one passes. Deterministic.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import CheckError
+from ..model import JointPath, ScanPath
+from .arm import Robot
+from .cell import Motion, pose
+
+#: a placement keeping this far from joint limits and the wrist singularity is good enough
+GOOD_ENOUGH = math.radians(30.0)
+#: samples along the runs for scoring: at least this far apart (m) unless the tool turns by
+#: this much (rad) before, so that a branch change shows as a jump between samples
+SAMPLE_STEP = 0.010
+SAMPLE_TURN = math.radians(3.0)
+#: Sobol points of the global search, and local searches from the best of them
+GLOBAL_POINTS = 512
+LOCAL_STARTS = 4
+
+
+class PlacementError(CheckError):
+    """No placement lets the robot scan every pass; ``unreachable``: the passes (0-based)
+    that the best placement found leaves out of reach."""
+
+    def __init__(self, problem: str, *, unreachable: tuple[int, ...] = (), **where) -> None:
+        self.unreachable = tuple(unreachable)
+        super().__init__(problem, **where)
+
+    def located(self, **where):
+        new = super().located(**where)
+        new.unreachable = self.unreachable
+        return new
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where the part went and why: pose (4, 4) in the base frame, placements scored, and
+    how many of them reached every pass."""
+
+    part_pose: np.ndarray
+    description: str
+    tried: int
+    feasible: int
+
+
+def align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(4, 4) the smallest rotation taking unit vector a to unit vector b."""
+    v = np.cross(a, b)
+    c = float(a @ b)
+    out = np.eye(4)
+    if np.linalg.norm(v) < 1e-12:
+        if c < 0:  # opposite: half a turn about any perpendicular axis
+            axis = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 1.0, 0])
+            axis /= np.linalg.norm(axis)
+            out[:3, :3] = 2 * np.outer(axis, axis) - np.eye(3)
+        return out
+    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    out[:3, :3] = np.eye(3) + vx + vx @ vx / (1 + c)
+    return out
+
+
+class _Scorer:
+    """Scores placements u = (distance from axis 1, height of the path's top, turn) of a path
+    on a robot, vectorised over placements (module docstring)."""
+
+    def __init__(self, robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion, links, up):
+        from .branches import tcp_poses, via_poses, via_rows
+
+        self.robot, self.motion = robot, motion
+        rows = np.concatenate([_samples(path, r) for r in path.runs()])
+        v_rows, v_off, v_rise = via_rows(path, links) if links is not None else \
+            (np.zeros(0, int), np.zeros(0), np.zeros((0, 3)))
+        self.rest = align(up, np.array([0.0, 0.0, 1.0]))
+        pts = path.position @ self.rest[:3, :3].T
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        self.centre = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), hi[2]])
+        tool_inv = np.linalg.inv(tool)
+        self.local = []  # per flip: flange poses (n, 4, 4) relative to the placement
+        origin = pose(-self.centre, (0, 0, 0)) @ self.rest
+        for f in ((False, True) if motion.flip_laser else (False,)):
+            t = tcp_poses(path, origin, f)
+            self.local.append(np.concatenate([t[rows], via_poses(t[v_rows], origin, v_off, v_rise)]) @ tool_inv)
+        self.n_points = len(rows)
+        self.passes = path.n_passes
+        pas = np.r_[path.pass_index[rows], path.pass_index[v_rows]]
+        self.same_run = np.r_[np.diff(path.segment_index[rows]) == 0, False]  # sample i and i + 1
+        self.groups = [np.flatnonzero(pas[:len(rows)] == p) for p in range(self.passes)]
+        self.vias = [np.flatnonzero(pas[len(rows):] == p) + len(rows) for p in range(self.passes)]
+        self.attach = [np.searchsorted(rows[self.groups[p]], v_rows[self.vias[p] - len(rows)])
+                       if len(self.vias[p]) else np.zeros(0, int) for p in range(self.passes)]
+        self.lo = robot.limits.lower + motion.joint_margin
+        self.hi = robot.limits.upper - motion.joint_margin
+
+    def placed(self, u: np.ndarray) -> np.ndarray:
+        """(4, 4) the part frame in the base frame for placement u."""
+        return pose((u[0], 0.0, u[1]), (0.0, 0.0, u[2])) @ pose(-self.centre, (0, 0, 0)) @ self.rest
+
+    def scores(self, us: np.ndarray) -> np.ndarray:
+        """(B, P) the score of every pass at each placement (rad; below −1: out of reach)."""
+        from . import opw
+
+        us = np.atleast_2d(us)
+        out = np.empty((len(us), self.passes))
+        for a in range(0, len(us), 16):
+            batch = us[a:a + 16]
+            lift = np.stack([pose((u[0], 0.0, u[1]), (0.0, 0.0, u[2])) for u in batch])
+            q = np.stack([opw.ik(self.robot.opw, (lift[:, None] @ local[None]).reshape(-1, 4, 4))
+                          .reshape(len(batch), len(local), 8, 6) for local in self.local], axis=1)
+            out[a:a + 16] = self._pass_scores(q)
+        return out
+
+    def _pass_scores(self, q: np.ndarray) -> np.ndarray:
+        """q: (B, F, n, 8, 6) → (B, P)."""
+        two_pi = 2 * math.pi
+        lo, hi = self.lo, self.hi
+        robot = self.robot
+        res = np.empty((q.shape[0], self.passes))
+        for p in range(self.passes):
+            qp = q[:, :, self.groups[p]]  # (B, F, m, 8, 6)
+            bad = np.isnan(qp).any(-1)  # (B, F, m, 8)
+            share = bad.mean(axis=2)
+            qu = np.unwrap(np.where(np.isnan(qp), 0.0, qp), axis=2)
+            inside = self.same_run[self.groups[p]][:-1]
+            if inside.any():  # a jump between samples of a run: a branch change or a singularity
+                step = np.abs(np.diff(qu, axis=2))[:, :, inside]
+                jump = (step > self.motion.max_joint_step).any(-1).any(2)
+                bad = bad | jump[:, :, None, :]
+            qmin, qmax = qu.min(axis=2), qu.max(axis=2)  # (B, F, 8, 6)
+            k = np.round((lo + hi - qmin - qmax) / (2 * two_pi))
+            margin = np.minimum(qmin + two_pi * k - lo, hi - qmax - two_pi * k).min(axis=-1)
+            t5 = qu[..., 4] * robot.opw.sign[4] + robot.opw.offset[4]
+            wrist = np.abs(np.arcsin(np.clip(np.sin(t5), -1, 1))).min(axis=2) - self.motion.singularity
+            score = np.minimum(margin, wrist)
+            if len(self.vias[p]):
+                qv = q[:, :, self.vias[p]]
+                bad_v = np.isnan(qv).any(-1).any(2)
+                ref = qu[:, :, self.attach[p]] + two_pi * k[:, :, None]
+                qv = np.where(np.isnan(qv), 0.0, qv)
+                qv = qv + two_pi * np.round((ref - qv) / two_pi)
+                mv = np.minimum(qv - lo, hi - qv).min(axis=-1).min(axis=2)
+                score = np.where(bad_v, -1.0, np.minimum(score, mv))
+                share = np.maximum(share, bad_v * 0.5)
+            score = np.where(bad.any(axis=2), -1.0 - share, score)
+            res[:, p] = score.max(axis=(1, 2))
+        return res
+
+
+def _samples(path: ScanPath, run: np.ndarray) -> np.ndarray:
+    """Rows of one run to score: its ends and points ``SAMPLE_STEP`` apart, or nearer where
+    the beam axis or the laser line turns by ``SAMPLE_TURN`` before."""
+    pos, vc, vl = path.position[run], path.beam_axis[run], path.laser_dir[run]
+    keep = [0]
+    cos_turn = math.cos(SAMPLE_TURN)
+    last = 0
+    for i in range(1, len(run)):
+        if (np.linalg.norm(pos[i] - pos[last]) >= SAMPLE_STEP or vc[i] @ vc[last] < cos_turn
+                or abs(vl[i] @ vl[last]) < cos_turn):
+            keep.append(i)
+            last = i
+    if keep[-1] != len(run) - 1:
+        keep.append(len(run) - 1)
+    return run[np.array(keep)]
+
+
+def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = Motion(),
+               home: np.ndarray | None = None, links=None, up: np.ndarray | None = None
+               ) -> tuple[Placement, JointPath]:
+    """Find the placement of the part that keeps its path farthest from the joint limits and
+    the wrist singularity (module docstring) and solve the path there.
+
+    up: (3,) the part's up in its own frame (None: the path's mean beam axis reversed).
+    links: the back-offs of the runs (their via poses must be reachable too).
+    Raises PlacementError naming the passes that no placement reaches.
+    """
+    from scipy.optimize import minimize
+    from scipy.stats import qmc
+
+    from .branches import solve_path
+
+    if robot.opw is None:
+        return _place_on_grid(robot, path, tool, motion, home, links, up)
+    if up is None:
+        beam = path.beam_axis.mean(axis=0)
+        up = -beam / np.linalg.norm(beam)
+    scorer = _Scorer(robot, path, tool, motion, links, np.asarray(up, float))
+    reach = robot.reach
+    shoulder = robot.opw.c1
+    lower = np.array([0.1 * reach, shoulder - 1.0 * reach, -math.pi])
+    upper = np.array([1.1 * reach, shoulder + 0.5 * reach, math.pi])
+    us = qmc.scale(qmc.Sobol(3, scramble=False).random(GLOBAL_POINTS), lower, upper)
+    table = scorer.scores(us)  # (B, P)
+    seen_u, seen_s = [us], [table]
+
+    def objective(u: np.ndarray) -> float:
+        u = np.clip(u, lower, upper)
+        s = scorer.scores(u[None])
+        seen_u.append(u[None])
+        seen_s.append(s)
+        return -min(float(s.min()), math.radians(45.0))
+
+    worst = table.min(axis=1)
+    starts = us[np.argsort(-worst, kind="stable")[:LOCAL_STARTS]]
+    for u0 in starts:
+        step = 0.05 * (upper - lower)
+        simplex = np.vstack([u0] + [u0 + np.eye(3)[i] * step for i in range(3)])
+        minimize(objective, u0, method="Nelder-Mead",
+                 options={"initial_simplex": simplex, "maxfev": 60, "xatol": 1e-4, "fatol": 1e-4})
+    all_u = np.clip(np.vstack(seen_u), lower, upper)
+    all_s = np.vstack(seen_s)
+    worst = all_s.min(axis=1)
+    order = np.argsort(-worst, kind="stable")
+    feasible = int((worst > 0).sum())
+    failure: CheckError | None = None
+    tried: list[np.ndarray] = []
+    span = upper - lower
+    for i in order:
+        if worst[i] <= 0 or len(tried) >= 8:
+            break
+        if any((np.abs(all_u[i] - u) < 0.05 * span).all() for u in tried):
+            continue  # next to a placement that failed: try a different one
+        tried.append(all_u[i])
+        placed = scorer.placed(all_u[i])
+        try:
+            jp = solve_path(robot, path, placed, tool, motion, home, links)
+        except CheckError as exc:
+            failure = failure or exc
+            continue
+        u = all_u[i]
+        what = (f"scanned side up, its path's centre {u[0] * 1e3:.0f} mm in front of axis 1 and its "
+                f"top at z = {u[1] * 1e3:.0f} mm in the robot base frame, turned {math.degrees(u[2]):.0f}° "
+                f"about z; the path keeps {math.degrees(float(jp.limit_margin.min())):.1f}° from the joint "
+                f"limits and {math.degrees(float(jp.wrist.min())):.1f}° from the wrist singularity")
+        return Placement(placed, what, len(all_u), feasible), jp
+    best = int(order[0])
+    never = np.flatnonzero(all_s.max(axis=0) <= 0)
+    left = np.flatnonzero(all_s[best] <= 0)
+    if len(never):
+        msg = (f"no placement lets the robot reach pass{'es' if len(never) > 1 else ''} "
+               f"{_passes(never)} (of {scorer.passes}) within the joint limits and clear of the wrist "
+               f"singularity; {len(all_u)} placements tried")
+    elif len(left):
+        msg = (f"no placement reaches every pass at once: the best of {len(all_u)} tried leaves "
+               f"pass{'es' if len(left) > 1 else ''} {_passes(left)} out of reach")
+    else:
+        msg = f"no placement lets the robot scan the whole path: the best fails at {failure}"
+    raise PlacementError(msg, unreachable=tuple(int(p) for p in (never if len(never) else left)),
+                         stage="placement")
+
+
+def _passes(idx: np.ndarray) -> str:
+    shown = ", ".join(str(int(p) + 1) for p in idx[:12])
+    return shown + (f" and {len(idx) - 12} more" if len(idx) > 12 else "")
+
+
+def _place_on_grid(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion,
+                   home: np.ndarray | None, links, up) -> tuple[Placement, JointPath]:
+    """Placement for arms without a closed-form IK: a few positions in front of the robot,
+    solved in full with the numeric IK; the one farthest from the limits wins."""
+    from .branches import solve_path
+
+    if up is None:
+        beam = path.beam_axis.mean(axis=0)
+        up = -beam / np.linalg.norm(beam)
+    rest = align(np.asarray(up, float), np.array([0.0, 0.0, 1.0]))
+    pts = path.position @ rest[:3, :3].T
+    centre = np.r_[0.5 * (pts.min(axis=0) + pts.max(axis=0))[:2], pts[:, 2].max()]
+    reach = robot.reach
+    shoulder = float(robot.fk(robot.home)[0, 2, 3])
+    best, tried, feasible, failure = None, 0, 0, None
+    for yaw in (0.0, math.pi / 2):
+        for fx in (0.45, 0.55, 0.65, 0.35, 0.75):
+            for dz in (-0.35, -0.2, -0.05, -0.5):
+                tried += 1
+                placed = pose((fx * reach, 0.0, shoulder + dz * reach), (0.0, 0.0, yaw)) @ pose(-centre, (0, 0, 0)) @ rest
+                try:
+                    jp = solve_path(robot, path, placed, tool, motion, home, links)
+                except CheckError as exc:
+                    failure = failure or exc
+                    continue
+                feasible += 1
+                score = min(float(jp.limit_margin.min()), float(jp.wrist.min()))
+                if best is None or score > best[0] + 1e-9:
+                    best = (score, placed, jp, (fx * reach, shoulder + dz * reach, yaw))
+    if best is None:
+        raise PlacementError(f"no automatic placement lets the robot scan the whole path; the first "
+                             f"tried fails at {failure}", stage="placement")
+    score, placed, jp, (x, z, yaw) = best
+    what = (f"scanned side up, its path's centre {x * 1e3:.0f} mm in front of axis 1 and its top at "
+            f"z = {z * 1e3:.0f} mm, turned {math.degrees(yaw):.0f}° about z; the path keeps "
+            f"{math.degrees(float(jp.limit_margin.min())):.1f}° from the joint limits and "
+            f"{math.degrees(float(jp.wrist.min())):.1f}° from the wrist singularity")
+    return Placement(placed, what, tried, feasible), jp
