@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import dataclasses
+import logging
 import math
 import os
 import time
@@ -16,6 +17,8 @@ import numpy as np
 from .config import validate_scanner
 from .errors import InputError, ScanpostError
 from .model import Flattening, JointPath, Mesh, Patch, Scanner, ScanPath, Surface
+
+log = logging.getLogger("scanpost")
 
 STRATEGIES = ("isovscan", "zigzag", "adaptive")
 
@@ -106,6 +109,8 @@ class Plan:
     patches: tuple[Patch, ...] = ()
     segmentation: object | None = None
     up: np.ndarray | None = None
+    tilt_cap: float | None = None
+    dropped: ScanPath | None = None
 
 
 #: called with each stage's name when it starts (the CLI's progress bar listens here)
@@ -352,6 +357,8 @@ def plan_report(plan: Plan) -> dict:
         "pass_spacing_cv": r(spacing.cv, 6),
         **(_isovscan_beside(plan) if s.strategy == "adaptive" else {}),
         "up": None if plan.up is None else [r(float(x), 6) for x in plan.up],
+        "beam_tilt_cap_deg": None if plan.tilt_cap is None else r(math.degrees(plan.tilt_cap), 3),
+        "unreachable_passes": 0 if plan.dropped is None else plan.dropped.n_passes,
         "scannable_area_mm2": r(plan.surface.area * 1e6, 3),
         "patches": [{"patch": i + 1, "faces": int(len(p.surface.faces)),
                      "area_mm2": r(p.surface.area * 1e6, 3),
@@ -488,10 +495,76 @@ def scan_speed_of(scanner: Scanner) -> float:
     return scanner.frame_rate * scanner.line_pitch
 
 
+#: leans of the beam axis from straight down tried, in turn, when no placement reaches the path
+TILT_CAPS = (math.radians(60.0), math.radians(45.0))
+
+
+def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None,
+                    timings: dict[str, float] | None = None):
+    """Place the part and solve the IK, remedying a path that no placement reaches: first the
+    beam axes are turned to lean at most 60°, then 45°, from straight down
+    (:func:`~postproc.planning.passes.tilt_towards`); then, for a whole-part plan, the passes
+    that are still out of reach are left out (``Plan.dropped``, reported as unreachable).
+
+    to_path: plan → (the path to solve, anything to return with it), e.g. the conditioning
+    (default: the plan's own path). Returns (plan as solved, to_path's second value, RobotPlan).
+    """
+    from .planning.passes import tilt_towards
+    from .robot.placement import PlacementError
+
+    to_path = to_path or (lambda p: (p.path, None))
+    up = plan.up if plan.up is not None else -_mean_beam(plan.path, plan.surface)
+    failure = None
+    for cap in (None,) + TILT_CAPS:
+        tried = plan if cap is None else dataclasses.replace(
+            plan, path=tilt_towards(plan.path, up, cap), tilt_cap=cap)
+        path, extra = to_path(tried)
+        try:
+            return tried, extra, plan_robot(tried, robot_model, cell, timings, path=path)
+        except PlacementError as exc:
+            failure = failure or exc
+            last = (tried, exc)
+    tried, exc = last
+    left = sorted(set(exc.unreachable))
+    if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
+        raise failure
+    kept = _drop_passes(tried, left)
+    log.warning("%s: placement: %s; leaving %d of %d passes out (their area is reported as "
+                "unreachable)", os.path.basename(plan.surface.source), exc.problem, len(left),
+                tried.path.n_passes)
+    path, extra = to_path(kept)
+    return kept, extra, plan_robot(kept, robot_model, cell, timings, path=path)
+
+
+def _drop_passes(plan: Plan, passes: list[int]) -> Plan:
+    """The plan without ``passes`` (0-based), the others renumbered; they go to ``dropped``."""
+    path = plan.path
+    out = np.isin(path.pass_index, passes)
+
+    def subset(rows: np.ndarray) -> ScanPath:
+        pas = path.pass_index[rows]
+        _, new = np.unique(pas, return_inverse=True)
+        return dataclasses.replace(
+            path, position=path.position[rows], laser_dir=path.laser_dir[rows], beam_axis=path.beam_axis[rows],
+            pass_index=new.astype(np.int64), segment_index=path.segment_index[rows],
+            on_part=None if path.on_part is None else path.on_part[rows],
+            patch_index=None if path.patch_index is None else path.patch_index[rows])
+
+    kept = subset(np.flatnonzero(~out))
+    patches = []
+    for i, p in enumerate(plan.patches):
+        n = len(np.unique(kept.pass_index[kept.patch_index == i])) if kept.patch_index is not None else p.passes
+        note = p.note if n == p.passes else \
+            (p.note or (f"{p.passes - n} of its {p.passes} passes out of reach" if n else "out of reach"))
+        patches.append(dataclasses.replace(p, passes=n, note=note))
+    return dataclasses.replace(plan, path=kept, patches=tuple(patches), dropped=subset(np.flatnonzero(out)))
+
+
 def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
                scan_speed: float | None = None, override: float = 1.0,
                rate: float = 250.0) -> TimedPlan:
-    """Condition the path, solve the IK on it, and time it (TOPP-RA + ruckig)."""
+    """Condition the path, solve the IK on it (:func:`solve_reachable`), and time it
+    (TOPP-RA + ruckig). The plan as solved is ``TimedPlan.robot_plan.plan``."""
     from .motion.conditioning import Conditioning, condition
     from .motion.timing import TimingSettings, time_path
 
@@ -502,21 +575,26 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
     if cond.run_in is None:  # enough to reach scan speed at 1 m/s²; doubled below if short
         v = settings.scan_speed
         cond = dataclasses.replace(cond, run_in=max(2e-3, v * v / (2 * 1.0)))
-    placement = ""
+
+    def conditioned(p: Plan):
+        with stage("conditioning", timings, p.surface.source):
+            tp = condition(p.path, cond)
+        return tp.path, tp
+
+    plan, toolpath, rp = solve_reachable(plan, robot_model, cell, conditioned, timings)
+    placement = rp.placement
     for _ in range(6):  # lengthen the run-in until every run is at speed when the laser starts
-        with stage("conditioning", timings, plan.surface.source):
-            toolpath = condition(plan.path, cond)
-        rp = plan_robot(plan, robot_model, cell, timings, path=toolpath.path)
-        placement = placement if cell is not None and cell.part is not None and placement else rp.placement
-        rp = dataclasses.replace(rp, placement=placement)
-        # a longer run-in keeps the part where the search put it
-        cell = dataclasses.replace(rp.cell, part=rp.cell.base @ rp.joints.part_pose)
         with stage("timing", timings, plan.surface.source):
             traj = time_path(rp.robot, rp.joints, toolpath.arc, toolpath.scanning, settings,
                              rp.cell.motion.approach)
         if not traj.short_run_in:
             break
         cond = dataclasses.replace(cond, run_in=2 * cond.run_in)
+        # a longer run-in keeps the part where the search put it
+        fixed = dataclasses.replace(rp.cell, part=rp.cell.base @ rp.joints.part_pose)
+        _, toolpath = conditioned(plan)
+        rp = dataclasses.replace(plan_robot(plan, robot_model, fixed, timings, path=toolpath.path),
+                                 placement=placement)
     return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings)
 
 
@@ -581,7 +659,12 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
     missed = cov.sample_passes == 0
     why = np.array(REASONS, dtype=object)[cov.reason]
     why[missed & (cov.reason == NOT_SWEPT) & ~planned[sample_patch]] = "not in any patch"
-    uncovered = {k: 0.0 for k in ("not swept", "not in any patch", "occluded", "out of range", "view angle")}
+    if plan.dropped is not None:  # what the passes left out of reach would have digitized
+        lost = simulate(plan.mesh, plan.surface, plan.dropped, plan.settings.scanner,
+                        SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing))
+        why[missed & (lost.sample_passes > 0)] = "unreachable"
+    uncovered = {k: 0.0 for k in ("not swept", "not in any patch", "unreachable", "occluded", "out of range",
+                                  "view angle")}
     for k in uncovered:
         uncovered[k] = round(float(w[missed & (why == k)].sum()) * 1e6, 3)
     patch_area = np.bincount(sample_patch + 1, weights=w, minlength=len(plan.patches) + 1)[1:]

@@ -182,8 +182,16 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     from ..export import report_json
     from ..fileio import write_all
     from ..motion.conditioning import Conditioning
-    from ..pipeline import (plan_file, plan_report, plan_timed, report_with_coverage, robot_report,
-                            simulation_report, stage, timing_report)
+    from ..pipeline import (
+        plan_file,
+        plan_report,
+        plan_timed,
+        report_with_coverage,
+        robot_report,
+        simulation_report,
+        stage,
+        timing_report,
+    )
 
     plan = plan_file(args.part, settings)
     cond = dataclasses.replace(Conditioning(), run_in=None,
@@ -192,6 +200,7 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     tp = plan_timed(plan, model, cell, cond,
                     scan_speed=None if args.scan_speed is None else args.scan_speed * 1e-3,
                     override=args.override / 100.0, rate=args.rate)
+    plan = tp.robot_plan.plan  # as solved: beam axes turned or passes left out to reach them
     pitch = tp.timing.scan_speed / plan.settings.scanner.frame_rate  # laser lines this far apart
     with stage("simulate", plan.timings, args.part):
         _, coverage = simulation_report(plan, tp.toolpath.path, tp.toolpath.scanning,

@@ -170,7 +170,6 @@ def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSetting
     DEF and the file to agree); by default the part's file name.
     """
     from .. import __version__
-
     from ..motion.timing import via_targets
 
     rp = tp.robot_plan

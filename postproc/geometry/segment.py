@@ -60,8 +60,8 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0), clear: float 
     max_angle: the view cone, rad. clear: how far the ray along a face's normal must be free
     of the part for a pass to be planned on it, m.
     """
-    from .rays import first_hits
     from ..model import Mesh
+    from .rays import first_hits
 
     up = unit_up(up)
     height = part.vertices @ up

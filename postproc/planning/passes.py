@@ -814,3 +814,25 @@ def _barycentric(t: np.ndarray, p: np.ndarray) -> np.ndarray:
     l2 = (v0[:, 0] * v2[:, 1] - v2[:, 0] * v0[:, 1]) / den
     bary = np.clip(np.stack([1 - l1 - l2, l1, l2], axis=1), 0.0, 1.0)
     return bary / bary.sum(axis=1, keepdims=True)
+
+
+def tilt_towards(path: ScanPath, up: np.ndarray, max_tilt: float) -> ScanPath:
+    """The path with every beam axis that leans more than ``max_tilt`` (rad) from straight
+    down (−up) turned towards it until it leans ``max_tilt``, the laser line turned with it
+    (about the axis VC × up): a steep flank is then scanned from higher, at a view angle of
+    the difference, which the arm reaches more easily."""
+    from scipy.spatial.transform import Rotation
+
+    up = np.asarray(up, float) / np.linalg.norm(up)
+    vc = path.beam_axis
+    tilt = np.arccos(np.clip(-(vc @ up), -1.0, 1.0))
+    over = tilt > max_tilt + 1e-12
+    if not over.any():
+        return path
+    axis = np.cross(vc[over], -up)
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    turn = Rotation.from_rotvec(axis * (tilt[over] - max_tilt)[:, None])
+    beam, laser = vc.copy(), path.laser_dir.copy()
+    beam[over] = turn.apply(vc[over])
+    laser[over] = turn.apply(path.laser_dir[over])
+    return dataclasses.replace(path, beam_axis=beam, laser_dir=laser)

@@ -35,8 +35,8 @@ MISSED, ONCE, OVERLAP = 0, 1, 2
 #: why a sample was not digitized (index 0: it was)
 REASONS = ("digitized", "not swept", "occluded", "out of range", "view angle")
 DIGITIZED, NOT_SWEPT, OCCLUDED, OUT_OF_RANGE, VIEW_ANGLE = range(5)
-#: the fan is followed in pieces of this many path steps (a sweep that is nearly straight)
-_CHUNK = 48
+#: the fan is followed in pieces of this many path steps (the samples near each piece tried)
+_CHUNK = 32
 
 
 @dataclass(frozen=True)
@@ -162,33 +162,14 @@ def _sweep(path: ScanPath, step: float, mask: np.ndarray | None):
 
 
 def _crossings(points: np.ndarray, ids: np.ndarray, c0: np.ndarray, w: np.ndarray):
-    """Where the laser plane of one piece of a run (C0, W: (m, 3)) passes through the
-    points ``ids``: (sample ids, frame index k, fraction t in [0, 1] towards k + 1), one
-    crossing per sample at most (bisection between the piece's end frames, the sweep being
-    monotone over a nearly straight piece)."""
+    """Where the laser plane of one piece of a run (C0, W: (m, 3)) passes over the points
+    ``ids`` from ahead to behind: (sample ids, frame index k, fraction t in [0, 1] towards
+    k + 1), every crossing (a plane that turns fast can pass a point more than once)."""
     p = points[ids]
-
-    def side(k: np.ndarray) -> np.ndarray:
-        return np.einsum("ij,ij->i", p - c0[k], w[k])
-
-    lo = np.zeros(len(ids), dtype=np.int64)
-    hi = np.full(len(ids), len(c0) - 1, dtype=np.int64)
-    s_lo, s_hi = side(lo), side(hi)
-    keep = (s_lo >= 0) & (s_hi <= 0) & ~((s_lo == 0) & (s_hi == 0))  # passed from ahead to behind
-    ids, lo, hi, s_lo, s_hi, p = ids[keep], lo[keep], hi[keep], s_lo[keep], s_hi[keep], p[keep]
-    while True:
-        open_ = hi - lo > 1
-        if not open_.any():
-            break
-        mid = (lo + hi) // 2
-        s_mid = np.einsum("ij,ij->i", p - c0[mid], w[mid])
-        ahead = open_ & (s_mid >= 0)
-        behind = open_ & (s_mid < 0)
-        lo, s_lo = np.where(ahead, mid, lo), np.where(ahead, s_mid, s_lo)
-        hi, s_hi = np.where(behind, mid, hi), np.where(behind, s_mid, s_hi)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.where(s_lo - s_hi > 0, s_lo / (s_lo - s_hi), 0.0)
-    return ids, lo, np.clip(t, 0.0, 1.0)
+    side = np.einsum("sx,kx->sk", p, w) - np.einsum("kx,kx->k", c0, w)[None, :]  # (n, m)
+    s_id, k = np.nonzero((side[:, :-1] >= 0) & (side[:, 1:] < 0))
+    a, b = side[s_id, k], side[s_id, k + 1]
+    return ids[s_id], k, np.clip(a / (a - b), 0.0, 1.0)
 
 
 def simulate(mesh: Mesh, surface: Surface, path: ScanPath, scanner: Scanner,
