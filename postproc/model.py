@@ -232,7 +232,9 @@ class Patch:
     surface: its faces (``face_ids`` index the mesh as read). flattening: its LSCM map, or
     None (the zigzag, or no passes of its own). view: (3,) unit mean beam direction of its
     passes, from the scanner to the part (the reversed mean normal when it has none).
-    passes: how many passes it has. note: why it has none ("" when it has).
+    passes: how many passes it has. note: why it has none ("" when it has). fill: a fill pass
+    (:mod:`postproc.planning.fill`) over what the other patches' passes leave undigitized on
+    ``surface`` (faces of those patches), not a patch of its own.
     """
 
     surface: Surface
@@ -240,6 +242,7 @@ class Patch:
     view: np.ndarray
     passes: int
     note: str = ""
+    fill: bool = False
 
     def __post_init__(self) -> None:
         _frozen(self.view)

@@ -187,7 +187,7 @@ def _plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
             path = adaptive(surface, flat, settings.scanner, settings.interval, settings.max_bridge)
         else:
             path = zigzag(surface, settings.scanner, settings.interval)
-        clear = _clear_of(mesh, settings.scanner.standoff)
+        clear = _fov_clear(mesh, settings.scanner)
         path = bridge_gaps(path, settings.max_bridge, clear=clear)
         if settings.strategy == "adaptive" or run_on:  # passes that meet the outline at a slant
             path = overscan(path, surface, clear=clear if run_on else None)
@@ -240,11 +240,14 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
         raise InputError("no patch of the part could be planned: " +
                          "; ".join(n for _, n in notes[:3]), file=src, stage="passes")
     with stage("passes", timings, src):
+        fills = _plan_fills(part, seg, scannable, mesh, [p for _, _, p in planned], s)
+        n_patches = len(planned)
+        planned += fills
         tour = order_patches([p for _, _, p in planned], seg.up)
         paths = [travel(planned[k][2], rev, back) for k, rev, back in tour]
         path = concatenate(paths, list(range(len(tour))))
     patches = [Patch(surface=planned[k][0], flattening=planned[k][1], view=_mean_beam(p, planned[k][0]),
-                     passes=p.n_passes) for (k, _, _), p in zip(tour, paths)]
+                     passes=p.n_passes, fill=k >= n_patches) for (k, _, _), p in zip(tour, paths)]
     patches += [Patch(surface=surf, flattening=None, view=_mean_beam(None, surf), passes=0, note=note)
                 for surf, note in notes]
     flat = patches[0].flattening if len(patches) == 1 else None
@@ -259,10 +262,17 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
     planned goes to ``notes`` with the reason. True if anything was planned."""
     from .geometry.mesh import surface_of
     from .geometry.segment import split_by_normals
+    from .planning.passes import refine
 
     surf = surface_of(part, faces)
+    # coarse CAD faces: finer, so that driven points (where the lines cross edges) are close
+    # enough for the beam axis between them to follow the surface
+    fine = s.scanner.laser_width / 8
+    edges = surf.vertices[surf.faces] - surf.vertices[np.roll(surf.faces, -1, axis=1)]
+    work = refine(surf, np.zeros((len(surf.vertices), 2)), fine)[0] \
+        if float(np.linalg.norm(edges, axis=2).max()) > fine else surf
     try:
-        flat, path = _plan_surface(surf, mesh, s, timings, run_on=True)
+        flat, path = _plan_surface(work, mesh, s, timings, run_on=True)
         problem = None if flat is None or flat.flipped_faces == 0 else \
             f"its flattening folds ({flat.flipped_faces} faces turned over)"
     except ScanpostError as exc:
@@ -279,6 +289,49 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
         return False
     planned.append((surf, flat, path))
     return True
+
+
+#: groups of area left undigitized smaller than this get no fill pass, m²
+FILL_MIN_AREA = 15e-6
+#: a fill pass is kept when it digitizes at least this share of what it was planned for, and
+#: at least this share of the scannable area (a pass costs its linking moves)
+FILL_GAIN = 0.5
+FILL_WORTH = 0.003
+
+
+def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath],
+                s: PlanSettings) -> list[tuple[Surface, None, ScanPath]]:
+    """Fill passes (:mod:`postproc.planning.fill`) over what ``paths`` leave undigitized on
+    the scannable surface (faces open to the scanner only), each kept if it digitizes at least
+    ``FILL_GAIN`` of its groups and ``FILL_WORTH`` of the scannable area: (the faces of its
+    groups, None, its path)."""
+    from .geometry.mesh import surface_of
+    from .planning.fill import groups, plan_fills
+    from .planning.ordering import concatenate
+    from .scanner.simulate import sample_spacing, simulate
+
+    cov = simulate(mesh, scannable, concatenate(paths, list(range(len(paths)))), s.scanner)
+    smp = cov.samples
+    part_face = np.flatnonzero(seg.scannable)[smp.face]  # sample → face of the part
+    missed = (cov.sample_passes == 0) & ~seg.occluded[part_face]
+    found = groups(smp.points, smp.normals, smp.weight, missed, sample_spacing(scannable), FILL_MIN_AREA)
+    if not found:
+        return []
+    clear = _fov_clear(mesh, s.scanner)
+    cands = plan_fills(smp.points, found, s.scanner, s.interval, clear, s.strategy)
+    if not cands:
+        return []
+    trial = simulate(mesh, scannable, concatenate([p for p, _ in cands], list(range(len(cands)))), s.scanner)
+    pairs = trial.sample_pass_pairs
+    out = []
+    for k, (path, members) in enumerate(cands):
+        ids = np.concatenate([found[m].ids for m in members])
+        got = np.isin(ids, pairs[pairs[:, 0] == k, 1])
+        gain = smp.weight[ids][got].sum()
+        if gain >= FILL_GAIN * smp.weight[ids].sum() and gain >= FILL_WORTH * scannable.area:
+            faces = np.unique(part_face[ids])
+            out.append((surface_of(part, faces), None, path))
+    return out
 
 
 def _plan_small(part, small: list[np.ndarray], mesh: Mesh, s: PlanSettings, timings: dict[str, float],
@@ -364,17 +417,20 @@ def plan_report(plan: Plan) -> dict:
                      "area_mm2": r(p.surface.area * 1e6, 3),
                      "view": [r(float(x), 6) for x in p.view], "passes": p.passes,
                      "e_lscm": r(p.flattening.e_lscm, 9) if p.flattening else None,
+                     **({"fill": True} if p.fill else {}),
                      **({"note": p.note} if p.note else {})} for i, p in enumerate(plan.patches)],
     }
 
 
-def _clear_of(mesh: Mesh, standoff: float, tolerance: float = 2e-3):
-    """For bridge_gaps: a point is clear when the ray from the scanner (``standoff`` back
-    along the beam axis) meets no face of the part more than ``tolerance`` before it."""
+def _fov_clear(mesh: Mesh, scanner: Scanner):
+    """For bridging, run-ons and fill passes: a point (with its beam axis) is clear when, from
+    the scanner origin (the standoff back along the beam), the part is no nearer than the near
+    end of the field of view — a pass may cross a boss lower than d* − d_min, whose top it then
+    digitizes, but the scanner never comes down onto the part."""
     def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:
         from .geometry.rays import first_hits
 
-        return first_hits(mesh, points - standoff * beam, beam) >= standoff - tolerance
+        return first_hits(mesh, points - scanner.standoff * beam, beam) >= scanner.distance_min
     return clear
 
 
@@ -393,7 +449,7 @@ def _isovscan_beside(plan: Plan) -> dict:
         return {"isovscan_pass_spacing_mean_mm": None, "isovscan_pass_spacing_cv": None}
     s = plan.settings
     plain = pass_spacing(bridge_gaps(isovscan(plan.surface, plan.flattening, s.scanner, s.interval),
-                                     s.max_bridge, clear=_clear_of(plan.mesh, s.scanner.standoff)))
+                                     s.max_bridge, clear=_fov_clear(plan.mesh, s.scanner)))
     return {"isovscan_pass_spacing_mean_mm": _rounded(plain.mean * 1e3, 4),
             "isovscan_pass_spacing_cv": _rounded(plain.cv, 6)}
 
@@ -652,7 +708,8 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
     # which patch each sample lies in (through the faces of the mesh as read)
     patch_of = np.full(len(plan.mesh.faces), -1, dtype=np.int64)
     for i, p in enumerate(plan.patches):
-        patch_of[p.surface.face_ids] = i
+        if not p.fill:
+            patch_of[p.surface.face_ids] = i
     sample_patch = patch_of[plan.surface.face_ids[cov.samples.face]]
     planned = np.array([p.passes > 0 for p in plan.patches] + [False])  # index -1: no patch
     w = cov.samples.weight

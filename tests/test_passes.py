@@ -143,12 +143,14 @@ def test_gaps_up_to_the_bridge_length_are_scanned_across():
     assert plan_mesh(mesh, PlanSettings(bridge=0.05)).path.segment_index.max() == 1
     far = np.linalg.norm(bridged.position[:, :2] - centre, axis=1) > 0.048  # beyond the jagged rim
     assert not bridged.on_part[over].any() and bridged.on_part[far].all()
-    # nor one under material: a smaller plate 10 mm above the hole (a boss the selection
-    # leaves out, as a separate piece) blocks the chord
+    # nor one where the scanner would come down onto the part: a smaller plate over the hole
+    # (a separate piece, left out of the one patch by --view) 30 mm up is nearer to the scanner
+    # than the near end of its field of view (35 mm, at 60 − 30 mm); 10 mm up it is not
     lid = plane(width=0.1, height=0.1, n=11, m=11)
-    lid_v = lid.vertices + np.array([0.1, 0.05, 0.01])
-    boss = Mesh(np.vstack([mesh.vertices, lid_v]), np.vstack([mesh.faces, lid.faces + len(mesh.vertices)]))
-    assert plan_mesh(boss, PlanSettings()).path.segment_index.max() == 1
+    for height, segments in ((0.03, 2), (0.01, 1)):
+        lid_v = lid.vertices + np.array([0.1, 0.05, height])
+        boss = Mesh(np.vstack([mesh.vertices, lid_v]), np.vstack([mesh.faces, lid.faces + len(mesh.vertices)]))
+        assert plan_mesh(boss, PlanSettings(view=(0, 0, 1))).path.segment_index.max() == segments - 1
 
 
 def test_pass_interval_and_laser_width_change_the_pass_count():

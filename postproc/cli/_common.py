@@ -87,7 +87,7 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
         pass_interval=None if args.pass_interval is None else args.pass_interval * 1e-3,
         view=args.view, max_angle=math.radians(args.max_angle), units=args.units,
         bridge=None if args.bridge is None else args.bridge * 1e-3,
-        up=args.up if args.up is not None else extra.pop("up", None), **extra)
+        **{**extra, "up": args.up if args.up is not None else extra.get("up")})
     return settings.validate()
 
 

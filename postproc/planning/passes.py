@@ -395,9 +395,9 @@ def refine(surface: Surface, uv: np.ndarray, max_edge: float,
         f, n = np.vstack(pieces), n[order]
         ids = None if ids is None else ids[order]
         if len(f) > max_faces:
-            raise InputError(f"refining the mesh to edges of {max_edge * 1e3:.3g} mm for the adaptive "
-                             f"passes would need more than {max_faces} faces; remesh the part finer or "
-                             "use --strategy isovscan", stage="passes")
+            raise InputError(f"refining the mesh to edges of {max_edge * 1e3:.3g} mm for the passes "
+                             f"would need more than {max_faces} faces; remesh the part finer",
+                             stage="passes")
     areas = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
     refined = dataclasses.replace(surface, vertices=v, faces=f, normals=n, areas=areas, face_ids=ids)
     return refined, uv
@@ -574,8 +574,9 @@ def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,
     not leave and approach the part again. The points across a gap are ``step`` (m) apart on
     the straight line, their beam axis and laser line interpolated between the two ends,
     ``on_part`` False. clear: a function (points (n, 3), beam axes (n, 3)) → (n,) bool, True
-    where the point is not under the part's surface; a gap whose chord is not clear throughout
-    (it would run through material, over a boss say) is not bridged.
+    where the scanner may be (the planner's: the part no nearer to the scanner than the near
+    end of its field of view); a gap whose chord is not clear throughout (a tall boss over it)
+    is not bridged.
     """
     runs = path.runs()
     if max_gap <= 0 or len(runs) < 2:

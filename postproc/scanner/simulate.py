@@ -109,6 +109,12 @@ def _subdivision(m: int) -> np.ndarray:
     return np.stack([1 - a - b, a, b], 1)
 
 
+def sample_spacing(surface: Surface, settings: SimSettings = SimSettings()) -> float:
+    """The edge of the sub-triangles that carry one sample each, m (see :class:`SimSettings`)."""
+    total = float(surface.areas.sum())
+    return settings.sample_spacing or max(1.5e-3, math.sqrt(total / settings.max_samples / (math.sqrt(3) / 4)))
+
+
 def sample_surface(surface: Surface, spacing: float) -> Samples:
     """Area-uniform samples of ``surface``: each face split into m² equal sub-triangles of
     about ``spacing`` (m) edge, a sample at each centroid (deterministic)."""
@@ -180,9 +186,7 @@ def simulate(mesh: Mesh, surface: Surface, path: ScanPath, scanner: Scanner,
     """
     from scipy.spatial import cKDTree
 
-    total = float(surface.areas.sum())
-    spacing = settings.sample_spacing or max(1.5e-3, math.sqrt(total / settings.max_samples / (math.sqrt(3) / 4)))
-    samples = sample_surface(surface, spacing)
+    samples = sample_surface(surface, sample_spacing(surface, settings))
     n_s = len(samples.points)
     step = settings.frame_spacing or scanner.line_pitch
     runs = _sweep(path, min(step, scanner.line_pitch), scanning)
