@@ -13,7 +13,11 @@ import numpy as np
 from .model import Flattening, ScanPath, Surface
 
 PATH_COLUMNS = ("pass", "segment", "x", "y", "z", "vlx", "vly", "vlz", "vcx", "vcy", "vcz",
-                "on_part")
+                "on_part", "patch")
+
+
+def _patch(path: ScanPath) -> np.ndarray:
+    return np.zeros(len(path.position), dtype=np.int64) if path.patch_index is None else path.patch_index
 
 
 def _on_part(path: ScanPath) -> np.ndarray:
@@ -22,18 +26,20 @@ def _on_part(path: ScanPath) -> np.ndarray:
 
 def path_csv(path: ScanPath) -> str:
     """CSV with the columns ``PATH_COLUMNS``: positions in mm in the part frame, unit VL, VC,
-    and 1 where the point is on the part (0: across a bridged gap or past a pass's end)."""
+    1 where the point is on the part (0: across a bridged gap or past a pass's end), and the
+    patch (from 1, as in the report)."""
     lines = [",".join(PATH_COLUMNS)]
     pos = _clean(path.position * 1e3, 6)
     vl, vc = _clean(path.laser_dir, 9), _clean(path.beam_axis, 9)
     on = _on_part(path)
+    patch = _patch(path)
     for i in range(len(pos)):
         x, y, z = pos[i]
         a, b, c = vl[i]
         d, e, f = vc[i]
         lines.append(f"{path.pass_index[i] + 1},{path.segment_index[i] + 1},"
                      f"{x:.6f},{y:.6f},{z:.6f},{a:.9f},{b:.9f},{c:.9f},{d:.9f},{e:.9f},{f:.9f},"
-                     f"{int(on[i])}")
+                     f"{int(on[i])},{patch[i] + 1}")
     return "\n".join(lines) + "\n"
 
 
@@ -62,6 +68,7 @@ def path_json(path: ScanPath, meta: dict | None = None) -> str:
             "laser_dir": _clean(path.laser_dir, 9).tolist(),
             "beam_axis": _clean(path.beam_axis, 9).tolist(),
             "on_part": _on_part(path).tolist(),
+            "patch": (_patch(path) + 1).tolist(),
         },
     }
     return json.dumps(doc, indent=1) + "\n"
@@ -116,9 +123,14 @@ def coverage_ply(mesh, surface, klass: np.ndarray) -> str:
     return "\n".join(head + verts + faces) + "\n"
 
 
-def coverage_figure(surface, path, klass: np.ndarray, title: str = "") -> bytes:
-    """PNG: the passes over the part (left) and the coverage map (right), both seen along the
-    mean beam axis. matplotlib, headless."""
+def coverage_figure(surface, path, klass: np.ndarray, title: str = "", view: np.ndarray | None = None,
+                    patch_of_face: np.ndarray | None = None, fill: np.ndarray | None = None) -> bytes:
+    """PNG: the passes over the part (left; faces coloured by patch when ``patch_of_face``
+    (F,) is given, −1 for none; the runs of passes listed in ``fill`` (pass numbers, 0-based)
+    dashed) and the coverage map (right), both seen from above — along ``view`` (the
+    direction from the scanner to the part; default the reversed mean normal), the faces
+    drawn lowest first so that what is seen from above covers what lies under it.
+    matplotlib, headless."""
     import io
 
     import matplotlib
@@ -127,24 +139,34 @@ def coverage_figure(surface, path, klass: np.ndarray, title: str = "") -> bytes:
     import matplotlib.pyplot as plt
     from matplotlib.collections import PolyCollection
 
-    view = -surface.mean_normal
-    e1 = np.cross(view, [1.0, 0, 0] if abs(view[0]) < 0.9 else [0, 1.0, 0])
+    view = -surface.mean_normal if view is None else np.asarray(view, float) / np.linalg.norm(view)
+    up = -view  # seen from above: the part's x to the right where it can be, y up
+    e1 = np.array([1.0, 0, 0]) if abs(up[0]) < 0.9 else np.array([0, 1.0, 0])
+    e1 = e1 - (e1 @ up) * up
     e1 /= np.linalg.norm(e1)
-    e2 = np.cross(view, e1)
+    e2 = np.cross(up, e1)
     basis = np.stack([e1, e2]).T * 1e3
     tri = (surface.vertices @ basis)[surface.faces]
+    order = np.argsort(-(surface.vertices[surface.faces].mean(axis=1) @ view), kind="stable")  # farthest first
     fig, axes = plt.subplots(1, 2, figsize=(12, 5.2), dpi=110)
     colours = np.array([CLASS_COLOURS[int(k)] for k in klass]) / 255.0
-    for ax, face_colours in ((axes[0], (0.85, 0.85, 0.85)), (axes[1], colours)):
-        ax.add_collection(PolyCollection(tri, facecolors=face_colours, edgecolors="none"))
+    if patch_of_face is None:
+        left = np.tile((0.85, 0.85, 0.85), (len(tri), 1))
+    else:
+        cmap = plt.get_cmap("Pastel1")
+        left = np.array([cmap(int(k) % 9)[:3] if k >= 0 else (0.9, 0.9, 0.9) for k in patch_of_face])
+    for ax, face_colours in ((axes[0], left), (axes[1], colours)):
+        ax.add_collection(PolyCollection(tri[order], facecolors=face_colours[order], edgecolors="none"))
         ax.set_aspect("equal")
         ax.autoscale_view()
         ax.set_xlabel("mm")
+    fills = set() if fill is None else {int(p) for p in fill}
     for r in path.runs():
         xy = path.position[r] @ basis
-        axes[0].plot(xy[:, 0], xy[:, 1], lw=1.2)
+        dashed = int(path.pass_index[r[0]]) in fills
+        axes[0].plot(xy[:, 0], xy[:, 1], "--" if dashed else "-", lw=1.2)
         axes[0].plot(xy[0, 0], xy[0, 1], "k.", ms=4)
-    axes[0].set_title("passes (dot: start)")
+    axes[0].set_title("passes (dot: start" + (", dashed: fill passes)" if fills else ")"))
     area = surface.areas
     shares = [100 * area[klass == k].sum() / area.sum() for k in (1, 2, 0)]
     axes[1].set_title(f"once {shares[0]:.1f} %, overlap {shares[1]:.1f} %, missed {shares[2]:.1f} %")

@@ -15,7 +15,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from .config import validate_scanner
-from .errors import InputError, ScanpostError
+from .errors import CheckError, InputError, ScanpostError
 from .model import Flattening, JointPath, Mesh, Patch, Scanner, ScanPath, Surface
 
 log = logging.getLogger("scanpost")
@@ -646,11 +646,17 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
         if not traj.short_run_in:
             break
         cond = dataclasses.replace(cond, run_in=2 * cond.run_in)
-        # a longer run-in keeps the part where the search put it
+        # a longer run-in keeps the part where the search put it, if the arm still reaches it
         fixed = dataclasses.replace(rp.cell, part=rp.cell.base @ rp.joints.part_pose)
         _, toolpath = conditioned(plan)
-        rp = dataclasses.replace(plan_robot(plan, robot_model, fixed, timings, path=toolpath.path),
-                                 placement=placement)
+        try:
+            rp = dataclasses.replace(plan_robot(plan, robot_model, fixed, timings, path=toolpath.path),
+                                     placement=placement)
+        except CheckError:
+            if cell is not None and cell.part is not None:
+                raise
+            plan, toolpath, rp = solve_reachable(plan, robot_model, cell, conditioned, timings)
+            placement = rp.placement
     return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings)
 
 
@@ -730,6 +736,24 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
     metrics["uncovered_area_mm2"] = uncovered
     metrics["patch_coverage"] = [round(float(d / a), 6) if a > 0 else None for d, a in zip(patch_done, patch_area)]
     return cov, metrics
+
+
+def plan_figure(plan: Plan, cov, title: str = "") -> bytes:
+    """The plan's figure (:func:`~postproc.export.coverage_figure`): seen along the part's up
+    for whole-part plans, faces coloured by patch, fill passes dashed."""
+    from .export import coverage_figure
+
+    patch_of = np.full(len(plan.mesh.faces), -1, dtype=np.int64)
+    fills = []
+    for i, p in enumerate(plan.patches):
+        if p.fill:
+            fills += list(np.unique(plan.path.pass_index[plan.path.patch_index == i]))
+        elif p.passes:
+            patch_of[p.surface.face_ids] = i
+    view = None if plan.up is None else -plan.up
+    return coverage_figure(plan.surface, plan.path, cov.klass, title, view=view,
+                           patch_of_face=patch_of[plan.surface.face_ids] if plan.up is not None else None,
+                           fill=fills)
 
 
 def report_with_coverage(report: dict, metrics: dict) -> dict:

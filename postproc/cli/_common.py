@@ -102,3 +102,36 @@ def add_robot(parser: argparse.ArgumentParser) -> None:
                    help="robot model (see 'scanpost robots'), or a folder with robot.urdf and limits.yaml")
     g.add_argument("--cell", metavar="FILE",
                    help="work cell (TOML): robot base, part placement, scanner mount, home, motion")
+
+
+def patch_lines(r: dict, shown: int = 8) -> list[str]:
+    """Summary lines of a whole-part plan's patches (none for a plan of one surface)."""
+    if r.get("up") is None:
+        return []
+    pats = r["patches"]
+    planned = [(i, p) for i, p in enumerate(pats) if p["passes"] and not p.get("fill")]
+    fills = [p for p in pats if p.get("fill")]
+    idle = [p for p in pats if not p["passes"]]
+    up = ", ".join(f"{x:g}" for x in r["up"])
+    lines = [f"  patches   {len(planned)} planned of {len(pats) - len(fills)} (whole part, up ({up}), "
+             f"{r['scannable_area_mm2']:.0f} mm² scannable)"]
+    for i, p in planned[:shown]:
+        cov = f", {100 * p['coverage']:.1f} % digitized" if p.get("coverage") is not None else ""
+        e = f", e_LSCM {100 * p['e_lscm']:.2f} %" if p["e_lscm"] is not None else ""
+        lines.append(f"    {i + 1:3d}  {p['area_mm2']:9.0f} mm², {p['passes']} pass{'es' if p['passes'] > 1 else ''}"
+                     f"{e}, beam ({', '.join(f'{x:.2f}' for x in p['view'])}){cov}")
+    if len(planned) > shown:
+        lines.append(f"         and {len(planned) - shown} more")
+    if fills:
+        lines.append(f"    fill passes: {len(fills)}, over what the patches' passes leave undigitized")
+    if idle:
+        covered = sum("covered by the passes" in p.get("note", "") for p in idle)
+        lines.append(f"    {len(idle)} without passes of their own ({covered} covered by others' passes, "
+                     f"{sum(p['area_mm2'] for p in idle):.0f} mm² in all)")
+    return lines
+
+
+def uncovered_line(r: dict) -> list[str]:
+    """The area left undigitized by reason, one line (none when nothing is left)."""
+    parts = [f"{v:.0f} mm² {k}" for k, v in r.get("uncovered_area_mm2", {}).items() if v >= 0.5]
+    return [f"  missed    {', '.join(parts)}"] if parts else []

@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from ..errors import InputError
-from ._common import _number, add_planning, add_robot, add_verbosity, settings_from_args
+from ._common import _number, add_planning, add_robot, add_verbosity, patch_lines, settings_from_args, uncovered_line
 
 log = logging.getLogger("scanpost")
 
@@ -275,8 +275,10 @@ def summary(r: dict, timings: dict[str, float]) -> str:
         f"  peaks     velocity {max(r['peak_velocity_fraction']):.0%}, acceleration "
         f"{max(r['peak_acceleration_fraction']):.0%} of the limits",
         f"  scanning  {'at scan speed throughout' if not slow else f'{len(slow)} stretch(es) slower than the scan speed (see the report)'}",
-        f"  coverage  {100 * r['coverage']:.2f} % of the surface digitized (simulated), "
-        f"{100 * r['overlap_fraction']:.1f} % twice or more",
+        f"  coverage  {100 * r['coverage']:.2f} % of the {'scannable ' if r['up'] is not None else ''}surface "
+        f"digitized (simulated), {100 * r['overlap_fraction']:.1f} % twice or more",
+        *uncovered_line(r),
+        *patch_lines(r),
         f"  program   {r['program_positions']} positions in {', '.join(r['program_files'])}",
         f"  stages    {stages}",
     ])

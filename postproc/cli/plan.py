@@ -8,7 +8,7 @@ import os
 import sys
 
 from ..errors import InputError
-from ._common import add_planning, add_verbosity, settings_from_args
+from ._common import add_planning, add_verbosity, patch_lines, settings_from_args
 
 log = logging.getLogger("scanpost")
 
@@ -90,4 +90,4 @@ def summary(r: dict, timings: dict[str, float]) -> str:
     if r["pass_spacing_mean_mm"] is not None:
         lines.append(f"  spacing   3D distance between adjacent passes: mean "
                      f"{r['pass_spacing_mean_mm']:.3f} mm, CV {100 * r['pass_spacing_cv']:.2f} %")
-    return "\n".join(lines)
+    return "\n".join(lines + patch_lines(r))

@@ -7,7 +7,7 @@ import os
 import sys
 
 from ..errors import InputError
-from ._common import _number, add_planning, add_verbosity, settings_from_args
+from ._common import _number, add_planning, add_verbosity, patch_lines, settings_from_args, uncovered_line
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -28,9 +28,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import math
 
-    from ..export import coverage_figure, coverage_ply, report_json
+    from ..export import coverage_ply, report_json
     from ..fileio import write_all
-    from ..pipeline import plan_file, plan_report, report_with_coverage, simulation_report, stage
+    from ..pipeline import plan_figure, plan_file, plan_report, report_with_coverage, simulation_report, stage
 
     for name, suffix in ((args.report, ".json"), (args.coverage_mesh, ".ply"), (args.figure, ".png")):
         if name and os.path.splitext(name)[1].lower() != suffix:
@@ -46,8 +46,7 @@ def run(args: argparse.Namespace) -> int:
     if args.coverage_mesh:
         files[args.coverage_mesh] = coverage_ply(plan.mesh, plan.surface, cov.klass)
     if args.figure:
-        files[args.figure] = coverage_figure(plan.surface, plan.path, cov.klass,
-                                             f"{report['part']}: {report['strategy']}")
+        files[args.figure] = plan_figure(plan, cov, f"{report['part']}: {report['strategy']}")
     write_all(files)
     if args.quiet == 0:
         w = report["overlap_width_mean_mm"]
@@ -59,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
             f"twice or more, {100 * report['missed_fraction']:.2f} % missed",
             f"  overlap   width {w if w is None else round(w, 2)} mm mean, "
             f"{report['overlap_width_std_mm'] if w is None else round(report['overlap_width_std_mm'], 2)} mm std",
-            f"  simulated {report['laser_frames']} laser frames, {report['rays']} rays in "
-            f"{plan.timings['simulate']:.2f} s"]), file=sys.stderr)
+            *uncovered_line(report), *patch_lines(report),
+            f"  simulated {report['laser_frames']} laser frames, {report['coverage_samples']} area samples, "
+            f"{report['rays']} rays in {plan.timings['simulate']:.2f} s"]), file=sys.stderr)
     return 0

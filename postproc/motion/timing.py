@@ -105,7 +105,8 @@ def _toppra_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray
 
 
 def time_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray, v_scan: float,
-             sigma: np.ndarray | None = None, pass_no: int | None = None, where: str | None = None):
+             sigma: np.ndarray | None = None, pass_no: int | None = None, where: str | None = None,
+             strict: bool = True):
     """Time one run from rest to rest with TOPP-RA and check it at 1 kHz.
 
     q: (n, 6) rad at the arc lengths s (n,) m. The TCP speed is held to ``v_scan`` (m/s)
@@ -113,7 +114,9 @@ def time_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray, v
     grows faster than s (dσ/ds = v_scan / v(s)) holds a speed v(s) that varies along the run.
     The limits hold at the gridpoints; where sampling finds more than 1 % over in between, the
     run is timed again with tighter acceleration limits and a denser grid.
-    Returns (toppra trajectory, its 1 kHz sample times). Raises CheckError.
+    Returns (toppra trajectory, its 1 kHz sample times, None) — or, when ``strict`` is False
+    and no retry holds the limits, the last timing with (what, joint, excess, time) of its
+    worst excess in third place. Raises CheckError (strict: also for the excess).
     """
     sigma = s if sigma is None else sigma
     for scale, density in ((1.0, 1), (0.98, 2), (0.95, 4), (0.9, 8)):
@@ -124,7 +127,9 @@ def time_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray, v
         t_grid = np.linspace(0.0, traj.duration, max(2, int(math.ceil(traj.duration * 1000)) + 1))
         problem = _verify(traj, t_grid, vmax, amax)
         if problem is None:
-            return traj, t_grid
+            return traj, t_grid, None
+    if not strict:
+        return traj, t_grid, problem
     name, j, excess, at = problem
     raise CheckError(f"the timed run exceeds the joint {name} limit by {100 * excess:.1f} % "
                      f"at t = {at:.3f} s", stage="timing", pass_index=pass_no, joint=j + 1, file=where)
@@ -245,7 +250,7 @@ def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
         for _, qv in before:  # down from the clearance height, then onto the run, same configuration
             add_link(qv, p_no, s_no)
         add_link(q[0], p_no, s_no)
-        traj, t_grid = time_run(q, s, vmax, amax, v_scan, pass_no=p_no)
+        traj, t_grid, _ = time_run(q, s, vmax, amax, v_scan, pass_no=p_no)
         on = np.flatnonzero(scanning[rows])
         s_on, s_off = float(s[on[0]]), float(s[on[-1]])
         scanned += s_off - s_on

@@ -300,14 +300,16 @@ def check_program(program, robot, dialect, settings: CheckSettings = CheckSettin
     if no_flags:
         notes.append(f"{no_flags} position(s) without configuration flags: solved nearest the "
                      "previous joints")
-    cycle = None if findings else _cycle_time(robot, pieces, program.wait_end)
+    cycle = None if findings else _cycle_time(robot, pieces, program.wait_end, notes)
     n_pos = sum(1 for m in program.moves if m.pose is not None)
     return CheckResult(q=q_end, findings=findings, cycle_time=cycle, limit_margin=margin,
                        wrist=wrist_min, positions=n_pos, linear_length=length, notes=notes)
 
 
-def _cycle_time(robot, pieces: list, wait_end: float) -> float:
-    """Joint moves with ruckig, linear chains with TOPP-RA (see the module docstring)."""
+def _cycle_time(robot, pieces: list, wait_end: float, notes: list[str]) -> float:
+    """Joint moves with ruckig, linear chains with TOPP-RA (see the module docstring). Where
+    the timing of a chain (its path follows the programmed corners) cannot be held within the
+    limits between its gridpoints, the estimate stands and ``notes`` says by how much."""
     from ..motion.timing import _ruckig_move, time_run
 
     lim = robot.limits
@@ -334,7 +336,13 @@ def _cycle_time(robot, pieces: list, wait_end: float) -> float:
         s = np.cumsum(np.maximum(dp, 1e-3 * dq))
         v_ref = float(speed[1:].max())
         sigma = np.cumsum(dp * v_ref / speed)
-        traj, _ = time_run(qs, s, lim.velocity * k, lim.acceleration * k, v_ref, sigma=sigma, where=where)
+        traj, _, over = time_run(qs, s, lim.velocity * k, lim.acceleration * k, v_ref, sigma=sigma,
+                                 where=where, strict=False)
+        if over is not None:
+            name, j, excess, _ = over
+            notes.append(f"{where}: the cycle estimate of the linear moves up to here exceeds the joint "
+                         f"{j + 1} {name} limit by {100 * excess:.1f} % between its samples (the "
+                         "programmed corners are followed sharply)")
         return float(traj.duration)
 
     for piece in pieces:
