@@ -56,6 +56,35 @@ def sphere_cap(radius=0.25, half_angle=0.6, **kw) -> Mesh:
     return grid_mesh(fn, **kw)
 
 
+def _polygon_area(r: float, n: int) -> float:
+    return 0.5 * n * r * r * np.sin(2 * np.pi / n)
+
+
+def machined_block(extra=None):
+    """A 200 × 140 × 60 mm block (mm, z up): a boss R 25 × 30 mm at (150, 70), a pocket
+    60 × 40 × 20 mm at x 20–80, y 50–90, four through holes R 6, a 6 mm 45° chamfer round the
+    top edges. Returns (trimesh, its up-facing area in mm²: top, chamfer, boss top, pocket
+    floor). ``extra``: a function (manifold3d module, the part) -> the part, for variants."""
+    import manifold3d as m3d
+    import trimesh
+
+    L, W, H, c, R, r = 200.0, 140.0, 60.0, 6.0, 25.0, 6.0
+    corners = [(x, y, 0) for x in (0, L) for y in (0, W)] + [(x, y, H - c) for x in (0, L) for y in (0, W)] \
+        + [(x, y, H) for x in (c, L - c) for y in (c, W - c)]
+    part = m3d.Manifold.hull_points(np.array(corners, float))
+    part = part + m3d.Manifold.cylinder(30.0, R, R, 64).translate((150.0, 70.0, H))
+    part = part - m3d.Manifold.cube((60.0, 40.0, 21.0)).translate((20.0, 50.0, H - 20.0))
+    for x, y in ((100.0, 25.0), (100.0, 115.0), (185.0, 20.0), (185.0, 120.0)):
+        part = part - m3d.Manifold.cylinder(H + 2, r, r, 32).translate((x, y, -1.0))
+    if extra is not None:
+        part = extra(m3d, part)
+    mesh = part.to_mesh()
+    # the top less the holes (the pocket floor and the boss top stand in for their openings)
+    # and the four chamfer trapezoids, c·√2 wide
+    up = (L - 2 * c) * (W - 2 * c) - 4 * _polygon_area(r, 32) + 2 * ((L - c) + (W - c)) * c * np.sqrt(2)
+    return trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts)), up
+
+
 def write_stl(mesh: Mesh, path: Path, scale: float = 1e3) -> Path:
     """Write ``mesh`` as binary STL in millimetres (scale 1e3 from metres)."""
     import trimesh

@@ -1,0 +1,286 @@
+"""Whole-part scanning: closed solids and scans planned in patches, one program."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from conftest import REPO, machined_block, plane, write_stl
+from postproc.model import Mesh
+
+PARTS = REPO / "examples" / "parts"
+
+
+@pytest.fixture(scope="module")
+def block(tmp_path_factory):
+    """The machined block as an STL in mm, and its up-facing area (mm²)."""
+    import trimesh
+
+    mesh, up = machined_block()
+    path = tmp_path_factory.mktemp("block") / "block.stl"
+    trimesh.Trimesh(mesh.vertices, mesh.faces).export(path)
+    return path, up
+
+
+@pytest.fixture(scope="module")
+def block_job(block, tmp_path_factory):
+    """The README's main command on the block, MELFA: (run, report, folder)."""
+    from postproc.cli import main
+
+    folder = tmp_path_factory.mktemp("job")
+    argv = [str(block[0]), "--robot", "melfa", "-o", str(folder / "block.prg"), "--report",
+            str(folder / "r.json"), "--trajectory", str(folder / "t.csv"), "-q"]
+    code = main(argv)
+    assert code == 0
+    return json.loads((folder / "r.json").read_text()), folder
+
+
+def test_block_is_planned_whole_in_patches(block, block_job):
+    r, folder = block_job
+    assert r["up"] == [0.0, 0.0, 1.0]
+    assert r["scannable_area_mm2"] == pytest.approx(block[1], rel=2e-3)
+    planned = [p for p in r["patches"] if p["passes"] and not p.get("fill")]
+    assert len(planned) >= 3, r["patches"]  # the top with its chamfer, the boss top, the pocket floor
+    for p in r["patches"]:
+        assert set(p) >= {"faces", "area_mm2", "view", "passes", "e_lscm", "coverage"}
+        assert np.linalg.norm(p["view"]) == pytest.approx(1.0, abs=1e-6) and p["view"][2] < -0.4
+    assert sum(p["area_mm2"] for p in r["patches"] if not p.get("fill")) == pytest.approx(r["scannable_area_mm2"], rel=1e-6)
+    assert r["coverage"] >= 0.95
+    missed = (1 - r["coverage"]) * r["scannable_area_mm2"]
+    assert sum(r["uncovered_area_mm2"].values()) == pytest.approx(missed, abs=2.0)
+
+
+def test_block_replay_digitizes_what_the_report_says(block, block_job):
+    """An independent forward replay of the trajectory (tests/replay.py): the reported coverage
+    is not above what the robot's own motion digitizes by more than 3 points."""
+    from replay import replay
+
+    r, folder = block_job
+    got = replay(block[0], "mm", folder / "t.csv", folder / "r.json")
+    assert got["up_area_mm2"] == pytest.approx(block[1], rel=2e-3)
+    assert got["coverage"] >= 0.95
+    assert r["coverage"] <= got["coverage"] + 0.03
+
+
+def test_block_program_and_trajectory_keep_the_limits(block_job, cli):
+    from postproc.robot.arm import load_robot
+    from replay import read_trajectory
+
+    r, folder = block_job
+    robot = load_robot("rv-7frl")
+    _, q, scan = read_trajectory(folder / "t.csv")
+    assert ((q >= robot.limits.lower - 1e-9) & (q <= robot.limits.upper + 1e-9)).all()
+    assert scan.any() and (~scan).any()
+    run = cli("check", folder / "block.prg", "--robot", "melfa")
+    assert run.code == 0, run.err
+    assert "ok" in run.err
+
+
+def test_linking_moves_rise_to_the_cell_clearance(block, cli, tmp_path):
+    """With [motion] clearance_mm = 100 the scanner origin must be 100 mm above the boss top
+    (190 mm) while crossing between patches: the approach poses (170 mm over the top, 150 mm
+    over the pocket floor) are not high enough, so the program rises and comes down."""
+    cell = tmp_path / "cell.toml"
+    cell.write_text("[motion]\nclearance_mm = 100\n")
+    run = cli(block[0], "--robot", "melfa", "--cell", cell, "-q", "-o", tmp_path / "b.prg")
+    assert run.code == 0, run.err
+    text = (tmp_path / "b.prg").read_text()
+    assert "up to the clearance height" in text and "down from the clearance height" in text
+
+
+def test_path_csv_carries_the_patch(block, cli, tmp_path):
+    run = cli("plan", block[0], "-o", tmp_path / "p.csv", "--report", tmp_path / "r.json")
+    assert run.code == 0, run.err
+    rows = (tmp_path / "p.csv").read_text().splitlines()
+    assert rows[0].split(",")[-1] == "patch"
+    data = np.array([row.split(",") for row in rows[1:]], float)
+    r = json.loads((tmp_path / "r.json").read_text())
+    with_passes = [i + 1 for i, p in enumerate(r["patches"]) if p["passes"]]
+    assert sorted(set(data[:, -1].astype(int))) == with_passes
+    for i in with_passes:  # a patch's points at its own height (the pocket floor at 40 mm ...)
+        z = data[data[:, -1] == i, 4]
+        assert np.ptp(z) < 30
+    assert "patches" in run.err and "planned" in run.err
+
+
+def test_y_up_part_and_the_cell_up(block, cli, tmp_path):
+    """The same block exported Y-up (as many CAD systems do): --up 0,1,0, or the cell's
+    [part] up, gives the same scannable area; +z up scans one of its sides instead."""
+    import trimesh
+
+    mesh = trimesh.load(block[0])
+    mesh.apply_transform(trimesh.transformations.rotation_matrix(-math.pi / 2, [1, 0, 0]))  # z → y
+    yup = tmp_path / "yup.stl"
+    mesh.export(yup)
+    run = cli("plan", yup, "--up", "0,1,0", "--report", tmp_path / "a.json", "-o", tmp_path / "a.csv")
+    assert run.code == 0, run.err
+    assert json.loads((tmp_path / "a.json").read_text())["scannable_area_mm2"] == pytest.approx(block[1], rel=2e-3)
+    cell = tmp_path / "cell.toml"
+    cell.write_text("[part]\nup = [0, 1, 0]\n")
+    run = cli("ik", yup, "--robot", "melfa", "--cell", cell, "-o", tmp_path / "j.csv", "--report", tmp_path / "b.json")
+    assert run.code == 0, run.err
+    assert json.loads((tmp_path / "b.json").read_text())["up"] == [0.0, 1.0, 0.0]
+    run = cli("plan", yup, "--report", tmp_path / "c.json", "-o", tmp_path / "c.csv")
+    side = json.loads((tmp_path / "c.json").read_text())["scannable_area_mm2"]
+    assert abs(side - block[1]) > 0.2 * block[1]  # its side, chamfer, the boss's flank, ...
+
+
+@pytest.mark.parametrize("model", ["rv-7frl", "rv-4fr", "kr6-r900-sixx", "kr16-2", "irb120"])
+def test_block_places_on_every_shipped_robot(block, model, tmp_path, cli):
+    robot = {"rv-7frl": "melfa", "rv-4fr": "melfa"}.get(model, "kuka" if model.startswith("kr") else "robodk")
+    run = cli("ik", block[0], "--robot", robot, "--robot-model", model, "-o", tmp_path / "j.csv",
+              "--report", tmp_path / "r.json")
+    assert run.code == 0, run.err
+    r = json.loads((tmp_path / "r.json").read_text())
+    assert r["placement"].startswith("placed automatically") and min(r["joint_limit_margin_deg"]) >= 2.0
+
+
+@pytest.mark.parametrize("strategy", ["isovscan", "adaptive"])
+def test_paper_ski_mask_runs_end_to_end_on_the_rv7frl(strategy, tmp_path, cli):
+    """§3.5 of the paper: Lopt 18 mm, I3D 14.5 mm, on the Mitsubishi arm; the replayed
+    trajectory digitizes at least 97 % of the mask."""
+    from replay import replay
+
+    run = cli(PARTS / "ski_mask.stl", "--robot", "melfa",
+              "--laser-width", "18", "--pass-interval", "14.5", "--strategy", strategy, "-q",
+              "-o", tmp_path / "ski.prg", "--report", tmp_path / "r.json", "--trajectory", tmp_path / "t.csv")
+    assert run.code == 0, run.err
+    r = json.loads((tmp_path / "r.json").read_text())
+    got = replay(PARTS / "ski_mask.stl", "mm", tmp_path / "t.csv", tmp_path / "r.json", cone=180.0,
+                 laser_width=0.018)
+    assert got["coverage"] >= 0.97 and r["coverage"] >= 0.97
+    assert r["coverage"] <= got["coverage"] + 0.03
+
+
+def test_scan_repairs_are_counted(cli, tmp_path):
+    """A scan-like sheet with duplicated faces, a fin on a non-manifold edge and a speck of
+    debris: each repair is one warning that counts it, and the plate is planned whole."""
+    base = plane(width=0.2, height=0.15, n=41, m=31)
+    v, f = base.vertices, base.faces
+    a, b = f[100][[0, 2]]
+    fin_tip = (v[a] + v[b]) / 2 + [0, 0, 0.01]
+    speck = np.array([[0.5, 0.5, 0.0], [0.5005, 0.5, 0.0], [0.5, 0.5005, 0.0]])
+    verts = np.vstack([v, fin_tip, speck])
+    n = len(v)
+    faces = np.vstack([f, f[:7], [[a, b, n]], [[n + 1, n + 2, n + 3]]])
+    path = write_stl(Mesh(verts, faces), tmp_path / "scan.stl")
+    run = cli("plan", path, "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
+    assert run.code == 0, run.err
+    assert "dropped 7 duplicate faces" in run.err
+    assert "1 non-manifold edges" in run.err and "dropped 1 faces" in run.err
+    assert "ignored 1 small separate pieces" in run.err
+    r = json.loads((tmp_path / "r.json").read_text())
+    assert r["surface_area_mm2"] == pytest.approx(200 * 150, rel=1e-6)
+
+
+def test_overhang_is_scannable_but_occluded():
+    """A plate with a lid on a post above it: the plate under the lid faces up (scannable)
+    but no pass can be planned there (occluded); the rest of the plate is planned."""
+    import manifold3d as m3d
+    import trimesh
+
+    from postproc.geometry.mesh import prepare
+    from postproc.geometry.segment import segment
+
+    part = (m3d.Manifold.cube((200.0, 150.0, 10.0)) + m3d.Manifold.cube((20.0, 20.0, 40.0)).translate((90.0, 65.0, 10.0))
+            + m3d.Manifold.cube((80.0, 60.0, 5.0)).translate((60.0, 45.0, 50.0)))
+    mm = part.to_mesh()
+    v, f = trimesh.remesh.subdivide_to_size(np.asarray(mm.vert_properties)[:, :3], np.asarray(mm.tri_verts), 5.0)
+    p = prepare(Mesh(np.asarray(v) * 1e-3, np.asarray(f, dtype=np.int64)))
+    seg = segment(p, (0, 0, 1))
+    centre = p.vertices[p.faces].mean(axis=1)
+    under = seg.scannable & (centre[:, 2] < 0.011) & (np.abs(centre[:, 0] - 0.1) < 0.035) \
+        & (np.abs(centre[:, 1] - 0.075) < 0.025)
+    assert under.sum() > 50 and seg.occluded[under].all()
+    assert not seg.occluded[seg.scannable & (centre[:, 2] > 0.05)].any()  # the lid's top is open
+    assert len(seg.patches) >= 2
+
+
+def test_split_by_normals_cuts_a_roof_at_its_ridge():
+    from postproc.geometry.mesh import prepare
+    from postproc.geometry.segment import split_by_normals
+
+    n, m = 31, 21
+    u, v = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, m), indexing="ij")
+    y = 0.2 * v - 0.1
+    verts = np.stack([0.3 * u.ravel(), y.ravel(), 0.05 - np.abs(y.ravel()) * math.tan(math.radians(35))], 1)
+    from conftest import grid_faces
+
+    part = prepare(Mesh(verts, grid_faces(n, m)))
+    pieces = split_by_normals(part, np.arange(len(part.faces)))
+    assert len(pieces) == 2
+    side = np.sign(part.vertices[part.faces].mean(axis=1)[:, 1])
+    for piece in pieces:  # each piece one side of the ridge
+        assert abs(side[piece].mean()) > 0.95
+
+
+def test_tour_order_and_ways():
+    """Four one-pass patches in a row, given out of order and one of them backwards: the tour
+    visits them along the row, each entered at the end nearest the last one left."""
+    from postproc.model import ScanPath
+    from postproc.planning.ordering import order_patches, travel
+
+    def one(x0: float) -> ScanPath:
+        pos = np.stack([np.linspace(x0, x0 + 0.05, 11), np.zeros(11), np.zeros(11)], 1)
+        return ScanPath(position=pos, laser_dir=np.tile([0, 1.0, 0], (11, 1)), beam_axis=np.tile([0, 0, -1.0], (11, 1)),
+                        pass_index=np.zeros(11, dtype=np.int64), segment_index=np.zeros(11, dtype=np.int64),
+                        strategy="isovscan", pass_interval=0.065, laser_width=0.077, standoff=0.06)
+    paths = [one(0.3), one(0.0), one(0.1), one(0.2)]
+    tour = order_patches(paths, np.array([0, 0, 1.0]))
+    assert [k for k, _, _ in tour] in ([1, 2, 3, 0], [0, 3, 2, 1])
+    done = [travel(paths[k], rev, back) for k, rev, back in tour]
+    link = sum(np.linalg.norm(b.position[0] - a.position[-1]) for a, b in zip(done[:-1], done[1:]))
+    assert link == pytest.approx(3 * 0.05, abs=1e-9)
+    # travelling a boustrophedon backwards: the same points, the passes renumbered
+    two = ScanPath(position=np.vstack([paths[0].position, paths[1].position[::-1]]),
+                   laser_dir=np.vstack([paths[0].laser_dir] * 2), beam_axis=np.vstack([paths[0].beam_axis] * 2),
+                   pass_index=np.r_[np.zeros(11), np.ones(11)].astype(np.int64), segment_index=np.zeros(22, dtype=np.int64),
+                   strategy="isovscan", pass_interval=0.065, laser_width=0.077, standoff=0.06)
+    back = travel(two, True, True)
+    np.testing.assert_allclose(back.position, two.position[::-1])
+    assert back.pass_index.tolist() == [0] * 11 + [1] * 11
+
+
+def test_links_rise_to_the_clearance_between_patches():
+    from postproc.planning.ordering import concatenate
+    from postproc.robot.links import backoffs
+
+    def one(z: float) -> "ScanPath":
+        from postproc.model import ScanPath
+
+        pos = np.stack([np.linspace(0, 0.05, 11), np.zeros(11), np.full(11, z)], 1)
+        return ScanPath(position=pos, laser_dir=np.tile([0, 1.0, 0], (11, 1)), beam_axis=np.tile([0, 0, -1.0], (11, 1)),
+                        pass_index=np.zeros(11, dtype=np.int64), segment_index=np.zeros(11, dtype=np.int64),
+                        strategy="isovscan", pass_interval=0.065, laser_width=0.077, standoff=0.06)
+    path = concatenate([one(0.0), one(-0.04)], [0, 1])
+    links = backoffs(path, np.array([0, 0, 1.0]), top=0.03, approach=0.05, clearance=0.05)
+    # the scanner origin at the approach pose: 110 mm above the first patch (0.11 m), 70 mm
+    # above the second; to stand 50 mm above the top (0.08 m) the first needs no rise, the
+    # second (pocket) needs 0.08 − 0.07 = 0.01 m before and after it
+    assert links[0].before == ((0.05, 0.0),) and links[0].after == ((0.05, 0.0),)
+    assert links[1].before[0] == pytest.approx((0.05, 0.01)) and links[1].after[-1] == pytest.approx((0.05, 0.01))
+
+
+def test_coverage_does_not_depend_on_the_mesh():
+    """Area samples: one sheet meshed 4x finer reports the same coverage within 0.5 points,
+    and a mesh whose every face is there twice the same as the mesh itself."""
+    from postproc.pipeline import PlanSettings, plan_mesh, simulation_report
+
+    def sheet(n: int) -> Mesh:
+        def fn(u, v):
+            return np.stack([0.3 * u, 0.2 * v, 0.02 * np.sin(3 * u) * np.cos(2 * v)], 1)
+        from conftest import grid_mesh
+
+        return grid_mesh(fn, n=n, m=int(n * 2 / 3))
+    settings = PlanSettings(pass_interval=0.085)  # gaps between the laser bands: coverage < 1
+    cov = []
+    for n in (61, 241):
+        plan = plan_mesh(sheet(n), settings)
+        cov.append(simulation_report(plan)[1]["coverage"])
+    assert cov[0] < 0.99 and abs(cov[0] - cov[1]) < 0.005
+    base = sheet(61)
+    twice = Mesh(base.vertices, np.vstack([base.faces, base.faces]))
+    assert simulation_report(plan_mesh(twice, settings))[1]["coverage"] == pytest.approx(cov[0], abs=1e-9)
