@@ -248,9 +248,9 @@ def test_links_rise_to_the_clearance_between_patches():
     from postproc.planning.ordering import concatenate
     from postproc.robot.links import backoffs
 
-    def one(z: float) -> "ScanPath":
-        from postproc.model import ScanPath
+    from postproc.model import ScanPath
 
+    def one(z: float) -> ScanPath:
         pos = np.stack([np.linspace(0, 0.05, 11), np.zeros(11), np.full(11, z)], 1)
         return ScanPath(position=pos, laser_dir=np.tile([0, 1.0, 0], (11, 1)), beam_axis=np.tile([0, 0, -1.0], (11, 1)),
                         pass_index=np.zeros(11, dtype=np.int64), segment_index=np.zeros(11, dtype=np.int64),

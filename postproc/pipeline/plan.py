@@ -1,0 +1,45 @@
+"""The planner's entry points: a part file or mesh in, a :class:`~.stages.Plan` out."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import numpy as np
+
+from ..model import Mesh, Patch
+from .stages import Plan, PlanSettings, mean_beam, plan_surface, stage
+from .whole import plan_part
+
+
+def plan_file(part: str | os.PathLike, settings: PlanSettings = PlanSettings()) -> Plan:
+    """Read ``part`` and plan its scan path (see :func:`plan_mesh`)."""
+    from ..geometry.mesh import load_mesh
+
+    settings.validate()  # before reading a large file for nothing
+    timings: dict[str, float] = {}
+    with stage("read", timings, os.fspath(part)):
+        mesh = load_mesh(part, settings.units)
+    return plan_mesh(mesh, settings, timings)
+
+
+def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
+              timings: dict[str, float] | None = None) -> Plan:
+    """Plan the scan path of ``mesh``: one surface (``settings.view``, or an open sheet seen
+    from one side), or else the whole part in patches (:func:`plan_part`)."""
+    from ..geometry.mesh import is_sheet, prepare, select_surface
+
+    settings.validate()
+    timings = {} if timings is None else timings
+    src = mesh.source
+    with stage("select", timings, src):
+        part = prepare(mesh)
+        whole = settings.view is None and (settings.up is not None or not is_sheet(part))
+        surface = None if whole else select_surface(part, settings.view, settings.max_angle)
+    if whole:
+        return plan_part(part, mesh, settings, timings)
+    flat, path = plan_surface(surface, mesh, settings, timings)
+    path = dataclasses.replace(path, patch_index=np.zeros(len(path.position), dtype=np.int64))
+    patch = Patch(surface=surface, flattening=flat, view=mean_beam(path, surface), passes=path.n_passes)
+    return Plan(surface=surface, flattening=flat, path=path, settings=settings, timings=timings,
+                mesh=mesh, patches=(patch,))

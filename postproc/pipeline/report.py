@@ -1,0 +1,140 @@
+"""The plan's figures: the JSON report, the simulated coverage, the figure."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from ..model import ScanPath
+from .stages import Plan, fov_clear, rounded
+
+
+def plan_report(plan: Plan) -> dict:
+    """The plan's figures as a JSON-ready dict (lengths in mm, areas in mm²)."""
+    from .. import __version__
+    from ..planning.metrics import link_length, pass_spacing, scan_length
+
+    s, flat, path = plan.settings, plan.flattening, plan.path
+    spacing = pass_spacing(path)
+
+    r = rounded
+    return {
+        "scanpost_version": __version__,
+        "part": os.path.basename(plan.surface.source),
+        "strategy": s.strategy,
+        "scanner": s.scanner.name,
+        "surface_faces": int(len(plan.surface.faces)),
+        "surface_area_mm2": r(plan.surface.area * 1e6, 3),
+        "boundary_loops": plan.surface.boundary_loops,
+        "mean_normal": [r(float(x), 6) for x in plan.surface.mean_normal],
+        "e_lscm": r(flat.e_lscm, 9) if flat else None,
+        "k": r(flat.k, 9) if flat else None,
+        "lscm_energy_mm2": r(flat.energy * 1e6, 9) if flat else None,
+        "flipped_faces": flat.flipped_faces if flat else None,
+        "laser_width_mm": r(s.scanner.laser_width * 1e3),
+        "overlap": r(s.scanner.overlap),
+        "pass_interval_mm": r(path.pass_interval * 1e3),
+        "pass_interval_2d_mm": r(path.pass_interval / flat.k * 1e3) if flat and s.strategy == "isovscan" else None,
+        "standoff_mm": r(s.scanner.standoff * 1e3),
+        "bridge_mm": r(s.max_bridge * 1e3),
+        "passes": path.n_passes,
+        "segments": len(path.runs()),
+        "points": int(len(path.position)),
+        "path_length_mm": r(scan_length(path) * 1e3, 3),
+        "link_length_mm": r(link_length(path) * 1e3, 3),
+        "pass_spacing_mean_mm": r(spacing.mean * 1e3, 4),
+        "pass_spacing_cv": r(spacing.cv, 6),
+        **(_isovscan_beside(plan) if s.strategy == "adaptive" else {}),
+        "up": None if plan.up is None else [r(float(x), 6) for x in plan.up],
+        "beam_tilt_cap_deg": None if plan.tilt_cap is None else r(math.degrees(plan.tilt_cap), 3),
+        "unreachable_passes": 0 if plan.dropped is None else plan.dropped.n_passes,
+        "scannable_area_mm2": r(plan.surface.area * 1e6, 3),
+        "patches": [{"patch": i + 1, "faces": int(len(p.surface.faces)),
+                     "area_mm2": r(p.surface.area * 1e6, 3),
+                     "view": [r(float(x), 6) for x in p.view], "passes": p.passes,
+                     "e_lscm": r(p.flattening.e_lscm, 9) if p.flattening else None,
+                     **({"fill": True} if p.fill else {}),
+                     **({"note": p.note} if p.note else {})} for i, p in enumerate(plan.patches)],
+    }
+
+
+def _isovscan_beside(plan: Plan) -> dict:
+    """Plain ISOvScan's pass spacing on the same surface (gaps bridged the same way), to show
+    beside the adaptive one (plans of one flattened patch)."""
+    from ..planning.metrics import pass_spacing
+    from ..planning.passes import bridge_gaps, isovscan
+
+    if plan.flattening is None or len(plan.patches) > 1:
+        return {"isovscan_pass_spacing_mean_mm": None, "isovscan_pass_spacing_cv": None}
+    s = plan.settings
+    plain = pass_spacing(bridge_gaps(isovscan(plan.surface, plan.flattening, s.scanner, s.interval),
+                                     s.max_bridge, clear=fov_clear(plan.mesh, s.scanner)))
+    return {"isovscan_pass_spacing_mean_mm": rounded(plain.mean * 1e3, 4),
+            "isovscan_pass_spacing_cv": rounded(plain.cv, 6)}
+
+
+def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.ndarray | None = None,
+                      max_view_angle: float = math.radians(60.0), frame_spacing: float | None = None):
+    """Simulate the digitizing of the plan's path (or ``path``, with the laser on where
+    ``scanning``; laser frames ``frame_spacing`` m apart) on the plan's surface and return
+    (coverage, metrics): the coverage metrics, the area left undigitized by reason
+    (``uncovered_area_mm2``: the simulator's reasons; area not swept on faces of no planned
+    patch counts as ``not in any patch``) and each patch's share digitized."""
+    from ..scanner.simulate import NOT_SWEPT, REASONS, SimSettings, coverage_metrics, simulate
+
+    path = plan.path if path is None else path
+    cov = simulate(plan.mesh, plan.surface, path, plan.settings.scanner,
+                   SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing), scanning)
+    metrics = coverage_metrics(plan.surface, path, cov)
+    # which patch each sample lies in (through the faces of the mesh as read)
+    patch_of = np.full(len(plan.mesh.faces), -1, dtype=np.int64)
+    for i, p in enumerate(plan.patches):
+        if not p.fill:
+            patch_of[p.surface.face_ids] = i
+    sample_patch = patch_of[plan.surface.face_ids[cov.samples.face]]
+    planned = np.array([p.passes > 0 for p in plan.patches] + [False])  # index -1: no patch
+    w = cov.samples.weight
+    missed = cov.sample_passes == 0
+    why = np.array(REASONS, dtype=object)[cov.reason]
+    why[missed & (cov.reason == NOT_SWEPT) & ~planned[sample_patch]] = "not in any patch"
+    if plan.dropped is not None:  # what the passes left out of reach would have digitized
+        lost = simulate(plan.mesh, plan.surface, plan.dropped, plan.settings.scanner,
+                        SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing))
+        why[missed & (lost.sample_passes > 0)] = "unreachable"
+    uncovered = {k: 0.0 for k in ("not swept", "not in any patch", "unreachable", "occluded", "out of range",
+                                  "view angle")}
+    for k in uncovered:
+        uncovered[k] = round(float(w[missed & (why == k)].sum()) * 1e6, 3)
+    patch_area = np.bincount(sample_patch + 1, weights=w, minlength=len(plan.patches) + 1)[1:]
+    patch_done = np.bincount(sample_patch + 1, weights=w * ~missed, minlength=len(plan.patches) + 1)[1:]
+    metrics = {k: (round(v, 6) if isinstance(v, float) else v) for k, v in metrics.items()}
+    metrics["uncovered_area_mm2"] = uncovered
+    metrics["patch_coverage"] = [round(float(d / a), 6) if a > 0 else None for d, a in zip(patch_done, patch_area)]
+    return cov, metrics
+
+
+def plan_figure(plan: Plan, cov, title: str = "") -> bytes:
+    """The plan's figure (:func:`~postproc.export.coverage_figure`): seen along the part's up
+    for whole-part plans, faces coloured by patch, fill passes dashed."""
+    from ..export import coverage_figure
+
+    patch_of = np.full(len(plan.mesh.faces), -1, dtype=np.int64)
+    fills = []
+    for i, p in enumerate(plan.patches):
+        if p.fill:
+            fills += list(np.unique(plan.path.pass_index[plan.path.patch_index == i]))
+        elif p.passes:
+            patch_of[p.surface.face_ids] = i
+    view = None if plan.up is None else -plan.up
+    return coverage_figure(plan.surface, plan.path, cov.klass, title, view=view,
+                           patch_of_face=patch_of[plan.surface.face_ids] if plan.up is not None else None,
+                           fill=fills)
+
+
+def report_with_coverage(report: dict, metrics: dict) -> dict:
+    """The plan report with the simulated figures, each patch's coverage inside its entry."""
+    out = {**report, **{k: v for k, v in metrics.items() if k != "patch_coverage"}}
+    out["patches"] = [{**p, "coverage": c} for p, c in zip(report["patches"], metrics["patch_coverage"])]
+    return out

@@ -1,0 +1,261 @@
+"""The plan carried onto the robot: placement and IK (with the remedies when no placement
+reaches the path), smoothing and timing; their report figures."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import os
+
+import numpy as np
+
+from ..errors import CheckError, InputError
+from ..model import JointPath, Scanner, ScanPath
+from .stages import Plan, mean_beam, stage
+
+log = logging.getLogger("scanpost")
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotPlan:
+    """A plan carried into joint space: the robot, the cell, the tool and the joint path.
+
+    tool: (4, 4) flange → TCP, m. placement: how the part was placed, in words.
+    """
+
+    plan: Plan
+    robot: object  # postproc.robot.arm.Robot (kept loose to avoid importing Pinocchio here)
+    cell: object   # postproc.robot.cell.Cell
+    tool: np.ndarray
+    joints: JointPath
+    placement: str
+
+
+def plan_robot(plan: Plan, robot_model: str, cell=None,
+               timings: dict[str, float] | None = None, path: ScanPath | None = None) -> RobotPlan:
+    """Solve the IK of a plan on a robot in a cell (default cell: automatic placement).
+
+    path: the path to solve, by default the plan's own (the conditioned path for timing).
+    """
+    from ..robot.arm import load_robot
+    from ..robot.branches import solve_path
+    from ..robot.cell import Cell, default_mount, translation
+    from ..robot.links import backoffs
+    from ..robot.placement import place_part
+
+    timings = plan.timings if timings is None else timings
+    cell = Cell() if cell is None else cell
+    with stage("robot", timings):
+        robot = load_robot(cell.robot_model if robot_model is None else robot_model)
+    mount = cell.mount if cell.mount is not None else default_mount(robot.dialect == "krl")
+    tool = mount @ translation(0.0, 0.0, plan.settings.scanner.standoff)
+    home = cell.home
+    if home is not None and ((home < robot.limits.lower) | (home > robot.limits.upper)).any():
+        j = int(np.flatnonzero((home < robot.limits.lower) | (home > robot.limits.upper))[0])
+        raise InputError(f"the cell's home puts joint {j + 1} at {math.degrees(home[j]):.1f}°, "
+                         f"outside its limits {math.degrees(robot.limits.lower[j]):.1f}°.."
+                         f"{math.degrees(robot.limits.upper[j]):.1f}°", stage="cell", joint=j + 1)
+    part = cell.part_in_base()
+    path = path or plan.path
+    up = plan.up if plan.up is not None else -mean_beam(path, plan.surface)
+    top = float((plan.mesh.vertices @ up).max())
+    links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance)
+    with stage("ik", timings, plan.surface.source):
+        if part is None:
+            placement, joints = place_part(robot, path, tool, cell.motion, home, links, up)
+            where = f"placed automatically ({placement.feasible} of {placement.tried} scored " \
+                    f"placements reach every pass): {placement.description}"
+        else:
+            joints = solve_path(robot, path, part, tool, cell.motion, home, links)
+            where = "placed as the cell file says"
+    return RobotPlan(plan=plan, robot=robot, cell=cell, tool=tool, joints=joints, placement=where)
+
+
+def robot_report(rp: RobotPlan) -> dict:
+    """Figures of the joint path (lengths mm, angles deg) for JSON reports."""
+    j = rp.joints
+    lim = rp.robot.limits
+    steps = np.abs(np.diff(j.q, axis=0))
+    same_pass = np.diff(j.pass_index) == 0
+    margins = np.minimum(j.q - lim.lower, lim.upper - j.q).min(axis=0)
+
+    def mm(t: np.ndarray) -> list[list[float]]:
+        out = np.array(t, float)
+        out[:3, 3] *= 1e3
+        return (np.round(out, 9) + 0.0).tolist()
+
+    return {
+        "robot_model": rp.robot.name,
+        "placement": rp.placement,
+        "part_pose": mm(j.part_pose),
+        "tool_pose": mm(rp.tool),
+        "configurations": sorted({int(c) for c in j.config}),
+        "laser_flipped_passes": sorted({int(p) + 1 for p in np.unique(j.pass_index[j.flipped])}),
+        "joint_limit_margin_deg": [round(math.degrees(float(m)), 3) for m in margins],
+        "wrist_singularity_margin_deg": round(math.degrees(float(j.wrist.min())), 3),
+        "max_joint_step_in_pass_deg": round(math.degrees(float(steps[same_pass].max())), 3)
+        if same_pass.any() else 0.0,
+    }
+
+
+@dataclasses.dataclass(frozen=True)
+class TimedPlan:
+    """The plan smoothed (``toolpath``), solved on the robot (``robot_plan``) and timed."""
+
+    robot_plan: RobotPlan
+    toolpath: object   # postproc.motion.conditioning.ToolPath
+    trajectory: object  # postproc.motion.timing.Trajectory
+    timing: object     # postproc.motion.timing.TimingSettings
+
+
+def scan_speed_of(scanner: Scanner) -> float:
+    """The scanner's natural scan speed: frame rate × line pitch, m/s."""
+    return scanner.frame_rate * scanner.line_pitch
+
+
+#: leans of the beam axis from straight down tried, in turn, when no placement reaches the path
+TILT_CAPS = (math.radians(60.0), math.radians(45.0))
+
+
+def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None,
+                    timings: dict[str, float] | None = None):
+    """Place the part and solve the IK, remedying a path that no placement reaches: first the
+    beam axes are turned to lean at most 60°, then 45°, from straight down
+    (:func:`~postproc.planning.passes.tilt_towards`); then, for a whole-part plan, the passes
+    that are still out of reach are left out (``Plan.dropped``, reported as unreachable).
+
+    to_path: plan → (the path to solve, anything to return with it), e.g. the conditioning
+    (default: the plan's own path). Returns (plan as solved, to_path's second value, RobotPlan).
+    """
+    from ..planning.passes import tilt_towards
+    from ..robot.placement import PlacementError
+
+    to_path = to_path or (lambda p: (p.path, None))
+    up = plan.up if plan.up is not None else -mean_beam(plan.path, plan.surface)
+    failure = None
+    for cap in (None,) + TILT_CAPS:
+        tried = plan if cap is None else dataclasses.replace(
+            plan, path=tilt_towards(plan.path, up, cap), tilt_cap=cap)
+        path, extra = to_path(tried)
+        try:
+            return tried, extra, plan_robot(tried, robot_model, cell, timings, path=path)
+        except PlacementError as exc:
+            failure = failure or exc
+            last = (tried, exc)
+    tried, exc = last
+    left = sorted(set(exc.unreachable))
+    if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
+        raise failure
+    kept = _drop_passes(tried, left)
+    log.warning("%s: placement: %s; leaving %d of %d passes out (their area is reported as "
+                "unreachable)", os.path.basename(plan.surface.source), exc.problem, len(left),
+                tried.path.n_passes)
+    path, extra = to_path(kept)
+    return kept, extra, plan_robot(kept, robot_model, cell, timings, path=path)
+
+
+def _drop_passes(plan: Plan, passes: list[int]) -> Plan:
+    """The plan without ``passes`` (0-based), the others renumbered; they go to ``dropped``."""
+    path = plan.path
+    out = np.isin(path.pass_index, passes)
+
+    def subset(rows: np.ndarray) -> ScanPath:
+        pas = path.pass_index[rows]
+        _, new = np.unique(pas, return_inverse=True)
+        return dataclasses.replace(
+            path, position=path.position[rows], laser_dir=path.laser_dir[rows], beam_axis=path.beam_axis[rows],
+            pass_index=new.astype(np.int64), segment_index=path.segment_index[rows],
+            on_part=None if path.on_part is None else path.on_part[rows],
+            patch_index=None if path.patch_index is None else path.patch_index[rows])
+
+    kept = subset(np.flatnonzero(~out))
+    patches = []
+    for i, p in enumerate(plan.patches):
+        n = len(np.unique(kept.pass_index[kept.patch_index == i])) if kept.patch_index is not None else p.passes
+        note = p.note if n == p.passes else \
+            (p.note or (f"{p.passes - n} of its {p.passes} passes out of reach" if n else "out of reach"))
+        patches.append(dataclasses.replace(p, passes=n, note=note))
+    return dataclasses.replace(plan, path=kept, patches=tuple(patches), dropped=subset(np.flatnonzero(out)))
+
+
+def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
+               scan_speed: float | None = None, override: float = 1.0,
+               rate: float = 250.0) -> TimedPlan:
+    """Condition the path, solve the IK on it (:func:`solve_reachable`), and time it
+    (TOPP-RA + ruckig). The plan as solved is ``TimedPlan.robot_plan.plan``."""
+    from ..motion.conditioning import Conditioning, condition
+    from ..motion.timing import TimingSettings, time_path
+
+    timings = plan.timings
+    settings = TimingSettings(scan_speed=scan_speed or scan_speed_of(plan.settings.scanner),
+                              override=override, rate=rate)
+    cond = conditioning or Conditioning()
+    if cond.run_in is None:  # enough to reach scan speed at 1 m/s²; doubled below if short
+        v = settings.scan_speed
+        cond = dataclasses.replace(cond, run_in=max(2e-3, v * v / (2 * 1.0)))
+
+    def conditioned(p: Plan):
+        with stage("conditioning", timings, p.surface.source):
+            tp = condition(p.path, cond)
+        return tp.path, tp
+
+    plan, toolpath, rp = solve_reachable(plan, robot_model, cell, conditioned, timings)
+    placement = rp.placement
+    for _ in range(6):  # lengthen the run-in until every run is at speed when the laser starts
+        with stage("timing", timings, plan.surface.source):
+            traj = time_path(rp.robot, rp.joints, toolpath.arc, toolpath.scanning, settings,
+                             rp.cell.motion.approach)
+        if not traj.short_run_in:
+            break
+        cond = dataclasses.replace(cond, run_in=2 * cond.run_in)
+        # a longer run-in keeps the part where the search put it, if the arm still reaches it
+        fixed = dataclasses.replace(rp.cell, part=rp.cell.base @ rp.joints.part_pose)
+        _, toolpath = conditioned(plan)
+        try:
+            rp = dataclasses.replace(plan_robot(plan, robot_model, fixed, timings, path=toolpath.path),
+                                     placement=placement)
+        except CheckError:
+            if cell is not None and cell.part is not None:
+                raise
+            plan, toolpath, rp = solve_reachable(plan, robot_model, cell, conditioned, timings)
+            placement = rp.placement
+    return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings)
+
+
+def timing_report(tp: TimedPlan) -> dict:
+    """Cycle time, its lower bound, speeds and the peak joint loads as fractions of limits."""
+    traj, rp = tp.trajectory, tp.robot_plan
+    lim = rp.robot.limits
+    k = tp.timing.override
+
+    def peak(x: np.ndarray, limit: np.ndarray) -> list[float]:
+        return [round(float(v), 4) for v in np.abs(x).max(axis=0) / limit]
+
+    link = [m for m in traj.moves if m.kind == "link"]
+    jerk_link = np.zeros(6)
+    if link:
+        sel = np.zeros(len(traj.t), dtype=bool)
+        for m in link:
+            sel |= (traj.t > m.start + 2 / tp.timing.rate) & (traj.t < m.start + m.duration - 2 / tp.timing.rate)
+        if sel.any():
+            jerk_link = np.abs(traj.jerk[sel]).max(axis=0)
+    return {
+        "cycle_time_s": round(float(traj.cycle_time), 3),
+        "cycle_time_lower_bound_s": round(float(traj.lower_bound), 3),
+        "run_in_mm": round(tp.toolpath.run_in * 1e3, 3),
+        "scan_speed_mm_s": round(tp.timing.scan_speed * 1e3, 3),
+        "override": k,
+        "sample_rate_hz": tp.timing.rate,
+        "joint_velocity_limits": [round(float(v), 6) for v in lim.velocity * k],
+        "joint_acc_limits": [round(float(v), 6) for v in lim.acceleration * k],
+        "joint_jerk_limits": [round(float(v), 6) for v in lim.jerk * k],
+        "peak_velocity_fraction": peak(traj.qd, lim.velocity * k),
+        "peak_acceleration_fraction": peak(traj.qdd, lim.acceleration * k),
+        "peak_jerk_fraction_linking_moves": [round(float(v), 4) for v in jerk_link / (lim.jerk * k)],
+        "smoothing_deviation_mm": round(tp.toolpath.deviation_position * 1e3, 4),
+        "smoothing_deviation_deg": round(math.degrees(tp.toolpath.deviation_angle), 4),
+        "slow_scanning": [{"pass": p, "segment": s, "from_mm": a, "to_mm": b} for p, s, a, b in traj.slow],
+        "scanner_events": [{"t_s": round(t, 4), "on": on, "pass": p, "segment": s}
+                           for t, on, p, s in traj.events],
+    }

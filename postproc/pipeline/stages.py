@@ -1,0 +1,180 @@
+"""The plan's settings and result, stage timing and errors, and the planning of one surface
+(flattening, passes, bridges) that both the one-surface and the whole-part plans use."""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import dataclasses
+import math
+import time
+from collections.abc import Iterator
+
+import numpy as np
+
+from ..config import validate_scanner
+from ..errors import InputError, ScanpostError
+from ..model import Flattening, Mesh, Patch, Scanner, ScanPath, Surface
+
+STRATEGIES = ("isovscan", "zigzag", "adaptive")
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanSettings:
+    """Everything the planner needs besides the part.
+
+    scanner: the scanner (SI units). strategy: one of ``STRATEGIES``.
+    pass_interval: I3D in m, or None for Lopt·(1 − overlap).
+    view: direction from the part towards the scanner, for selecting a face of a closed part.
+    max_angle: radians, the selection cone around ``view``.
+    units: length unit of the mesh file.
+    flatten_always: compute the LSCM flattening even for the zigzag (e.g. for ``--uv-mesh``).
+    bridge: largest gap in a pass (m) that is scanned straight across (holes, notches) rather
+    than splitting the pass; None: twice the laser width; 0: never.
+    up: direction from the part towards the scanner for whole-part plans (the part rests with
+    it up); None: +z of the file. Without ``view``, closed parts, meshes of several pieces
+    and sheets that wrap round are planned whole, in patches; ``up`` asks for that on an
+    open sheet too.
+    """
+
+    scanner: Scanner = Scanner()
+    strategy: str = "isovscan"
+    pass_interval: float | None = None
+    view: tuple[float, float, float] | None = None
+    max_angle: float = math.radians(60.0)
+    units: str = "mm"
+    flatten_always: bool = False
+    bridge: float | None = None
+    up: tuple[float, float, float] | None = None
+
+    def validate(self) -> PlanSettings:
+        validate_scanner(self.scanner)
+        if self.strategy not in STRATEGIES:
+            raise InputError(f"unknown strategy {self.strategy!r}; choose one of "
+                             f"{', '.join(STRATEGIES)}", stage="settings")
+        if self.pass_interval is not None and not (math.isfinite(self.pass_interval)
+                                                   and self.pass_interval > 0):
+            raise InputError(f"the pass interval (--pass-interval) must be positive, not "
+                             f"{self.pass_interval * 1e3:g} mm", stage="settings")
+        if self.bridge is not None and not (math.isfinite(self.bridge) and self.bridge >= 0):
+            raise InputError(f"--bridge must be 0 or more, not {self.bridge * 1e3:g} mm", stage="settings")
+        if not (0 < self.max_angle <= math.pi):
+            raise InputError(f"--max-angle must be in (0, 180] degrees, not "
+                             f"{math.degrees(self.max_angle):g}", stage="settings")
+        if self.up is not None:
+            from ..geometry.segment import unit_up
+
+            unit_up(self.up)
+        if self.view is not None and self.up is not None:
+            raise InputError("--view plans one patch and --up the whole part: give one of them",
+                             stage="settings")
+        return self
+
+    @property
+    def max_bridge(self) -> float:
+        """The largest gap bridged, m."""
+        return 2.0 * self.scanner.laser_width if self.bridge is None else self.bridge
+
+    @property
+    def interval(self) -> float:
+        """I3D, m."""
+        if self.pass_interval is not None:
+            return self.pass_interval
+        return self.scanner.laser_width * (1.0 - self.scanner.overlap)
+
+
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """The planner's result.
+
+    surface: the surface the plan is judged on: its one patch, or for a whole-part plan every
+    scannable face of the part. flattening: the one patch's (None if not computed, or with
+    several patches). path: the scan path (``patch_index`` set). settings. timings: seconds per
+    stage (for logs; not in any output file). mesh: the part as read. patches: the
+    :class:`Patch` list, in travel order of those with passes. segmentation: a whole-part
+    plan's :class:`~postproc.geometry.segment.Segmentation` (None for one patch). up: (3,)
+    the part's up for placement (None: the path's mean beam axis reversed).
+    """
+
+    surface: Surface
+    flattening: Flattening | None
+    path: ScanPath
+    settings: PlanSettings
+    timings: dict[str, float]
+    mesh: Mesh | None = None
+    patches: tuple[Patch, ...] = ()
+    segmentation: object | None = None
+    up: np.ndarray | None = None
+    tilt_cap: float | None = None
+    dropped: ScanPath | None = None
+
+
+#: called with each stage's name when it starts (the CLI's progress bar listens here)
+progress: contextvars.ContextVar = contextvars.ContextVar("scanpost_progress", default=None)
+
+
+@contextlib.contextmanager
+def stage(name: str, timings: dict[str, float] | None = None, file: str | None = None) -> Iterator[None]:
+    """Time a stage and fill the stage name (and file) into any ScanpostError it raises."""
+    hook = progress.get()
+    if hook is not None:
+        hook(name)
+    t0 = time.perf_counter()
+    try:
+        yield
+    except ScanpostError as exc:
+        raise exc.located(stage=name, file=file) from exc.__cause__
+    finally:
+        if timings is not None:
+            timings[name] = timings.get(name, 0.0) + time.perf_counter() - t0
+
+
+def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
+                  timings: dict[str, float], run_on: bool = False) -> tuple[Flattening | None, ScanPath]:
+    """Flatten one surface if the strategy needs it and plan its passes (gaps bridged).
+    run_on: prolong the pass ends over the outline where the surface beside them reaches on
+    (:func:`~postproc.planning.passes.overscan`) with every strategy, not only the adaptive one:
+    patches cut out of a whole part have notched outlines."""
+    from ..geometry.flatten import flatten
+    from ..planning.passes import adaptive, bridge_gaps, isovscan, overscan, zigzag
+
+    src = mesh.source
+    flat = None
+    if settings.strategy in ("isovscan", "adaptive") or settings.flatten_always:
+        with stage("flatten", timings, src):
+            flat = flatten(surface)
+    with stage("passes", timings, src):
+        if settings.strategy == "isovscan":
+            path = isovscan(surface, flat, settings.scanner, settings.interval)
+        elif settings.strategy == "adaptive":
+            path = adaptive(surface, flat, settings.scanner, settings.interval, settings.max_bridge)
+        else:
+            path = zigzag(surface, settings.scanner, settings.interval)
+        clear = fov_clear(mesh, settings.scanner)
+        path = bridge_gaps(path, settings.max_bridge, clear=clear)
+        if settings.strategy == "adaptive" or run_on:  # passes that meet the outline at a slant
+            path = overscan(path, surface, clear=clear if run_on else None)
+    return flat, path
+
+
+def mean_beam(path: ScanPath | None, surface: Surface) -> np.ndarray:
+    """(3,) unit mean beam direction of a path, or the reversed mean normal without one."""
+    v = path.beam_axis.sum(axis=0) if path is not None and len(path.position) else -(surface.areas @ surface.normals)
+    return v / np.linalg.norm(v)
+
+
+def fov_clear(mesh: Mesh, scanner: Scanner):
+    """For bridging, run-ons and fill passes: a point (with its beam axis) is clear when, from
+    the scanner origin (the standoff back along the beam), the part is no nearer than the near
+    end of the field of view — a pass may cross a boss lower than d* − d_min, whose top it then
+    digitizes, but the scanner never comes down onto the part."""
+    def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:
+        from ..geometry.rays import first_hits
+
+        return first_hits(mesh, points - scanner.standoff * beam, beam) >= scanner.distance_min
+    return clear
+
+
+def rounded(x: float | None, digits: int = 6) -> float | None:
+    """A report number: rounded, or None where there is none (or it is not finite)."""
+    return None if x is None or not math.isfinite(x) else float(round(x, digits))

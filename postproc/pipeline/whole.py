@@ -1,0 +1,190 @@
+"""Whole-part plans: the scannable surface segmented into patches, each planned, small
+patches left to the others' passes where those digitize them, fill passes, the tour."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError, ScanpostError
+from ..model import Flattening, Mesh, Patch, ScanPath, Surface
+from .stages import Plan, PlanSettings, fov_clear, mean_beam, plan_surface, stage
+
+#: a patch smaller than this many laser footprints (Lopt × I3D) gets passes of its own only
+#: where the passes of the others leave it undigitized ...
+SMALL_PATCH = 1.0
+
+
+#: ... which they do when they digitize at least this share of it; and never below this many
+#: footprints (a counterbore ring, a facet of scan noise)
+COVERED_BY_OTHERS = 0.9
+
+
+MIN_PATCH = 0.02
+
+
+def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float]) -> Plan:
+    """Plan the whole part as it rests (``settings.up``, default +z): its scannable surface
+    segmented into patches (:mod:`postproc.geometry.segment`), each planned with the
+    strategy along its own long side (a patch that cannot be flattened is split by its
+    normals); patches smaller than a laser footprint get passes of their own only where the
+    others' leave them undigitized, the largest first; the patches are ordered to shorten the
+    linking moves (:mod:`postproc.planning.ordering`)."""
+    from ..geometry.mesh import surface_of
+    from ..geometry.segment import segment
+    from ..planning.ordering import concatenate, order_patches, travel
+
+    src = mesh.source
+    s = settings
+    with stage("select", timings, src):
+        seg = segment(part, s.up if s.up is not None else (0.0, 0.0, 1.0), s.max_angle, s.scanner.distance_max)
+        scannable = surface_of(part, np.flatnonzero(seg.scannable))
+    footprint = s.scanner.laser_width * s.interval
+    area = [float(part.areas[f].sum()) for f in seg.patches]
+    big = [f for f, x in zip(seg.patches, area) if x >= SMALL_PATCH * footprint] or seg.patches[:1]
+    small = seg.patches[len(big):]
+    planned: list[tuple[Surface, Flattening | None, ScanPath]] = []
+    notes: list[tuple[Surface, str]] = []
+    for faces in big:
+        _plan_patch(part, faces, mesh, s, timings, planned, notes)
+    if small:
+        with stage("passes", timings, src):
+            _plan_small(part, small, mesh, s, timings, planned, notes, MIN_PATCH * footprint)
+    if not planned:
+        raise InputError("no patch of the part could be planned: " +
+                         "; ".join(n for _, n in notes[:3]), file=src, stage="passes")
+    with stage("passes", timings, src):
+        fills = _plan_fills(part, seg, scannable, mesh, [p for _, _, p in planned], s)
+        n_patches = len(planned)
+        planned += fills
+        tour = order_patches([p for _, _, p in planned], seg.up)
+        paths = [travel(planned[k][2], rev, back) for k, rev, back in tour]
+        path = concatenate(paths, list(range(len(tour))))
+    patches = [Patch(surface=planned[k][0], flattening=planned[k][1], view=mean_beam(p, planned[k][0]),
+                     passes=p.n_passes, fill=k >= n_patches) for (k, _, _), p in zip(tour, paths)]
+    patches += [Patch(surface=surf, flattening=None, view=mean_beam(None, surf), passes=0, note=note)
+                for surf, note in notes]
+    flat = patches[0].flattening if len(patches) == 1 else None
+    return Plan(surface=scannable, flattening=flat, path=path, settings=s, timings=timings, mesh=mesh,
+                patches=tuple(patches), segmentation=seg, up=seg.up)
+
+
+def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: dict[str, float],
+                planned: list, notes: list, depth: int = 0) -> bool:
+    """Plan one patch into ``planned`` (surface, flattening, path); a patch that cannot be
+    flattened (or folds) is split by its normals and its pieces planned; what cannot be
+    planned goes to ``notes`` with the reason. True if anything was planned."""
+    from ..geometry.mesh import surface_of
+    from ..geometry.segment import split_by_normals
+    from ..planning.passes import refine
+
+    surf = surface_of(part, faces)
+    # coarse CAD faces: finer, so that driven points (where the lines cross edges) are close
+    # enough for the beam axis between them to follow the surface
+    fine = s.scanner.laser_width / 8
+    edges = surf.vertices[surf.faces] - surf.vertices[np.roll(surf.faces, -1, axis=1)]
+    work = refine(surf, np.zeros((len(surf.vertices), 2)), fine)[0] \
+        if float(np.linalg.norm(edges, axis=2).max()) > fine else surf
+    try:
+        flat, path = plan_surface(work, mesh, s, timings, run_on=True)
+        problem = None if flat is None or flat.flipped_faces == 0 else \
+            f"its flattening folds ({flat.flipped_faces} faces turned over)"
+    except ScanpostError as exc:
+        flat, path, problem = None, None, exc.problem
+    if problem is not None and depth < 3:
+        pieces = split_by_normals(part, faces)
+        if len(pieces) > 1:
+            results = [_plan_patch(part, p, mesh, s, timings, planned, notes, depth + 1) for p in pieces]
+            return any(results)
+    if problem is None and path.n_passes == 0:
+        problem = "no pass fits on it"
+    if problem is not None:
+        notes.append((surf, f"not planned: {problem}"))
+        return False
+    planned.append((surf, flat, path))
+    return True
+
+
+#: groups of area left undigitized smaller than this get no fill pass, m²
+FILL_MIN_AREA = 15e-6
+
+
+#: a fill pass is kept when it digitizes at least this share of what it was planned for, and
+#: at least this share of the scannable area (a pass costs its linking moves)
+FILL_GAIN = 0.5
+
+
+FILL_WORTH = 0.003
+
+
+def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath],
+                s: PlanSettings) -> list[tuple[Surface, None, ScanPath]]:
+    """Fill passes (:mod:`postproc.planning.fill`) over what ``paths`` leave undigitized on
+    the scannable surface (faces open to the scanner only), each kept if it digitizes at least
+    ``FILL_GAIN`` of its groups and ``FILL_WORTH`` of the scannable area: (the faces of its
+    groups, None, its path)."""
+    from ..geometry.mesh import surface_of
+    from ..planning.fill import groups, plan_fills
+    from ..planning.ordering import concatenate
+    from ..scanner.simulate import sample_spacing, simulate
+
+    cov = simulate(mesh, scannable, concatenate(paths, list(range(len(paths)))), s.scanner)
+    smp = cov.samples
+    part_face = np.flatnonzero(seg.scannable)[smp.face]  # sample → face of the part
+    missed = (cov.sample_passes == 0) & ~seg.occluded[part_face]
+    found = groups(smp.points, smp.normals, smp.weight, missed, sample_spacing(scannable), FILL_MIN_AREA)
+    if not found:
+        return []
+    clear = fov_clear(mesh, s.scanner)
+    cands = plan_fills(smp.points, found, s.scanner, s.interval, clear, s.strategy)
+    if not cands:
+        return []
+    trial = simulate(mesh, scannable, concatenate([p for p, _ in cands], list(range(len(cands)))), s.scanner)
+    pairs = trial.sample_pass_pairs
+    out = []
+    for k, (path, members) in enumerate(cands):
+        ids = np.concatenate([found[m].ids for m in members])
+        got = np.isin(ids, pairs[pairs[:, 0] == k, 1])
+        gain = smp.weight[ids][got].sum()
+        if gain >= FILL_GAIN * smp.weight[ids].sum() and gain >= FILL_WORTH * scannable.area:
+            faces = np.unique(part_face[ids])
+            out.append((surface_of(part, faces), None, path))
+    return out
+
+
+def _plan_small(part, small: list[np.ndarray], mesh: Mesh, s: PlanSettings, timings: dict[str, float],
+                planned: list, notes: list, min_area: float) -> None:
+    """The patches smaller than a footprint: each is left to the passes planned so far where
+    they digitize ``COVERED_BY_OTHERS`` of it (simulated); otherwise the largest left is
+    planned (at least ``min_area``, m²) and the rest judged again with its passes."""
+    from ..geometry.mesh import surface_of
+    from ..planning.ordering import concatenate
+    from ..scanner.simulate import simulate
+
+    union = surface_of(part, np.concatenate(small))
+    which = np.repeat(np.arange(len(small)), [len(f) for f in small])
+    done = None
+    todo = set(range(len(small)))
+    new = [p for _, _, p in planned]
+    while True:
+        if new:
+            cov = simulate(mesh, union, concatenate(new, list(range(len(new)))), s.scanner)
+            hit = cov.sample_passes > 0
+            done = hit if done is None else done | hit
+            w, of = cov.samples.weight, which[cov.samples.face]
+            total = np.bincount(of, weights=w, minlength=len(small))
+            share = np.bincount(of, weights=w * done, minlength=len(small)) / np.maximum(total, 1e-300)
+        elif done is None:
+            share = np.zeros(len(small))
+        areas = [float(part.areas[small[i]].sum()) for i in range(len(small))]
+        wanted = [i for i in sorted(todo) if share[i] < COVERED_BY_OTHERS and areas[i] >= min_area]
+        if not wanted:
+            break
+        i = max(wanted, key=lambda j: (areas[j], -j))
+        todo.discard(i)
+        before = len(planned)
+        _plan_patch(part, small[i], mesh, s, timings, planned, notes)
+        new = [p for _, _, p in planned[before:]]
+    for i in sorted(todo):
+        why = "covered by the passes of other patches" if share[i] >= COVERED_BY_OTHERS else \
+            "smaller than a laser footprint and not covered by the passes of other patches"
+        notes.append((surface_of(part, small[i]), f"{why} ({100 * share[i]:.0f} % digitized by them)"))
