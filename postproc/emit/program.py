@@ -170,26 +170,22 @@ def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSetting
     DEF and the file to agree); by default the part's file name.
     """
     from .. import __version__
-    from ..motion.timing import via_targets
-
     rp = tp.robot_plan
     joints = rp.joints
     scanning = tp.toolpath.scanning
     runs = runs_of(joints.pass_index, joints.segment_index)
     v_scan = tp.timing.scan_speed
-    links = joints.links or [None] * len(runs)
+    vias, home = tp.trajectory.vias  # the linking targets the timing moved through
 
     steps: list[Step] = [Step("home", q=joints.home, comment="home")]
-    for rows, lk in zip(runs, links):
+    for rows, rv in zip(runs, vias):
         run = (int(joints.pass_index[rows[0]]) + 1, int(joints.segment_index[rows[0]]) + 1)
         on = rows[scanning[rows]]
         first_on, last_on = int(on[0]), int(on[-1])
         tcp, q = joints.tcp, joints.q
         label = f"pass {run[0]}" + (f" segment {run[1]}" if run[1] > 1 else "")
-        before, after = via_targets(rp.robot, joints, rows, lk, rp.cell.motion.approach)
-        for i, (pose, qv) in enumerate(before):
-            what = "approach" if i == len(before) - 1 else "down from the clearance height"
-            steps.append(Step("movej", Target(pose, qv), comment=f"{label}: {what}", run=run))
+        for v in rv.before:
+            steps.append(Step("movej", Target(v.pose, v.q), comment=f"{label}: {v.what}", run=run))
         steps.append(Step("movej", Target(tcp[rows[0]], q[rows[0]]),
                           comment=f"{label}: run-in start", run=run))
         steps.append(Step("movel", Target(tcp[first_on], q[first_on]), speed=v_scan, blend=True,
@@ -204,9 +200,10 @@ def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSetting
         steps.append(Step("movel", Target(tcp[rows[-1]], q[rows[-1]]), speed=v_scan, blend=False,
                           output=(settings.output, False), delay=settings.delay_off,
                           comment=f"{label}: scanning ends, run-out", run=run))
-        for i, (pose, qv) in enumerate(after):
-            what = "retract" if i == 0 else "up to the clearance height"
-            steps.append(Step("movej", Target(pose, qv), comment=f"{label}: {what}", run=run))
+        for v in rv.after:
+            steps.append(Step("movej", Target(v.pose, v.q), comment=f"{label}: {v.what}", run=run))
+    for v in home[:-1]:  # across to home
+        steps.append(Step("movej", Target(v.pose, v.q), comment=v.what, run=None))
     steps.append(Step("home", q=joints.home, comment="home"))
 
     sc = rp.plan.settings.scanner

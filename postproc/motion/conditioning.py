@@ -48,7 +48,8 @@ class Conditioning:
 class ToolPath:
     """The conditioned path.
 
-    path: a :class:`ScanPath` of the resampled points (runs with their run-in and run-out).
+    path: a :class:`ScanPath` of the resampled points (runs with their run-in and run-out),
+    each keeping its patch.
     arc: (M,) arc length of each point from the start of its run, m.
     scanning: (M,) bool, True where the laser is on (between run-in and run-out).
     deviation_position: largest distance between a driven point and the fit, m.
@@ -91,7 +92,8 @@ def _deviation(curve, t, pos, vc, vl) -> tuple[float, float]:
 def condition(path: ScanPath, settings: Conditioning = Conditioning()) -> ToolPath:
     """Smooth, resample and extend every run of ``path`` (see the module docstring)."""
     run_in = 10.0e-3 if settings.run_in is None else settings.run_in
-    out = {k: [] for k in ("pos", "vc", "vl", "pas", "seg", "arc", "scan")}
+    out = {k: [] for k in ("pos", "vc", "vl", "pas", "seg", "arc", "scan", "patch")}
+    patch = np.zeros(len(path.position), dtype=np.int64) if path.patch_index is None else path.patch_index
     dev_pos = dev_ang = 0.0
     for run in path.runs():
         pos, vc, vl = path.position[run], path.beam_axis[run], path.laser_dir[run]
@@ -152,6 +154,7 @@ def condition(path: ScanPath, settings: Conditioning = Conditioning()) -> ToolPa
         out["vl"].append(l_)
         out["pas"].append(np.full(count, path.pass_index[run[0]]))
         out["seg"].append(np.full(count, path.segment_index[run[0]]))
+        out["patch"].append(np.full(count, patch[run[0]]))
         out["arc"].append(arc)
         out["scan"].append((arc >= on - 1e-12) & (arc <= off + 1e-12))
     if not out["pos"]:
@@ -160,6 +163,7 @@ def condition(path: ScanPath, settings: Conditioning = Conditioning()) -> ToolPa
     smooth = ScanPath(position=cat["pos"], laser_dir=cat["vl"], beam_axis=cat["vc"],
                       pass_index=cat["pas"].astype(np.int64), segment_index=cat["seg"].astype(np.int64),
                       strategy=path.strategy, pass_interval=path.pass_interval,
-                      laser_width=path.laser_width, standoff=path.standoff)
+                      laser_width=path.laser_width, standoff=path.standoff,
+                      patch_index=None if path.patch_index is None else cat["patch"].astype(np.int64))
     return ToolPath(path=smooth, arc=cat["arc"], scanning=cat["scan"],
                     deviation_position=dev_pos, deviation_angle=dev_ang, run_in=run_in)

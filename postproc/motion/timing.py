@@ -63,7 +63,8 @@ class Trajectory:
     the sampled acceleration). tcp_speed: (K,) m/s. scan: (K,) bool, laser on.
     events: (time s, True = on / False = off, pass, segment) of the scanner trigger.
     moves: the pieces. cycle_time: s. lower_bound: scanned length / scan speed + the linking
-    moves, s. slow: (pass, segment, from mm, to mm) stretches of the scanned path where a
+    moves, s. vias: the linking targets moved through (:func:`~postproc.motion.linking.plan_links`:
+    per run, and after the last). slow: (pass, segment, from mm, to mm) stretches of the scanned path where a
     joint limit kept the TCP below 98 % of the scan speed. short_run_in: (pass, segment) of
     the runs whose run-in is too short to reach 98 % of the scan speed.
     """
@@ -81,6 +82,7 @@ class Trajectory:
     lower_bound: float
     slow: list
     short_run_in: list
+    vias: tuple = ((), ())
 
 
 def _toppra_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray, v_scan: float,
@@ -145,6 +147,7 @@ def _ruckig_move(a: np.ndarray, b: np.ndarray, vmax, amax, jmax):
     inp.current_velocity = inp.current_acceleration = [0.0] * 6
     inp.target_velocity = inp.target_acceleration = [0.0] * 6
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = vmax.tolist(), amax.tolist(), jmax.tolist()
+    inp.synchronization = ruckig.Synchronization.Phase  # a straight line in joint space, where it can
     result = otg.calculate(inp, traj)
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
         raise CheckError(f"ruckig could not plan a linking move ({result})", stage="timing")
@@ -179,45 +182,18 @@ def _nearest_branch(robot, flange: np.ndarray, q_ref: np.ndarray) -> np.ndarray 
     return sol[ok][int(np.argmin(d))]
 
 
-def via_targets(robot, joints: JointPath, rows: np.ndarray, links, approach: float = 0.05
-                ) -> tuple[list[tuple[np.ndarray, np.ndarray]], list[tuple[np.ndarray, np.ndarray]]]:
-    """The via poses of one run (``links``, a :class:`~postproc.robot.links.RunLinks`; None:
-    the approach distance only) before its start and after its end, as (TCP pose (4, 4) in
-    the base frame, joints (6,)) — the IK solution nearest the run's end (same configuration).
-    Raises CheckError when one is out of reach."""
-    from ..robot.branches import via_poses
-    from ..robot.links import RunLinks
-
-    tool_inv = np.linalg.inv(joints.tool)
-    if links is None:
-        links = RunLinks(((approach, 0.0),), ((approach, 0.0),))
-    out = []
-    for row, pairs in ((rows[0], links.before), (rows[-1], links.after)):
-        off = np.array([b for b, _ in pairs])
-        rise = np.array([h * np.asarray(links.up) for _, h in pairs]).reshape(-1, 3)
-        poses = via_poses(np.repeat(joints.tcp[row][None], len(pairs), axis=0), joints.part_pose, off, rise)
-        ref = joints.q[row]
-        qs = []
-        for pose in poses:
-            qv = _nearest_branch(robot, pose @ tool_inv, ref)
-            if qv is None:
-                raise CheckError("a via pose of the linking moves (approach, retract or the rise to the "
-                                 "clearance height) is out of reach", stage="timing",
-                                 pass_index=int(joints.pass_index[row]) + 1)
-            qs.append((pose, qv))
-        out.append(qs)
-    return out[0], out[1]
-
-
 def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
-              settings: TimingSettings, approach: float = 0.05) -> Trajectory:
+              settings: TimingSettings, approach: float = 0.05, standoff: float = 0.06) -> Trajectory:
     """Time the conditioned joint path (see the module docstring).
 
     joints: the IK of the conditioned path (rows in travel order, runs with run-in/out), with
     the via poses of each run's linking moves (``joints.links``). arc: (N,) arc length of each
     row from its run start, m. scanning: (N,) laser on. approach: the approach/retract
-    distance along the beam axis where ``joints`` has no links, m.
+    distance along the beam axis where ``joints`` has no links, m. standoff: d*, m (the
+    scanner origin's place behind the TCP, followed across the linking moves).
     """
+    from .linking import plan_links
+
     lim = robot.limits
     k = settings.override
     vmax, amax, jmax = lim.velocity * k, lim.acceleration * k, lim.jerk * k
@@ -242,13 +218,12 @@ def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
         link_time += traj.duration
         current = target
 
-    links = joints.links or [None] * len(runs)
-    for rows, lk in zip(runs, links):
+    vias, home = plan_links(robot, joints, standoff, approach)
+    for rows, rv in zip(runs, vias):
         p_no, s_no = int(joints.pass_index[rows[0]]) + 1, int(joints.segment_index[rows[0]]) + 1
         q, s = joints.q[rows], arc[rows]
-        before, after = via_targets(robot, joints, rows, lk, approach)
-        for _, qv in before:  # down from the clearance height, then onto the run, same configuration
-            add_link(qv, p_no, s_no)
+        for v in rv.before:  # across, down from the clearance height, the approach
+            add_link(v.q, p_no, s_no)
         add_link(q[0], p_no, s_no)
         traj, t_grid, _ = time_run(q, s, vmax, amax, v_scan, pass_no=p_no)
         on = np.flatnonzero(scanning[rows])
@@ -269,9 +244,10 @@ def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
         moves.append(Move("scan", p_no, s_no, clock, traj.duration, _eval_toppra(traj), (t_on, t_off)))
         clock += traj.duration
         current = q[-1]
-        for _, qv in after:  # the retract, then up to the clearance height
-            add_link(qv, p_no, s_no)
-    add_link(joints.home, 0, 0)
+        for v in rv.after:  # the retract, then up to the clearance height
+            add_link(v.q, p_no, s_no)
+    for v in home:
+        add_link(v.q, 0, 0)
 
     t, q, qd, qdd, scan = _sample(moves, clock, settings.rate)
     jerk = np.gradient(qdd, t, axis=0) if len(t) > 1 else np.zeros_like(qdd)
@@ -285,7 +261,7 @@ def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
     return Trajectory(t=t, q=q, qd=qd, qdd=qdd, jerk=jerk, tcp_speed=tcp_speed, scan=scan,
                       events=events, moves=moves, cycle_time=clock,
                       lower_bound=scanned / v_scan + link_time, slow=slow,
-                      short_run_in=short_run_in)
+                      short_run_in=short_run_in, vias=(vias, home))
 
 
 def _verify(traj, t_grid, vmax, amax) -> tuple[str, int, float, float] | None:

@@ -60,7 +60,7 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
     path = path or plan.path
     up = plan.up if plan.up is not None else -mean_beam(path, plan.surface)
     top = float((plan.mesh.vertices @ up).max())
-    links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance)
+    links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance, mesh=plan.mesh)
     with stage("ik", timings, plan.surface.source):
         if part is None:
             placement, joints = place_part(robot, path, tool, cell.motion, home, links, up)
@@ -205,7 +205,7 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
     for _ in range(6):  # lengthen the run-in until every run is at speed when the laser starts
         with stage("timing", timings, plan.surface.source):
             traj = time_path(rp.robot, rp.joints, toolpath.arc, toolpath.scanning, settings,
-                             rp.cell.motion.approach)
+                             rp.cell.motion.approach, plan.settings.scanner.standoff)
         if not traj.short_run_in:
             break
         cond = dataclasses.replace(cond, run_in=2 * cond.run_in)
