@@ -79,6 +79,29 @@ def test_block_program_and_trajectory_keep_the_limits(block_job, cli):
     assert "ok" in run.err
 
 
+def test_scanner_stays_off_the_block(block, block_job):
+    """Replayed with Pinocchio FK: the scanner origin (60 mm behind the TCP) never comes nearer
+    to the block than 25 mm — scanning the top it is 30 mm over the 30 mm boss, and the linking
+    moves cross the boss at the clearance height (a joint-space crossing sags; it gets vias)."""
+    import trimesh
+
+    from replay import read_trajectory, tcp_poses
+
+    r, folder = block_job
+    pose = np.array(r["part_pose"])
+    pose[:3, 3] *= 1e-3
+    tool = np.array(r["tool_pose"])
+    tool[:3, 3] *= 1e-3
+    mesh = trimesh.load(block[0])
+    mesh.apply_scale(1e-3)
+    mesh.apply_transform(pose)
+    _, q, _ = read_trajectory(folder / "t.csv")
+    tcp = tcp_poses(REPO / "robots" / "rv-7frl" / "robot.urdf", q[::4], tool)
+    origin = tcp[:, :3, 3] - 0.06 * tcp[:, :3, 2]
+    distance = -trimesh.proximity.signed_distance(mesh, origin)  # positive outside
+    assert distance.min() > 0.025
+
+
 def test_linking_moves_rise_to_the_cell_clearance(block, cli, tmp_path):
     """With [motion] clearance_mm = 100 the scanner origin must be 100 mm above the boss top
     (190 mm) while crossing between patches: the approach poses (170 mm over the top, 150 mm
