@@ -307,3 +307,101 @@ def test_coverage_does_not_depend_on_the_mesh():
     base = sheet(61)
     twice = Mesh(base.vertices, np.vstack([base.faces, base.faces]))
     assert simulation_report(plan_mesh(twice, settings))[1]["coverage"] == pytest.approx(cov[0], abs=1e-9)
+
+
+def _manifold_mesh(part) -> Mesh:
+    m = part.to_mesh()
+    return Mesh(np.asarray(m.vert_properties)[:, :3] * 1e-3, np.asarray(m.tri_verts, dtype=np.int64))
+
+
+@pytest.mark.parametrize("shells", [False, True])
+def test_passes_keep_the_scanner_out_of_a_tall_boss(shells):
+    """A plate with a boss 150 mm tall (one solid, or the boss a separate closed box standing on
+    the plate, faces on faces): no planned point puts the scanner origin inside the part, and
+    the pass over the boss's foot is split round it."""
+    import manifold3d as m3d
+    import trimesh
+
+    from postproc.pipeline import PlanSettings, plan_mesh
+
+    plate = m3d.Manifold.cube((200.0, 160.0, 10.0))
+    boss = m3d.Manifold.cube((30.0, 30.0, 150.0)).translate((85.0, 65.0, 10.0))
+    if shells:
+        a, b = _manifold_mesh(plate), _manifold_mesh(boss)
+        mesh = Mesh(np.vstack([a.vertices, b.vertices]), np.vstack([a.faces, b.faces + len(a.vertices)]))
+    else:
+        mesh = _manifold_mesh(plate + boss)
+    path = plan_mesh(mesh, PlanSettings()).path
+    origin = path.position - path.standoff * path.beam_axis
+    tm = trimesh.Trimesh(mesh.vertices, mesh.faces)
+    inside = tm.contains(origin) if not shells else \
+        trimesh.Trimesh(*(lambda b: (b.vertices, b.faces))(_manifold_mesh(boss))).contains(origin)
+    assert not inside.any(), (origin[inside][:3], path.pass_index[inside][:3], path.position[inside][:3])
+    low = path.position[:, 2] < 0.011
+    over_foot = low & (np.abs(path.position[:, 1] - 0.08) < 0.02) & (np.abs(path.position[:, 0] - 0.1) < 0.015)
+    assert not over_foot.any()
+
+
+def test_surface_under_an_overhang_is_left_alone(cli, tmp_path):
+    """A table top 200 mm above a plate: the plate under it looks up but no scanner reaches it
+    from above — occluded, and no pass goes there (the linking moves rise straight up)."""
+    import manifold3d as m3d
+    import trimesh
+
+    part = (m3d.Manifold.cube((240.0, 240.0, 5.0)).translate((-20.0, -20.0, -5.0))
+            + m3d.Manifold.cube((20.0, 20.0, 200.0)).translate((90.0, 90.0, 0.0))
+            + m3d.Manifold.cube((200.0, 200.0, 10.0)).translate((0.0, 0.0, 200.0)))
+    m = part.to_mesh()
+    path = tmp_path / "table.stl"
+    trimesh.Trimesh(np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts)).export(path)
+    run = cli("plan", path, "-o", tmp_path / "p.csv", "--report", tmp_path / "r.json")
+    assert run.code == 0, run.err
+    z = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)[:, 4]
+    assert z.min() > 200 - 1e-6  # every pass on the table top
+    r = json.loads((tmp_path / "r.json").read_text())
+    assert r["scannable_area_mm2"] > 200 * 200 + 20 * 40 * 2  # the plate's rim and under the top count
+
+
+def test_clearance_ignores_debris_and_stray_vertices(tmp_path):
+    """The part's top for the clearance height is its faces' top: a speck of debris far above
+    (ignored as a separate piece) or an unused vertex changes nothing."""
+    from postproc.pipeline import PlanSettings, plan_mesh, plan_robot
+
+    box = _manifold_mesh(__import__("manifold3d").Manifold.cube((100.0, 80.0, 40.0)))
+    speck = np.array([[0.05, 0.04, 0.6], [0.052, 0.04, 0.6], [0.05, 0.042, 0.6]])
+    with_speck = Mesh(np.vstack([box.vertices, speck]), np.vstack([box.faces, [[len(box.vertices) + i for i in range(3)]]]))
+    stray = Mesh(np.vstack([box.vertices, [[0.0, 0.0, 0.9]]]), box.faces)
+    links = []
+    for mesh in (box, with_speck, stray):
+        rp = plan_robot(plan_mesh(mesh, PlanSettings()), "rv-7frl")
+        links.append(rp.joints.links)
+    assert links[0] == links[1] == links[2]
+
+
+def test_a_pass_travelled_backwards_takes_its_segments_in_reverse():
+    from postproc.model import ScanPath
+    from postproc.planning.ordering import travel
+
+    x = np.r_[np.linspace(0, 0.08, 5), np.linspace(0.12, 0.2, 5)]
+    pos = np.stack([x, np.zeros(10), np.zeros(10)], 1)
+    path = ScanPath(position=pos, laser_dir=np.tile([0, 1.0, 0], (10, 1)), beam_axis=np.tile([0, 0, -1.0], (10, 1)),
+                    pass_index=np.zeros(10, dtype=np.int64), segment_index=np.r_[np.zeros(5), np.ones(5)].astype(np.int64),
+                    strategy="isovscan", pass_interval=0.065, laser_width=0.077, standoff=0.06)
+    back = travel(path, False, True)
+    np.testing.assert_allclose(back.position[:, 0], x[::-1])
+    assert back.segment_index.tolist() == [0] * 5 + [1] * 5
+
+
+def test_an_open_sheet_is_turned_towards_up(cli, tmp_path):
+    """A sheet wound away from +z is planned whole with --up 0,0,1 as it is without."""
+    mesh = plane(n=21, m=21)
+    f = write_stl(Mesh(mesh.vertices, mesh.faces[:, ::-1]), tmp_path / "down.stl")
+    run = cli("plan", f, "--up", "0,0,1", "-o", tmp_path / "p.csv")
+    assert run.code == 0, run.err
+    data = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)
+    assert (data[:, 10] < -0.99).all()  # looking down at it
+
+
+def test_whole_part_view_cone_is_below_a_right_angle(block, cli, tmp_path):
+    run = cli("plan", block[0], "--max-angle", "120", "-o", tmp_path / "p.csv")
+    assert run.code == 2 and "--max-angle" in run.err and "--view" in run.err and run.out == ""

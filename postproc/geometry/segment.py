@@ -4,16 +4,16 @@ The part rests on its lowest point with ``up`` towards the scanner. A face is *s
 its outward normal is within the view cone of up (``max_angle``, 60° by default): a scanner
 above the part can digitize it within its view angle. It is *open* to the scanner when the ray
 from the face's centre along its normal, or straight up, leaves the part without meeting it
-within ``clear`` (the scanner's far distance); faces under an overhang or deep in a narrow hole are scannable
-area that no pass can be planned on (they are reported as occluded).
+again; faces under an overhang or inside a bore are scannable area that no pass from above can
+be planned on (they are reported as occluded).
 
 The patches are the connected pieces (faces sharing an edge) of the open scannable faces —
 region growing on the normals with the cone of up as the criterion. Every face of a piece is
 within the cone, so one run can orient the scanner on it; fillets and chamfers that meet a
 face within the cone grow into it (they need no merging), while walls steeper than the cone
 part the pieces at different heights (a pocket floor from the top around it, a boss top).
-Pieces are ordered by area, largest first. A patch whose flattening is poor is split further
-by :func:`split_by_normals` (the planner decides, from its e_LSCM).
+Pieces are ordered by area, largest first. A patch whose flattening fails or folds is split
+further by :func:`split_by_normals` (the planner decides).
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ class Segmentation:
     faces, within the view cone of up. occluded: (F,) bool, scannable faces that are not open
     to the scanner. patches: face index arrays (into the part's faces), largest area first.
     rest: lowest height of the part along up, m (it rests there); top: highest, m.
+    face_ids: (F,) the index of each of the part's faces in the mesh as read.
     """
 
     up: np.ndarray
@@ -44,6 +45,7 @@ class Segmentation:
     patches: list[np.ndarray]
     rest: float
     top: float
+    face_ids: np.ndarray
 
 
 def unit_up(up) -> np.ndarray:
@@ -54,11 +56,26 @@ def unit_up(up) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def segment(part: Part, up, max_angle: float = math.radians(60.0), clear: float = 0.079) -> Segmentation:
+def facing_up(part: Part, up) -> Part:
+    """The part with each open sheet among its pieces turned to face ``up`` (most of its area
+    looking up; solids keep their outward normals)."""
+    import dataclasses
+
+    up = unit_up(up)
+    faces, normals = part.faces.copy(), part.normals.copy()
+    turned = False
+    for c in np.flatnonzero(~part.solid):
+        sel = part.piece == c
+        if float(part.areas[sel] @ normals[sel] @ up) < 0:
+            faces[sel], normals[sel] = faces[sel][:, ::-1], -normals[sel]
+            turned = True
+    return dataclasses.replace(part, faces=faces, normals=normals) if turned else part
+
+
+def segment(part: Part, up, max_angle: float = math.radians(60.0)) -> Segmentation:
     """Scannable faces of ``part`` seen from ``up`` and their patches (module docstring).
 
-    max_angle: the view cone, rad. clear: how far the ray along a face's normal must be free
-    of the part for a pass to be planned on it, m.
+    max_angle: the view cone, rad.
     """
     from ..model import Mesh
     from .rays import first_hits
@@ -78,8 +95,8 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0), clear: float 
     scale = float(np.linalg.norm(np.ptp(part.vertices[used], axis=0)))
     start = centre + 1e-6 * scale * n  # just off the face itself
     mesh = Mesh(part.vertices, part.faces, part.source)
-    occluded = np.zeros(len(part.faces), dtype=bool)
-    occluded[idx] = (first_hits(mesh, start, n) < clear) & (first_hits(mesh, start, np.tile(up, (len(idx), 1))) < clear)
+    occluded = np.zeros(len(part.faces), dtype=bool)  # open: a ray straight up or along the normal escapes
+    occluded[idx] = np.isfinite(first_hits(mesh, start, n)) & np.isfinite(first_hits(mesh, start, np.tile(up, (len(idx), 1))))
     open_ = np.flatnonzero(scannable & ~occluded)
     patches: list[np.ndarray] = []
     if len(open_):
@@ -88,7 +105,7 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0), clear: float 
         for c in np.argsort(-area, kind="stable"):
             patches.append(open_[labels == c])
     return Segmentation(up=up, scannable=scannable, occluded=occluded, patches=patches,
-                        rest=rest, top=top)
+                        rest=rest, top=top, face_ids=part.face_ids)
 
 
 def split_by_normals(part: Part, faces: np.ndarray, k: int = 2, iterations: int = 10) -> list[np.ndarray]:

@@ -38,8 +38,9 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
         surface = None if whole else select_surface(part, settings.view, settings.max_angle)
     if whole:
         return plan_part(part, mesh, settings, timings)
-    flat, path = plan_surface(surface, mesh, settings, timings)
+    solid = Mesh(part.vertices, part.faces, src)  # wound outwards: where the scanner may be
+    flat, path = plan_surface(surface, solid, settings, timings)
     path = dataclasses.replace(path, patch_index=np.zeros(len(path.position), dtype=np.int64))
     patch = Patch(surface=surface, flattening=flat, view=mean_beam(path, surface), passes=path.n_passes)
     return Plan(surface=surface, flattening=flat, path=path, settings=settings, timings=timings,
-                mesh=mesh, patches=(patch,))
+                mesh=mesh, patches=(patch,), solid=solid)

@@ -70,7 +70,7 @@ def _isovscan_beside(plan: Plan) -> dict:
         return {"isovscan_pass_spacing_mean_mm": None, "isovscan_pass_spacing_cv": None}
     s = plan.settings
     plain = pass_spacing(bridge_gaps(isovscan(plan.surface, plan.flattening, s.scanner, s.interval),
-                                     s.max_bridge, clear=fov_clear(plan.mesh, s.scanner)))
+                                     s.max_bridge, clear=fov_clear(plan.solid or plan.mesh, s.scanner)))
     return {"isovscan_pass_spacing_mean_mm": rounded(plain.mean * 1e3, 4),
             "isovscan_pass_spacing_cv": rounded(plain.cv, 6)}
 
@@ -99,6 +99,11 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
     missed = cov.sample_passes == 0
     why = np.array(REASONS, dtype=object)[cov.reason]
     why[missed & (cov.reason == NOT_SWEPT) & ~planned[sample_patch]] = "not in any patch"
+    if plan.segmentation is not None:  # faces no pass from above reaches: occluded, whatever swept
+        occluded_face = np.zeros(len(plan.mesh.faces), dtype=bool)
+        seg_part = plan.segmentation
+        occluded_face[seg_part.face_ids[seg_part.occluded]] = True
+        why[missed & occluded_face[plan.surface.face_ids[cov.samples.face]]] = "occluded"
     if plan.dropped is not None:  # what the passes left out of reach would have digitized
         lost = simulate(plan.mesh, plan.surface, plan.dropped, plan.settings.scanner,
                         SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing))

@@ -59,8 +59,9 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
     part = cell.part_in_base()
     path = path or plan.path
     up = plan.up if plan.up is not None else -mean_beam(path, plan.surface)
-    top = float((plan.mesh.vertices @ up).max())
-    links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance, mesh=plan.mesh)
+    solid = plan.solid if plan.solid is not None else plan.mesh
+    top = float((solid.vertices[np.unique(solid.faces)] @ up).max())  # the faces' top, not stray vertices
+    links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance, mesh=solid)
     with stage("ik", timings, plan.surface.source):
         if part is None:
             placement, joints = place_part(robot, path, tool, cell.motion, home, links, up)
@@ -77,7 +78,7 @@ def robot_report(rp: RobotPlan) -> dict:
     j = rp.joints
     lim = rp.robot.limits
     steps = np.abs(np.diff(j.q, axis=0))
-    same_pass = np.diff(j.pass_index) == 0
+    same_pass = (np.diff(j.pass_index) == 0) & (np.diff(j.segment_index) == 0)  # within a run
     margins = np.minimum(j.q - lim.lower, lim.upper - j.q).min(axis=0)
 
     def mm(t: np.ndarray) -> list[list[float]]:

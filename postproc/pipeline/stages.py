@@ -107,6 +107,7 @@ class Plan:
     up: np.ndarray | None = None
     tilt_cap: float | None = None
     dropped: ScanPath | None = None
+    solid: Mesh | None = None
 
 
 #: called with each stage's name when it starts (the CLI's progress bar listens here)
@@ -136,7 +137,7 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     (:func:`~postproc.planning.passes.overscan`) with every strategy, not only the adaptive one:
     patches cut out of a whole part have notched outlines."""
     from ..geometry.flatten import flatten
-    from ..planning.passes import adaptive, bridge_gaps, isovscan, overscan, zigzag
+    from ..planning.passes import adaptive, bridge_gaps, isovscan, keep_clear, overscan, zigzag
 
     src = mesh.source
     flat = None
@@ -151,9 +152,10 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
         else:
             path = zigzag(surface, settings.scanner, settings.interval)
         clear = fov_clear(mesh, settings.scanner)
+        path = keep_clear(path, clear)
         path = bridge_gaps(path, settings.max_bridge, clear=clear)
         if settings.strategy == "adaptive" or run_on:  # passes that meet the outline at a slant
-            path = overscan(path, surface, clear=clear if run_on else None)
+            path = overscan(path, surface, clear=clear)
     return flat, path
 
 
@@ -163,15 +165,40 @@ def mean_beam(path: ScanPath | None, surface: Surface) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def fov_clear(mesh: Mesh, scanner: Scanner):
-    """For bridging, run-ons and fill passes: a point (with its beam axis) is clear when, from
-    the scanner origin (the standoff back along the beam), the part is no nearer than the near
-    end of the field of view — a pass may cross a boss lower than d* − d_min, whose top it then
-    digitizes, but the scanner never comes down onto the part."""
-    def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:
-        from ..geometry.rays import first_hits
+#: the scanner origin keeps at least this far from the part sideways, m (its housing is not
+#: modelled yet: this keeps a pass from running along a wall with the scanner touching it)
+SIDE_CLEARANCE = 0.005
 
-        return first_hits(mesh, points - scanner.standoff * beam, beam) >= scanner.distance_min
+
+def fov_clear(mesh: Mesh, scanner: Scanner):
+    """Where the scanner may be, for every planned point, bridges, run-ons and fill passes: a
+    point (with its beam axis) is clear when, from the scanner origin (the standoff back along
+    the beam), the part is no nearer than the near end of the field of view and the first face
+    met ahead, and behind, is met from the front — the scanner is not inside the part (also
+    where solids touch with faces on faces), nor behind a surface — and sideways the part is
+    ``SIDE_CLEARANCE`` away at least. A
+    pass may cross a boss lower than d* − d_min, whose top it then digitizes, but the scanner
+    never comes down onto the part. ``mesh``: the part with its faces wound outwards (the
+    prepared part)."""
+    v, f = mesh.vertices, mesh.faces
+    normals = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+
+    def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:
+        from ..geometry.rays import first_hit_faces
+
+        origin = points - scanner.standoff * beam
+        ok = np.ones(len(points), dtype=bool)
+        for sign in (1.0, -1.0):  # ahead along the beam, and back from the scanner
+            t, face = first_hit_faces(mesh, origin, sign * beam)
+            ok &= (face < 0) | (np.einsum("ij,ij->i", normals[np.maximum(face, 0)], sign * beam) < 0)
+            if sign > 0:
+                ok &= t >= scanner.distance_min
+        side = np.cross(beam, [1.0, 0.0, 0.0])
+        side[np.linalg.norm(side, axis=1) < 0.5] = np.cross(beam[np.linalg.norm(side, axis=1) < 0.5], [0.0, 1.0, 0.0])
+        side /= np.linalg.norm(side, axis=1, keepdims=True)
+        for d in (side, -side, np.cross(beam, side), -np.cross(beam, side)):  # not against a wall
+            ok &= first_hit_faces(mesh, origin, d)[0] >= SIDE_CLEARANCE
+        return ok
     return clear
 
 

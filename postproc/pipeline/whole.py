@@ -3,6 +3,8 @@ patches left to the others' passes where those digitize them, fill passes, the t
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import InputError, ScanpostError
@@ -12,32 +14,40 @@ from .stages import Plan, PlanSettings, fov_clear, mean_beam, plan_surface, stag
 #: a patch smaller than this many laser footprints (Lopt × I3D) gets passes of its own only
 #: where the passes of the others leave it undigitized ...
 SMALL_PATCH = 1.0
-
-
 #: ... which they do when they digitize at least this share of it; and never below this many
 #: footprints (a counterbore ring, a facet of scan noise)
 COVERED_BY_OTHERS = 0.9
-
-
 MIN_PATCH = 0.02
+#: the view cone of a whole-part plan is at most this wide (a face looking sideways or down
+#: is not seen from above), rad
+MAX_CONE = math.radians(89.0)
 
 
-def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float]) -> Plan:
+def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float], solid: Mesh | None = None) -> Plan:
     """Plan the whole part as it rests (``settings.up``, default +z): its scannable surface
     segmented into patches (:mod:`postproc.geometry.segment`), each planned with the
     strategy along its own long side (a patch that cannot be flattened is split by its
     normals); patches smaller than a laser footprint get passes of their own only where the
     others' leave them undigitized, the largest first; the patches are ordered to shorten the
-    linking moves (:mod:`postproc.planning.ordering`)."""
+    linking moves (:mod:`postproc.planning.ordering`). mesh: the part as read; solid: the
+    part with its faces wound outwards (where the scanner may be is judged on it)."""
     from ..geometry.mesh import surface_of
-    from ..geometry.segment import segment
+    from ..geometry.segment import facing_up, segment, unit_up
     from ..planning.ordering import concatenate, order_patches, travel
 
-    src = mesh.source
+    src, read = mesh.source, mesh
     s = settings
+    if s.max_angle > MAX_CONE:
+        raise InputError(f"--max-angle {math.degrees(s.max_angle):g}° is too wide for a whole-part plan: a face "
+                         f"more than {math.degrees(MAX_CONE):g}° from up is not seen from above (give --view "
+                         "to plan one surface)", file=src, stage="select")
     with stage("select", timings, src):
-        seg = segment(part, s.up if s.up is not None else (0.0, 0.0, 1.0), s.max_angle, s.scanner.distance_max)
+        up = unit_up(s.up if s.up is not None else (0.0, 0.0, 1.0))
+        part = facing_up(part, up)
+        solid = Mesh(part.vertices, part.faces, src)
+        seg = segment(part, up, s.max_angle)
         scannable = surface_of(part, np.flatnonzero(seg.scannable))
+    mesh = solid  # the planning judges clearance and visibility on the oriented part
     footprint = s.scanner.laser_width * s.interval
     area = [float(part.areas[f].sum()) for f in seg.patches]
     big = [f for f, x in zip(seg.patches, area) if x >= SMALL_PATCH * footprint] or seg.patches[:1]
@@ -64,8 +74,8 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
     patches += [Patch(surface=surf, flattening=None, view=mean_beam(None, surf), passes=0, note=note)
                 for surf, note in notes]
     flat = patches[0].flattening if len(patches) == 1 else None
-    return Plan(surface=scannable, flattening=flat, path=path, settings=s, timings=timings, mesh=mesh,
-                patches=tuple(patches), segmentation=seg, up=seg.up)
+    return Plan(surface=scannable, flattening=flat, path=path, settings=s, timings=timings, mesh=read,
+                patches=tuple(patches), segmentation=seg, up=seg.up, solid=solid)
 
 
 def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: dict[str, float],

@@ -1,8 +1,9 @@
 """Order of the patches of a whole-part plan, and the direction each is travelled in.
 
-Each patch's path is a boustrophedon of runs. It can be travelled four ways — its runs in the
-planned order or reversed, each run forwards or backwards — and every way is again a
-boustrophedon, entering at one corner and leaving at another. The linking moves between
+Each patch's path is a boustrophedon of passes. It can be travelled four ways — its passes in
+the planned order or reversed, each pass forwards or backwards (its segments then in reversed
+order, each from its end) — and every way is again a boustrophedon, entering at one corner and
+leaving at another. The linking moves between
 patches all rise to the same clearance height above the part, so their cost is the
 horizontal distance from where one patch is left to where the next is entered (the part's
 ``up`` removed). The order is an open travelling-salesman tour over the patches with a
@@ -20,18 +21,25 @@ import numpy as np
 
 from ..model import ScanPath
 
-#: the four ways of travelling a patch: (runs in reversed order, each run backwards)
+#: the four ways of travelling a patch: (passes in reversed order, each pass backwards)
 WAYS = tuple(itertools.product((False, True), repeat=2))
 
 
 def travel(path: ScanPath, reverse_order: bool, backwards: bool) -> ScanPath:
-    """``path`` travelled another way: its runs in reversed order and/or each run backwards;
-    passes and segments renumbered in the new travel order."""
-    runs = path.runs()
+    """``path`` travelled another way: its passes in reversed order and/or each pass
+    backwards (its segments in reversed order, each from its end); passes and segments
+    renumbered in the new travel order."""
+    passes: list[list[np.ndarray]] = []
+    for r in path.runs():
+        if passes and path.pass_index[passes[-1][0][0]] == path.pass_index[r[0]]:
+            passes[-1].append(r)
+        else:
+            passes.append([r])
     if reverse_order:
-        runs = runs[::-1]
+        passes = passes[::-1]
     if backwards:
-        runs = [r[::-1] for r in runs]
+        passes = [[r[::-1] for r in p[::-1]] for p in passes]
+    runs = [r for p in passes for r in p]
     rows = np.concatenate(runs) if runs else np.zeros(0, dtype=np.int64)
     pas = path.pass_index[rows]
     _, first = np.unique(pas, return_index=True)
@@ -74,18 +82,15 @@ def concatenate(paths: list[ScanPath], patch_ids: list[int]) -> ScanPath:
 
 
 def order_patches(paths: list[ScanPath], up: np.ndarray) -> list[tuple[int, bool, bool]]:
-    """The tour: (patch, runs reversed, runs backwards) in travel order (module docstring)."""
+    """The tour: (patch, passes reversed, passes backwards) in travel order (module docstring)."""
     n = len(paths)
     if n == 0:
         return []
     flat = np.eye(3) - np.outer(up, up)  # horizontal part of a vector
 
     def ends(path: ScanPath, way: tuple[bool, bool]) -> tuple[np.ndarray, np.ndarray]:
-        runs = path.runs()
-        first, last = (runs[-1], runs[0]) if way[0] else (runs[0], runs[-1])
-        entry = first[-1] if way[1] else first[0]
-        leave = last[0] if way[1] else last[-1]
-        return path.position[entry] @ flat, path.position[leave] @ flat
+        moved = travel(path, *way)
+        return moved.position[0] @ flat, moved.position[-1] @ flat
 
     entry = np.zeros((n, 4, 3))
     leave = np.zeros((n, 4, 3))

@@ -312,7 +312,7 @@ def overscan(path: ScanPath, surface: Surface, clear=None) -> ScanPath:
         back = min(0.05 * lopt3d, 0.5 * float(arc[-1]))  # the end tangent over this length
         first_back = r[int(np.searchsorted(arc, back))]
         last_back = r[int(np.searchsorted(arc, arc[-1] - back, side="right")) - 1]
-        step = float(np.median(np.diff(arc))) if len(r) > 1 else lopt3d
+        step = float(np.clip(np.median(np.diff(arc)), 0.5e-3, 2e-3)) if len(r) > 1 else 1e-3
         ext = []
         for end, nb in ((r[0], first_back), (r[-1], last_back)):
             t = path.position[end] - path.position[nb]
@@ -562,6 +562,39 @@ def _oriented_path(pts, beam, laser, strategy: str, scanner: Scanner, i3d: float
                     pass_index=pts.pass_index, segment_index=pts.segment_index,
                     strategy=strategy, pass_interval=i3d, laser_width=scanner.laser_width,
                     standoff=scanner.standoff)
+
+
+def keep_clear(path: ScanPath, clear) -> ScanPath:
+    """The path without its points where the scanner may not be (``clear``: points, beam axes
+    → bool; a boss the pass runs under, the scanner inside the part), each run split where
+    they were; runs left with fewer than two points go, segments renumbered."""
+    ok = clear(path.position, path.beam_axis)
+    if ok.all():
+        return path
+    rows, seg = [], []
+    for r in path.runs():
+        keep = ok[r]
+        edges = np.flatnonzero(np.diff(np.r_[0, keep.astype(int), 0]))
+        for a, b in zip(edges[::2], edges[1::2]):
+            if b - a >= 2:
+                rows.append(r[a:b])
+    if not rows:
+        return dataclasses.replace(path, position=path.position[:0], laser_dir=path.laser_dir[:0],
+                                   beam_axis=path.beam_axis[:0], pass_index=path.pass_index[:0],
+                                   segment_index=path.segment_index[:0],
+                                   on_part=None if path.on_part is None else path.on_part[:0])
+    count: dict[int, int] = {}
+    for r in rows:
+        p = int(path.pass_index[r[0]])
+        seg.append(np.full(len(r), count.get(p, 0)))
+        count[p] = count.get(p, 0) + 1
+    idx = np.concatenate(rows)
+    pas = path.pass_index[idx]
+    _, new = np.unique(pas, return_inverse=True)  # passes left with no point close up
+    return dataclasses.replace(path, position=path.position[idx], laser_dir=path.laser_dir[idx],
+                               beam_axis=path.beam_axis[idx], pass_index=new.astype(np.int64),
+                               segment_index=np.concatenate(seg).astype(np.int64),
+                               on_part=None if path.on_part is None else path.on_part[idx])
 
 
 def bridge_gaps(path: ScanPath, max_gap: float, step: float = 2e-3,

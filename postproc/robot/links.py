@@ -2,9 +2,10 @@
 
 Every run is entered from its approach pose and left to its retract pose: the TCP backed off
 along the beam axis by the approach distance. Where the robot goes from one patch to another
-— and before the first run and after the last — it then rises straight up (the part's up,
-orientation kept) until the scanner origin C0 is ``clearance`` above the part's top, crosses
-at that height and comes down the same way onto the next run. A via pose is therefore a run
+— and before the first run and after the last — it then goes to the pose straight above (the
+part's up, orientation kept) where the scanner origin C0 is ``clearance`` above the part's
+top, crosses at that height and comes down the same way onto the next run (joint moves
+between these poses: :mod:`postproc.motion.linking` keeps the crossings from sagging). A via pose is therefore a run
 end's TCP pose backed off along its beam axis and raised along up, in the run's arm
 configuration; this module gives the two distances.
 """
