@@ -78,6 +78,18 @@ def _fit(t: np.ndarray, data: np.ndarray, n_ctrl: int):
     return curve_factory.least_square_fit(data, BSplineBasis(order, knots), t)
 
 
+def _fill_gaps(t: np.ndarray, data: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """(t, data) with rows interpolated linearly where consecutive t are more than ``step`` apart."""
+    k = np.maximum(1, np.ceil(np.diff(t) / step).astype(int))
+    if (k == 1).all():
+        return t, data
+    a = np.repeat(np.arange(len(t) - 1), k)
+    w = np.concatenate([np.arange(n) / n for n in k])
+    tt = np.r_[(1 - w) * t[a] + w * t[a + 1], t[-1]]
+    rows = np.vstack([(1 - w)[:, None] * data[a] + w[:, None] * data[a + 1], data[-1:]])
+    return tt, rows
+
+
 def _deviation(curve, t, pos, vc, vl) -> tuple[float, float]:
     f = curve(t)
     d_pos = float(np.linalg.norm(f[:, :3] - pos, axis=1).max())
@@ -109,13 +121,16 @@ def condition(path: ScanPath, settings: Conditioning = Conditioning()) -> ToolPa
         ext = np.arange(1, n_ext + 1) * (run_in / n_ext)
         k = min(3, len(pos) - 1)
         t0, t1 = _normalize(pos[k] - pos[0]), _normalize(pos[-1] - pos[-1 - k])
+        # where driven points are far apart (a flat stretch), points on the chord between them:
+        # least squares leaves a knot span with no data free to ring
+        t_fit, fit = _fill_gaps(t, np.hstack([pos, vc, vl]), 0.25 * settings.min_knot_spacing)
         data = np.vstack([
             np.hstack([pos[0] - ext[::-1, None] * t0, np.tile(vc[0], (n_ext, 1)), np.tile(vl[0], (n_ext, 1))]),
-            np.hstack([pos, vc, vl]),
+            fit,
             np.hstack([pos[-1] + ext[:, None] * t1, np.tile(vc[-1], (n_ext, 1)), np.tile(vl[-1], (n_ext, 1))])])
-        te = np.r_[-ext[::-1], t, length + ext]
+        te = np.r_[-ext[::-1], t_fit, length + ext]
+        t_raw = t - te[0]
         te = te - te[0]
-        t_raw = te[n_ext:n_ext + len(t)]
         span = float(te[-1])
         most = max(2, min(len(te) // 2, int(math.ceil(span / settings.min_knot_spacing)) + 3))
         n_ctrl = min(most, max(4, int(math.ceil(span / 0.05)) + 3))
