@@ -36,8 +36,8 @@ def sphere_cap(n: int, radius: float = 0.25, half_angle: float = 0.6):
 def main(argv: list[str] | None = None) -> int:
     from postproc.geometry.flatten import flatten
     from postproc.geometry.mesh import select_surface
-    from postproc.planning.metrics import pass_spacing
     from postproc.model import Scanner
+    from postproc.planning.metrics import pass_spacing
     from postproc.planning.passes import adaptive, isovscan
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -14,7 +14,15 @@ A scanner file has one ``[scanner]`` table with lengths in millimetres::
     noise_threshold_mm = 0.015
     line_pitch_mm = 1.0        # laser lines 1 mm apart: scan speed = 30 mm/s
 
-Missing keys take the Zephyr II values of the paper (:class:`~postproc.model.Scanner`).
+The housing, for the collision checks, is one or more boxes in the scanner frame (origin at
+C0, z along the beam towards the part, x along the laser line)::
+
+    [[scanner.body]]
+    center_mm = [0.0, 0.0, -45.0]
+    size_mm = [70.0, 110.0, 90.0]
+
+Missing keys take the Zephyr II values of the paper (:class:`~postproc.model.Scanner`), its
+housing an estimate.
 """
 
 from __future__ import annotations
@@ -63,12 +71,16 @@ def load_scanner(path: str | os.PathLike) -> Scanner:
     table = data.get("scanner")
     if not isinstance(table, dict):
         raise InputError("no [scanner] table", file=name, stage="scanner")
-    unknown = sorted(set(table) - set(_SCANNER_KEYS))
+    unknown = sorted(set(table) - set(_SCANNER_KEYS) - {"body"})
     if unknown:
         raise InputError(f"unknown key {unknown[0]!r} in [scanner]; known keys: "
                          f"{', '.join(_SCANNER_KEYS)}", file=name, stage="scanner")
     values: dict[str, object] = {}
+    if "body" in table:
+        values["body"] = _bodies(table["body"], name)
     for key, raw in table.items():
+        if key == "body":
+            continue
         field, factor = _SCANNER_KEYS[key]
         if factor is None:
             if not isinstance(raw, str):
@@ -84,6 +96,29 @@ def load_scanner(path: str | os.PathLike) -> Scanner:
     except InputError as exc:
         raise exc.located(file=name, stage="scanner") from None
     return scanner
+
+
+def _bodies(raw: object, name: str) -> tuple:
+    """The [[scanner.body]] boxes: ((centre, size), ...) in metres."""
+    if not isinstance(raw, list) or not raw or not all(isinstance(b, dict) for b in raw):
+        raise InputError("[[scanner.body]] must be one or more tables with center_mm and size_mm",
+                         file=name, stage="scanner")
+    out = []
+    for i, box in enumerate(raw):
+        unknown = sorted(set(box) - {"center_mm", "size_mm"})
+        if unknown:
+            raise InputError(f"unknown key {unknown[0]!r} in [[scanner.body]] {i + 1}; known: center_mm, "
+                             "size_mm", file=name, stage="scanner")
+        vals = []
+        for key in ("center_mm", "size_mm"):
+            v = box.get(key)
+            if (not isinstance(v, list) or len(v) != 3 or not all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+                raise InputError(f"[[scanner.body]] {i + 1}: {key} must be three numbers (mm)",
+                                 file=name, stage="scanner")
+            vals.append(tuple(float(x) * 1e-3 for x in v))
+        out.append(tuple(vals))
+    return tuple(out)
 
 
 def validate_scanner(s: Scanner) -> Scanner:
@@ -102,4 +137,12 @@ def validate_scanner(s: Scanner) -> Scanner:
         raise InputError(f"the standoff {s.standoff * 1e3:g} mm is outside the admissible "
                          f"scanning distance {s.distance_min * 1e3:g}–{s.distance_max * 1e3:g} mm",
                          stage="scanner")
+    for i, (centre, size) in enumerate(s.body):
+        if not all(0 < x <= 2.0 for x in size) or not all(abs(x) <= 2.0 for x in centre):
+            raise InputError(f"scanner body {i + 1}: sizes must be positive and the box within 2 m of the "
+                             "scanner origin", stage="scanner")
+        if centre[2] + 0.5 * size[2] > s.distance_min:
+            raise InputError(f"scanner body {i + 1} reaches {1e3 * (centre[2] + 0.5 * size[2]):g} mm ahead of the "
+                             f"scanner origin, into the field of view (from {s.distance_min * 1e3:g} mm)",
+                             stage="scanner")
     return s

@@ -164,6 +164,9 @@ class Scanner:
     noise_threshold: the noise the admissible range was chosen for, m.
     line_pitch: wanted distance between successive laser lines along a pass, m; the scan
     speed is frame_rate × line_pitch.
+    body: the housing, boxes ((centre (3,), size (3,)) m) in the scanner frame — origin at C0,
+    z along the beam towards the part, x along the laser line. The Zephyr II's is an estimate
+    (no public drawing gives its dimensions): 70 × 110 × 90 mm behind C0.
     """
 
     name: str = "Kreon Zephyr II"
@@ -176,6 +179,7 @@ class Scanner:
     frame_rate: float = 30.0
     noise_threshold: float = 0.000015
     line_pitch: float = 0.001
+    body: tuple = (((0.0, 0.0, -0.045), (0.070, 0.110, 0.090)),)
 
 
 @dataclasses.dataclass(frozen=True)

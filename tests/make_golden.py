@@ -11,9 +11,10 @@ from conftest import REPO
 
 
 def golden_files(robot: str) -> dict[str, str]:
+    from test_programs import small_plan
+
     from postproc.emit.dialects import dialect
     from postproc.emit.program import build_program
-    from test_programs import small_plan
 
     tp = small_plan(robot)
     return dialect(robot).write(build_program(tp, "plate.stl"), tp.robot_plan.robot)

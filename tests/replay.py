@@ -66,15 +66,10 @@ def area_samples(vertices: np.ndarray, faces: np.ndarray, spacing: float, rng) -
     return pts, face
 
 
-def replay(part: Path, units: str, trajectory: Path, report: Path, up=(0.0, 0.0, 1.0),
-           cone: float = 60.0, laser_width: float = 0.077, standoff: float = 0.060,
-           distance: tuple[float, float] = (0.035, 0.079), view: float = 60.0,
-           rays: int = 121, radius: float = 0.6e-3, spacing: float = 1.0e-3) -> dict:
-    """Replay and return {"coverage": share of the up-facing area digitized, "up_area_mm2",
-    "samples", "frames"} (lengths in m in the arguments)."""
+def load_run(part: Path, units: str, report: Path):
+    """(report dict, part vertices (V, 3) m in its frame, faces (F, 3), part pose (4, 4) m,
+    tool (4, 4) m, vertices in the robot base frame) of a main-command run."""
     import trimesh
-    from trimesh.ray.ray_triangle import RayMeshIntersector
-    from scipy.spatial import cKDTree
 
     rep = json.loads(Path(report).read_text())
     mesh = trimesh.load(str(part), force="mesh", process=False)
@@ -84,7 +79,21 @@ def replay(part: Path, units: str, trajectory: Path, report: Path, up=(0.0, 0.0,
     part_pose[:3, 3] *= 1e-3
     tool = np.array(rep["tool_pose"], float)
     tool[:3, 3] *= 1e-3
-    world = verts @ part_pose[:3, :3].T + part_pose[:3, 3]
+    return rep, verts, faces, part_pose, tool, verts @ part_pose[:3, :3].T + part_pose[:3, 3]
+
+
+def replay(part: Path, units: str, trajectory: Path, report: Path, up=(0.0, 0.0, 1.0),
+           cone: float = 60.0, laser_width: float = 0.077, standoff: float = 0.060,
+           distance: tuple[float, float] = (0.035, 0.079), view: float = 60.0,
+           rays: int = 121, radius: float = 0.6e-3, spacing: float = 1.0e-3, where=None) -> dict:
+    """Replay and return {"coverage": share of the up-facing area digitized, "up_area_mm2",
+    "samples", "frames"} (lengths in m in the arguments). where: (points (n, 3), part frame,
+    m) → bool, the up-facing area to count (default all)."""
+    import trimesh
+    from scipy.spatial import cKDTree
+    from trimesh.ray.ray_triangle import RayMeshIntersector
+
+    rep, verts, faces, part_pose, tool, world = load_run(part, units, report)
     t, q, scan = read_trajectory(trajectory)
     urdf = REPO / "robots" / rep["robot_model"] / "robot.urdf"
     poses = tcp_poses(urdf, q[scan], tool)
@@ -95,6 +104,8 @@ def replay(part: Path, units: str, trajectory: Path, report: Path, up=(0.0, 0.0,
     upward = np.flatnonzero(n @ u >= math.cos(math.radians(cone)))
     rng = np.random.default_rng(1)
     pts, _ = area_samples(world, faces[upward], spacing, rng)
+    if where is not None:
+        pts = pts[where((pts - part_pose[:3, 3]) @ part_pose[:3, :3])]
     # the fan, forward
     half = math.atan(0.5 * laser_width / standoff)
     phi = np.linspace(-half, half, rays)
@@ -130,6 +141,44 @@ def replay(part: Path, units: str, trajectory: Path, report: Path, up=(0.0, 0.0,
                                          world[faces[upward, 2]] - world[faces[upward, 0]]), axis=1).sum()
     return {"coverage": float(got.mean()), "up_area_mm2": float(area * 1e6), "samples": int(len(pts)),
             "frames": int(len(poses))}
+
+
+def housing_clearance(part: Path, units: str, trajectory: Path, report: Path, body, standoff: float,
+                      up=(0.0, 0.0, 1.0), spacing: float = 0.5e-3, near: float = 0.02) -> dict:
+    """The scanner housing's distance to the part along the whole trajectory: ``body`` boxes
+    ((centre (3,), size (3,)), m) in the scanner frame (origin ``standoff`` behind the TCP on
+    its z, x its x), placed by Pinocchio FK at every sample; the distance is the smallest
+    signed distance of the boxes at the part's area samples (``spacing`` apart) and its
+    vertices (negative inside a box). Returns {"min_mm" (or None where the housing never came
+    within ``near``), "at_s", "table_mm": the lowest box corner's height above the part's
+    lowest point along up}."""
+    from scipy.spatial import cKDTree
+
+    rep, verts, faces, part_pose, tool, world = load_run(part, units, report)
+    pts, _ = area_samples(world, faces, spacing, np.random.default_rng(2))
+    pts = np.vstack([pts, world])
+    tree = cKDTree(pts)
+    t, q, _ = read_trajectory(trajectory)
+    poses = tcp_poses(REPO / "robots" / rep["robot_model"] / "robot.urdf", q, tool)
+    u = part_pose[:3, :3] @ (np.asarray(up, float) / np.linalg.norm(up))
+    floor = float((world @ u).min())
+    best, at, table = math.inf, None, math.inf
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+    for k, T in enumerate(poses):
+        R, c0 = T[:3, :3], T[:3, 3] - standoff * T[:3, 2]
+        for centre, size in body:
+            half = 0.5 * np.asarray(size, float)
+            c = c0 + R @ np.asarray(centre, float)
+            table = min(table, float((((signs * half) @ R.T + c) @ u).min()) - floor)
+            idx = tree.query_ball_point(c, float(np.linalg.norm(half)) + near)
+            if not idx:
+                continue
+            local = np.abs((pts[idx] - c) @ R) - half
+            sdf = np.linalg.norm(np.maximum(local, 0.0), axis=1) + np.minimum(local.max(axis=1), 0.0)
+            d = float(sdf.min())
+            if d < best:
+                best, at = d, float(t[k])
+    return {"min_mm": None if at is None else best * 1e3, "at_s": at, "table_mm": table * 1e3}
 
 
 def main(argv: list[str] | None = None) -> int:

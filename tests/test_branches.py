@@ -7,17 +7,18 @@ import math
 import numpy as np
 import pytest
 
-from conftest import REPO, plane
-from postproc.robot.branches import _plan_pass, solve_path, tcp_poses
-from postproc.robot.placement import place_part
-from postproc.robot.cell import Motion, default_mount, load_cell, pose, translation
 from postproc.errors import CheckError, InputError
 from postproc.geometry.flatten import flatten
 from postproc.geometry.mesh import select_surface
 from postproc.model import Scanner
-from postproc.robot.opw import wrap
 from postproc.planning.passes import isovscan
 from postproc.robot.arm import load_robot
+from postproc.robot.branches import _plan_pass, solve_path, tcp_poses
+from postproc.robot.cell import Motion, default_mount, load_cell, pose, translation
+from postproc.robot.opw import wrap
+from postproc.robot.placement import place_part
+
+from conftest import REPO, plane
 
 ZEPHYR = Scanner()
 
@@ -190,13 +191,14 @@ def test_default_mount_follows_the_tool_axis():
 
 
 def test_every_example_part_is_placed_for_the_default_robots():
-    from postproc.pipeline import PlanSettings, plan_file, plan_robot
+    from postproc.pipeline import PlanSettings, plan_file, solve_reachable
 
     for part in ("test_surface", "ski_mask", "low_curvature", "high_curvature"):
         plan = plan_file(REPO / "examples" / "parts" / f"{part}.stl", PlanSettings())
         for robot in ("melfa", "kuka"):
-            rp = plan_robot(plan, robot)
-            assert rp.joints.q.shape == (len(plan.path.position), 6)
+            solved, _, rp = solve_reachable(plan, robot)
+            assert rp.joints.q.shape == (len(solved.path.position), 6)
+            assert solved.path.n_passes == plan.path.n_passes  # tilted if need be, nothing dropped
 
 
 def test_approach_pose_out_of_reach_is_caught_in_the_ik_stage(plate_path):

@@ -9,9 +9,10 @@ import re
 import numpy as np
 import pytest
 
-from conftest import REPO
-from postproc.errors import InputError
 from postproc.emit.program import zyx_angles
+from postproc.errors import InputError
+
+from conftest import REPO
 
 ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx"}
 MAIN = {"melfa": ".prg", "kuka": ".src"}

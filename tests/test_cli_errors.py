@@ -8,8 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from conftest import plane, write_stl
 from postproc.model import Mesh
+
+from conftest import plane, write_stl
 
 
 def closed_box(size=0.1) -> Mesh:

@@ -8,8 +8,9 @@ import json
 
 import numpy as np
 
-from conftest import REPO, plane, write_stl
 from postproc.cli.ik import COLUMNS
+
+from conftest import REPO, plane, write_stl
 
 PARTS = REPO / "examples" / "parts"
 

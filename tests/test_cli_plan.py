@@ -11,8 +11,9 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import REPO, cylinder, plane, write_stl
 from postproc.export import PATH_COLUMNS
+
+from conftest import REPO, cylinder, plane, write_stl
 
 EXAMPLES = REPO / "examples"
 

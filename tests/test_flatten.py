@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import cylinder, grid_mesh, plane, sphere_cap
 from postproc.geometry.flatten import conformal_energy, far_boundary_pair, flatten, lscm
 from postproc.geometry.mesh import select_surface
 from postproc.model import Mesh
+
+from conftest import cylinder, grid_mesh, plane, sphere_cap
 
 
 def corner_angles(points: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -13,13 +13,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import REPO
 from postproc.cli import main
 from postproc.errors import InputError
-from postproc.offline.fmu import (META_FILE, MODEL_IDENTIFIER, TABLE_FILE, TrajectorySamples, build_fmu,
-                          build_trajectory_fmu, find_compiler, trajectory_c_source, trajectory_guid,
-                          trajectory_meta, trajectory_model_description, trajectory_table)
+from postproc.offline.fmu import (
+    META_FILE,
+    MODEL_IDENTIFIER,
+    TABLE_FILE,
+    TrajectorySamples,
+    build_fmu,
+    build_trajectory_fmu,
+    find_compiler,
+    trajectory_c_source,
+    trajectory_guid,
+    trajectory_meta,
+    trajectory_model_description,
+    trajectory_table,
+)
 from postproc.robot.arm import load_robot
+
+from conftest import REPO
 
 PARTS = REPO / "examples" / "parts"
 PLANT = Path(__file__).parent / "data" / "servo_plant"

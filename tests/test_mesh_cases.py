@@ -10,9 +10,10 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import REPO, cylinder, plane, write_stl
 from postproc.geometry.mesh import load_mesh, select_surface
 from postproc.model import Mesh
+
+from conftest import REPO, cylinder, plane, write_stl
 
 PARTS = REPO / "examples" / "parts"
 

@@ -7,12 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from conftest import cylinder, grid_faces, plane, sphere_cap
 from postproc.geometry.flatten import flatten
 from postproc.geometry.mesh import select_surface
-from postproc.planning.metrics import pass_spacing, scan_length
 from postproc.model import Mesh, Scanner
+from postproc.planning.metrics import pass_spacing, scan_length
 from postproc.planning.passes import isovscan, long_axis_frame, zigzag
+
+from conftest import cylinder, grid_faces, plane, sphere_cap
 
 ZEPHYR = Scanner()
 I3D = ZEPHYR.laser_width * (1 - ZEPHYR.overlap)

@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import REPO, plane
-from postproc.robot.cell import Cell, pose
 from postproc.emit.dialects import dialect
-from postproc.pipeline import PlanSettings, plan_mesh, plan_timed
 from postproc.emit.program import ProgramSettings, build_program, zyx_angles, zyx_matrix
+from postproc.pipeline import PlanSettings, plan_mesh, plan_timed
+from postproc.robot.cell import Cell, pose
+
+from conftest import REPO, plane
 
 GOLDEN = REPO / "tests" / "golden"
 PARTS = REPO / "examples" / "parts"

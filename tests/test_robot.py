@@ -8,9 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from conftest import REPO, SHARED
 from postproc.errors import InputError
 from postproc.robot.arm import list_robots, load_robot
+
+from conftest import REPO, SHARED
 
 MODELS = ["rv-7frl", "rv-4fr", "kr6-r900-sixx", "kr16-2", "irb120"]
 TABLE = json.loads((REPO / "tests" / "data" / "reference_fk.json").read_text())["robots"]

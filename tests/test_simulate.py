@@ -8,10 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from conftest import REPO, plane, sphere_cap
 from postproc.model import Mesh
 from postproc.pipeline import PlanSettings, plan_file, plan_mesh, plan_report, simulation_report
 from postproc.scanner.simulate import MISSED, ONCE, OVERLAP
+
+from conftest import REPO, plane, sphere_cap
 
 PARTS = REPO / "examples" / "parts"
 
@@ -42,8 +43,9 @@ def test_view_angle_and_depth_limits_cut_the_laser_line():
     u, v = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, m_), indexing="ij")
     y = 0.3 * v - 0.15
     verts = np.stack([0.4 * u.ravel(), y.ravel(), (-np.abs(y) * math.tan(math.radians(30))).ravel()], 1)
-    from conftest import grid_faces
     from postproc.model import Mesh
+
+    from conftest import grid_faces
 
     roof = Mesh(verts, grid_faces(n, m_))
     shallow = dataclasses.replace(plan.settings.scanner, distance_min=0.0599, distance_max=0.062)
@@ -59,7 +61,9 @@ def test_zigzag_misses_the_flanks_of_the_ski_mask():
 
     from postproc.model import Scanner
 
-    scanner = dataclasses.replace(Scanner(), laser_width=0.018)
+    # the paper compares the paths alone: no housing (the zigzag's housing would meet the
+    # mask's crest at 548 of its points, which the planner then leaves out)
+    scanner = dataclasses.replace(Scanner(), laser_width=0.018, body=())
     out = {}
     for strategy in ("isovscan", "zigzag"):
         plan = plan_file(PARTS / "ski_mask.stl", PlanSettings(scanner=scanner, strategy=strategy,
@@ -116,8 +120,8 @@ def test_adaptive_on_concave_outlines_and_coarse_meshes(part, width):
     interval); a mesh of a few big faces is refined so that the offset field is a distance."""
     import dataclasses
 
-    from postproc.planning.metrics import pass_spacing
     from postproc.model import Scanner
+    from postproc.planning.metrics import pass_spacing
 
     mesh = _slotted_plate() if part == "slotted plate" else _coarse_curved()
     scanner = dataclasses.replace(Scanner(), laser_width=width)

@@ -10,10 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from conftest import REPO, cylinder, plane
 from postproc.motion.conditioning import Conditioning, condition
 from postproc.pipeline import PlanSettings, plan_mesh, plan_timed, timing_report
 from postproc.robot.arm import load_robot
+
+from conftest import REPO, cylinder, plane
 
 PARTS = REPO / "examples" / "parts"
 

@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from conftest import REPO, machined_block, plane, write_stl
 from postproc.model import Mesh
+
+from conftest import REPO, machined_block, plane, write_stl
 
 PARTS = REPO / "examples" / "parts"
 
@@ -66,8 +67,9 @@ def test_block_replay_digitizes_what_the_report_says(block, block_job):
 
 
 def test_block_program_and_trajectory_keep_the_limits(block_job, cli):
-    from postproc.robot.arm import load_robot
     from replay import read_trajectory
+
+    from postproc.robot.arm import load_robot
 
     r, folder = block_job
     robot = load_robot("rv-7frl")
@@ -84,7 +86,6 @@ def test_scanner_stays_off_the_block(block, block_job):
     to the block than 25 mm — scanning the top it is 30 mm over the 30 mm boss, and the linking
     moves cross the boss at the clearance height (a joint-space crossing sags; it gets vias)."""
     import trimesh
-
     from replay import read_trajectory, tcp_poses
 
     r, folder = block_job
@@ -268,10 +269,9 @@ def test_tour_order_and_ways():
 
 
 def test_links_rise_to_the_clearance_between_patches():
+    from postproc.model import ScanPath
     from postproc.planning.ordering import concatenate
     from postproc.robot.links import backoffs
-
-    from postproc.model import ScanPath
 
     def one(z: float) -> ScanPath:
         pos = np.stack([np.linspace(0, 0.05, 11), np.zeros(11), np.full(11, z)], 1)

@@ -42,7 +42,8 @@ def _configure_logging(verbosity: int) -> None:
     handler._scanpost = True  # type: ignore[attr-defined]
     handler.setFormatter(logging.Formatter("scanpost: %(levelname)s: %(message)s"))
     log.addHandler(handler)
-    log.setLevel({-1: logging.ERROR, 0: logging.WARNING}.get(verbosity, logging.INFO))
+    log.setLevel(logging.ERROR if verbosity < 0 else logging.WARNING if verbosity == 0
+                 else logging.INFO if verbosity == 1 else logging.DEBUG)
     log.propagate = False
 
 

@@ -33,7 +33,8 @@ def _number(text: str) -> float:
 
 def add_verbosity(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-q", "--quiet", action="count", default=0, help="only errors on stderr")
-    parser.add_argument("-v", "--verbose", action="count", default=0, help="more detail on stderr")
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="more detail on stderr (-vv: the placement search and other debugging detail)")
 
 
 def add_planning(parser: argparse.ArgumentParser) -> None:

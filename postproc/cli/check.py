@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -29,6 +30,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="robot model (default: rv-7frl for melfa, kr6-r900-sixx for kuka); "
                         "'scanpost robots' lists them")
     p.add_argument("--report", metavar="FILE.json", help="the findings and figures as JSON")
+    g = p.add_argument_group("collisions", "with --part and --cell (the part placed as the cell says, "
+                                           "e.g. the main command's --save-cell): the robot's links "
+                                           "and the scanner against the part, its table and the arm")
+    g.add_argument("--part", metavar="PART", help="part mesh: STL, OBJ or PLY")
+    g.add_argument("--units", choices=["mm", "cm", "m", "in"], default="mm",
+                   help="length unit of the part file (default: mm)")
+    g.add_argument("--cell", metavar="FILE", help="work cell (TOML) with the part's place fixed")
+    g.add_argument("--scanner", metavar="FILE", help="scanner description (TOML): standoff and "
+                                                      "housing; default: the Kreon Zephyr II")
     add_verbosity(p)
     p.set_defaults(run=run)
 
@@ -92,6 +102,42 @@ def read_program(path: str, robot: str) -> dict[str, str]:
     return files
 
 
+def _scene(args: argparse.Namespace, robot):
+    """(tool → collision scene, the clearance wanted in mm) from --part, --cell, --scanner."""
+    import numpy as np
+
+    from ..config import load_scanner
+    from ..geometry.mesh import load_mesh
+    from ..model import Scanner
+    from ..robot.cell import load_cell
+    from ..robot.collision import cell_scene
+
+    if not (args.part and args.cell):
+        raise InputError("the collision check needs the part and where it is: give --part PART "
+                         "and --cell CELL (with [part] place = \"fixed\"; the main command's "
+                         "--save-cell writes one)", stage="settings")
+    cell = load_cell(args.cell)
+    if cell.part is None:
+        raise InputError("the cell places the part automatically; the collision check needs "
+                         "[part] place = \"fixed\" with its pose (the main command's --save-cell "
+                         "writes it)", file=args.cell, stage="cell")
+    scanner = load_scanner(args.scanner) if args.scanner else Scanner()
+    mesh = load_mesh(args.part, args.units)
+    up = cell.up if cell.up is not None else np.array([0.0, 0.0, 1.0])
+
+    def scene(tool: np.ndarray):
+        return cell_scene(robot, tool, mesh, up, cell.part_in_base(), scanner)
+    return scene, cell.motion.collision * 1e3
+
+
+def _order(program, finding) -> int:
+    """A finding's place in the program: the index of its move."""
+    for k, m in enumerate(program.moves):
+        if m.name == finding.position and m.where == finding.where:
+            return k
+    return len(program.moves)
+
+
 def run(args: argparse.Namespace) -> int:
     import logging
 
@@ -109,9 +155,18 @@ def run(args: argparse.Namespace) -> int:
     if robot.dialect != wanted:
         raise InputError(f"--robot {args.robot} reads {wanted.upper()} programs, but the model "
                          f"{robot.name!r} is a {robot.dialect or 'unknown'} robot", stage="settings")
+    scene, wanted_mm = _scene(args, robot) if (args.part or args.cell or args.scanner) else (None, None)
     files = read_program(args.program, args.robot)
     program = module.parse(files)
     result = check_program(program, robot, module)
+    closest = None
+    if scene is not None:
+        from ..offline.check import collision_findings
+
+        found, closest = collision_findings(result, program, scene(program.tool), wanted_mm * 1e-3)
+        result = dataclasses.replace(result, findings=sorted(
+            result.findings + found, key=lambda f: _order(program, f)),
+            cycle_time=None if found else result.cycle_time)
     log = logging.getLogger("scanpost")
     for note in result.notes:
         log.info("%s", note)
@@ -131,6 +186,12 @@ def run(args: argparse.Namespace) -> int:
         "wrist_min_deg": round(math.degrees(result.wrist), 3),
         "notes": result.notes,
     }
+    if closest is not None:
+        report["min_clearance_mm"] = round(closest.distance * 1e3, 3)
+        report["min_clearance_at"] = {"position": program.moves[closest.index].name,
+                                      "where": program.moves[closest.index].where,
+                                      "bodies": [closest.first, closest.second]}
+        report["clearance_mm"] = wanted_mm
     if args.report:
         write_all({args.report: report_json(report)})
     shown = result.findings[:20]
@@ -144,7 +205,11 @@ def run(args: argparse.Namespace) -> int:
             margins = [v for v in report["joint_limit_margin_deg"] if v is not None]
             margin = f"{min(margins):.1f}°" if margins else "no Cartesian position"
             lines += [f"  ok      reach, flags, joint limits (closest {margin}), wrist "
-                      f"(closest {report['wrist_min_deg']:.1f}°), continuity",
+                      f"(closest {report['wrist_min_deg']:.1f}°), continuity" +
+                      (f", collisions (closest {report['min_clearance_mm']:.1f} mm: "
+                       f"{' and '.join(report['min_clearance_at']['bodies'])} at "
+                       f"{report['min_clearance_at']['position']}; held to {wanted_mm:g} mm)"
+                       if closest is not None else ""),
                       f"  cycle   {result.cycle_time:.2f} s estimated at the programmed speeds"]
         print("\n".join(lines), file=sys.stderr)
     return 1 if result.findings else 0

@@ -49,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("the joints are written as CSV: give a .csv file name", file=args.output,
                          stage="settings")
     cell = load_cell(args.cell) if args.cell else None
-    settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up))
+    settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
+                                  **({} if cell is None else {"clearance": cell.motion.collision}))
     plan = plan_file(args.part, settings)
     plan, _, rp = solve_reachable(plan, args.robot_model or (cell.robot_model if cell and cell.robot_model else None)
                                   or args.robot, cell)

@@ -61,6 +61,9 @@ def parser() -> argparse.ArgumentParser:
                    help="timed trajectory: " + ",".join(TRAJECTORY_COLUMNS[:8]) + ",... "
                         "(s, rad, 0/1; then velocities, accelerations, jerks, TCP speed in m/s)")
     g.add_argument("--report", metavar="FILE.json", help="figures of the plan, the IK and the timing")
+    g.add_argument("--save-cell", metavar="FILE.toml",
+                   help="the work cell used, with the part fixed where the placement put it "
+                        "([part] place = \"fixed\"), for check, simulate and later runs")
     g.add_argument("--fmu", metavar="FILE.fmu",
                    help="the timed trajectory as an FMI 2.0 Co-Simulation FMU (outputs q1..q6 rad, "
                         "scan, tcp_x/y/z m in the robot base frame); needs a C compiler")
@@ -104,6 +107,9 @@ def run(args: argparse.Namespace) -> int:
     if args.trajectory and os.path.splitext(args.trajectory)[1].lower() != ".csv":
         raise InputError("the trajectory is written as CSV: give a .csv file name",
                          file=args.trajectory, stage="settings")
+    if args.save_cell and os.path.splitext(args.save_cell)[1].lower() != ".toml":
+        raise InputError("the cell is written as TOML: give a .toml file name", file=args.save_cell,
+                         stage="settings")
     if args.fmu:  # the FMU's binary is compiled at export time: find a compiler before any work
         from ..offline.fmu import find_compiler
 
@@ -120,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
                              "digits and '_', start with a letter, at most 24 characters",
                              file=args.output, stage="settings")
     cell = load_cell(args.cell) if args.cell else None
-    settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up))
+    settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
+                                  **({} if cell is None else {"clearance": cell.motion.collision}))
     model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot
     _check_robot(args.robot, model, args.trigger_delay)
     with _progress_bar(args.quiet > 0, len(STAGES) + bool(args.fmu)):
@@ -145,7 +152,7 @@ def _check_robot(controller: str, model: str, delay_ms: float) -> None:
 
 
 STAGES = ("read", "select", "flatten", "passes", "conditioning", "robot", "ik", "timing",
-          "simulate", "program")
+          "collision", "simulate", "program")
 
 
 @contextlib.contextmanager
@@ -183,6 +190,7 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     from ..fileio import write_all
     from ..motion.conditioning import Conditioning
     from ..pipeline import (
+        collision_report,
         plan_file,
         plan_report,
         plan_timed,
@@ -205,8 +213,8 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     with stage("simulate", plan.timings, args.part):
         _, coverage = simulation_report(plan, tp.toolpath.path, tp.toolpath.scanning,
                                         frame_spacing=pitch if pitch > plan.settings.scanner.line_pitch else None)
-    report = report_with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp)},
-                                  coverage)
+    report = report_with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp),
+                                   **collision_report(tp)}, coverage)
     psettings = ProgramSettings(output=args.output_port, delay_on=args.trigger_delay * 1e-3,
                                 delay_off=args.trigger_delay * 1e-3,
                                 tolerance=args.program_tolerance * 1e-3,
@@ -245,6 +253,14 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
         files[args.trajectory] = trajectory_csv(tp.trajectory)
     if args.report:
         files[args.report] = report_json(report)
+    if args.save_cell:
+        from ..robot.cell import Cell, cell_toml, translation
+
+        rp = tp.robot_plan
+        files[args.save_cell] = cell_toml(rp.cell if rp.cell is not None else Cell(), rp.robot.name,
+                                          rp.joints.part_pose,
+                                          rp.tool @ translation(0.0, 0.0, -plan.settings.scanner.standoff),
+                                          plan.up)
     if args.fmu:
         from ..offline.fmu import TrajectorySamples, build_trajectory_fmu
 
@@ -279,6 +295,8 @@ def summary(r: dict, timings: dict[str, float]) -> str:
         f"digitized (simulated), {100 * r['overlap_fraction']:.1f} % twice or more",
         *uncovered_line(r),
         *patch_lines(r),
+        f"  clearance {r['min_clearance_mm']:.1f} mm at the closest ({' and '.join(r['min_clearance_at']['bodies'])}, "
+        f"t = {r['min_clearance_at']['t_s']:.2f} s); held to {r['clearance_mm']:g} mm",
         f"  program   {r['program_positions']} positions in {', '.join(r['program_files'])}",
         f"  stages    {stages}",
     ])

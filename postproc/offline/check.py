@@ -68,6 +68,8 @@ class CheckResult:
     positions: int
     linear_length: float
     notes: list[str] = field(default_factory=list)
+    samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    sample_move: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 @dataclass(frozen=True)
@@ -78,6 +80,7 @@ class _JointMove:
     q_to: np.ndarray
     override: float
     wait: float
+    index: int = -1  # the move's index in the program
 
 
 @dataclass(frozen=True)
@@ -237,13 +240,13 @@ def check_program(program, robot, dialect, settings: CheckSettings = CheckSettin
                 fail = (f"joint {j + 1} at {_deg(q[j])} is beyond its limits "
                         f"{_deg(lo[j])}..{_deg(hi[j])}")
             elif current is not None or k == 0:
-                pieces.append(_JointMove(current, q, mv.override, mv.wait))
+                pieces.append(_JointMove(current, q, mv.override, mv.wait, k))
         elif mv.kind == "joint" or current is None:
             flange = mv.pose @ tool_inv
             no_flags += mv.flags is None
             q, fail = _solve_target(robot, config_of, flange, mv.flags, current)
             if fail is None and mv.kind == "joint":
-                pieces.append(_JointMove(current, q, mv.override, mv.wait))
+                pieces.append(_JointMove(current, q, mv.override, mv.wait, k))
             elif fail is None:  # a linear move from an unknown place: only its target is checked
                 why = ("the program starts with it, from an unknown place" if k == 0 else
                        "it starts where an earlier check failed")
@@ -302,10 +305,30 @@ def check_program(program, robot, dialect, settings: CheckSettings = CheckSettin
                      "previous joints")
     cycle = None if findings else _cycle_time(robot, pieces, program.wait_end, notes)
     n_pos = sum(1 for m in program.moves if m.pose is not None)
+    samples, sample_move = _samples(pieces, program.moves)
     return CheckResult(q=q_end, findings=findings, cycle_time=cycle, limit_margin=margin,
-                       wrist=wrist_min, positions=n_pos, linear_length=length, notes=notes)
+                       wrist=wrist_min, positions=n_pos, linear_length=length, notes=notes,
+                       samples=samples, sample_move=sample_move)
 
 
+def _samples(pieces: list, moves) -> tuple[np.ndarray, np.ndarray]:
+    """The joints along the solved moves, (K, 6), and the index of each one's move, (K,): a
+    joint move as a straight line in joint space in steps of at most 0.25° of any joint."""
+    index = {id(m): k for k, m in enumerate(moves)}
+    qs, at = [], []
+    for piece in pieces:
+        if isinstance(piece, _LinearMove):
+            line, move = piece.q, index[id(piece.move)]
+        elif piece.q_from is None:
+            line, move = piece.q_to[None], piece.index
+        else:
+            n = max(2, int(np.ceil(np.abs(piece.q_to - piece.q_from).max() / math.radians(0.25))) + 1)
+            line, move = piece.q_from + np.linspace(0.0, 1.0, n)[:, None] * (piece.q_to - piece.q_from), piece.index
+        qs.append(line)
+        at.append(np.full(len(line), move))
+    if not qs:
+        return np.zeros((0, 6)), np.zeros(0, dtype=np.int64)
+    return np.vstack(qs), np.concatenate(at).astype(np.int64)
 def _cycle_time(robot, pieces: list, wait_end: float, notes: list[str]) -> float:
     """Joint moves with ruckig, linear chains with TOPP-RA (see the module docstring). Where
     the timing of a chain (its path follows the programmed corners) cannot be held within the
@@ -359,3 +382,31 @@ def _cycle_time(robot, pieces: list, wait_end: float, notes: list[str]) -> float
             if not piece.move.blend:
                 total += flush()
     return total + flush()
+
+
+def collision_findings(result: CheckResult, program, scene, clearance: float):
+    """The collision check of a checked program (``result.samples``) in ``scene`` (a
+    :class:`~postproc.robot.collision.Scene`): one finding for each move along which a body
+    comes nearer than ``clearance`` (m) to the part, the table or the arm — the nearest
+    approach on it —, and the closest contact of all (its index that of its move), or None
+    where nothing was solved."""
+    from ..robot.collision import check_samples
+
+    if not len(result.samples):
+        return [], None
+    found = check_samples(scene, result.samples, clearance)
+    worst: dict[int, object] = {}
+    for i, c in found.below:
+        k = int(result.sample_move[i])
+        if k not in worst or c.distance < worst[k].distance:
+            worst[k] = c
+    findings = []
+    for k in sorted(worst):
+        c, mv = worst[k], program.moves[k]
+        what = (f"penetrates the {c.second} {-c.distance * 1e3:.1f} mm deep" if c.distance < 0
+                else f"comes within {c.distance * 1e3:.1f} mm of the {c.second}")
+        findings.append(Finding(mv.name, mv.where, f"on the move to it the {c.first} {what} "
+                                                  f"(the cell wants {clearance * 1e3:g} mm clear)"))
+    s = found.smallest
+    closest = type(s)(s.distance, int(result.sample_move[s.index]), s.first, s.second) if s.index >= 0 else None
+    return findings, closest

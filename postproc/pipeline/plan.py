@@ -7,6 +7,7 @@ import os
 
 import numpy as np
 
+from ..errors import InputError
 from ..model import Mesh, Patch
 from .stages import Plan, PlanSettings, mean_beam, plan_surface, stage
 from .whole import plan_part
@@ -39,8 +40,11 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
     if whole:
         return plan_part(part, mesh, settings, timings)
     solid = Mesh(part.vertices, part.faces, src)  # wound outwards: where the scanner may be
-    flat, path = plan_surface(surface, solid, settings, timings)
+    flat, path, hit = plan_surface(surface, solid, settings, timings)
+    if path.n_passes == 0:
+        raise InputError("the scanner's housing would come nearer the part than the clearance at every "
+                         "point of the path", file=src, stage="passes")
     path = dataclasses.replace(path, patch_index=np.zeros(len(path.position), dtype=np.int64))
     patch = Patch(surface=surface, flattening=flat, view=mean_beam(path, surface), passes=path.n_passes)
     return Plan(surface=surface, flattening=flat, path=path, settings=settings, timings=timings,
-                mesh=mesh, patches=(patch,), solid=solid)
+                mesh=mesh, patches=(patch,), solid=solid, collided=hit)

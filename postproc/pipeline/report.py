@@ -104,12 +104,13 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
         seg_part = plan.segmentation
         occluded_face[seg_part.face_ids[seg_part.occluded]] = True
         why[missed & occluded_face[plan.surface.face_ids[cov.samples.face]]] = "occluded"
-    if plan.dropped is not None:  # what the passes left out of reach would have digitized
-        lost = simulate(plan.mesh, plan.surface, plan.dropped, plan.settings.scanner,
-                        SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing))
-        why[missed & (lost.sample_passes > 0)] = "unreachable"
-    uncovered = {k: 0.0 for k in ("not swept", "not in any patch", "unreachable", "occluded", "out of range",
-                                  "view angle")}
+    for left_out, reason in ((plan.dropped, "unreachable"), (plan.collided, "collision")):
+        if left_out is not None and len(left_out.position):  # what the points left out would have digitized
+            lost = simulate(plan.mesh, plan.surface, left_out, plan.settings.scanner,
+                            SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing))
+            why[missed & (lost.sample_passes > 0)] = reason
+    uncovered = {k: 0.0 for k in ("not swept", "not in any patch", "unreachable", "collision", "occluded",
+                                  "out of range", "view angle")}
     for k in uncovered:
         uncovered[k] = round(float(w[missed & (why == k)].sum()) * 1e6, 3)
     patch_area = np.bincount(sample_patch + 1, weights=w, minlength=len(plan.patches) + 1)[1:]

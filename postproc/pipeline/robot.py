@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import CheckError, InputError
 from ..model import JointPath, Scanner, ScanPath
-from .stages import Plan, mean_beam, stage
+from .stages import PLAN_MARGIN, Plan, mean_beam, stage
 
 log = logging.getLogger("scanpost")
 
@@ -61,16 +61,96 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
     up = plan.up if plan.up is not None else -mean_beam(path, plan.surface)
     solid = plan.solid if plan.solid is not None else plan.mesh
     top = float((solid.vertices[np.unique(solid.faces)] @ up).max())  # the faces' top, not stray vertices
-    links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance, mesh=solid)
+    links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance, mesh=solid,
+                     keep=cell.motion.collision + PLAN_MARGIN, rise_always=cell.motion.rise_always,
+                     body=plan.settings.scanner.body)
     with stage("ik", timings, plan.surface.source):
         if part is None:
-            placement, joints = place_part(robot, path, tool, cell.motion, home, links, up)
+            placement, joints = place_part(robot, path, tool, cell.motion, home, links, up,
+                                           collides=_path_collides(robot, tool, plan, cell.motion.collision),
+                                           keepout=_keepout(robot, tool, plan, solid, up, cell.motion.collision))
             where = f"placed automatically ({placement.feasible} of {placement.tried} scored " \
                     f"placements reach every pass): {placement.description}"
         else:
             joints = solve_path(robot, path, part, tool, cell.motion, home, links)
             where = "placed as the cell file says"
     return RobotPlan(plan=plan, robot=robot, cell=cell, tool=tool, joints=joints, placement=where)
+
+
+def _keepout(robot, tool: np.ndarray, plan: Plan, solid, up: np.ndarray, clearance: float):
+    """The placement search's collision proxies (:class:`~postproc.robot.placement.Keepout`):
+    the flange out of the base's box and the cylinder the first link sweeps (their bodies at
+    zero joints), the scanner's corners and the arm above the table. Proxies, not bounds: the
+    exact check follows on the placements they let through."""
+    from ..robot.cell import translation
+    from ..robot.collision import TABLE_MARGIN, robot_bodies, tool_bodies
+    from ..robot.placement import Keepout
+
+    def corners(b) -> np.ndarray:
+        if b.kind == "box":
+            half = 0.5 * np.asarray(b.dims)
+            local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+        else:
+            r, length = b.dims
+            local = np.array([[sx * r, sy * r, sz * (0.5 * length + r)] for sx in (-1, 1) for sy in (-1, 1)
+                              for sz in (-1, 1)])
+        return local @ b.pose[:3, :3].T + b.pose[:3, 3]
+
+    import pinocchio as pin
+
+    frames = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, frames, np.zeros(6))
+    margin = 0.0
+    base_pts, link1 = [], []
+    for b in robot_bodies(robot):
+        if b.link <= 1:
+            frame = frames.oMf[robot.model.getFrameId("base" if b.link == 0 else "link_1")].homogeneous
+            (base_pts if b.link == 0 else link1).append(corners(b) @ frame[:3, :3].T + frame[:3, 3])
+    base_pts = np.vstack(base_pts) if base_pts else np.zeros((1, 3))
+    box = np.eye(4)
+    box[:3, 3] = 0.5 * (base_pts.min(axis=0) + base_pts.max(axis=0))
+    half = 0.5 * (base_pts.max(axis=0) - base_pts.min(axis=0)) + margin
+    link1 = np.vstack(link1) if link1 else np.zeros((1, 3))
+    to_scanner = tool @ translation(0.0, 0.0, -plan.settings.scanner.standoff)
+    tool_pts = np.vstack([corners(b) for b in tool_bodies(to_scanner, plan.settings.scanner)])
+    used = solid.vertices[np.unique(solid.faces)]
+    rest = float((used @ up).min())
+    arm = max((b.dims[0] if b.kind == "capsule" else 0.5 * float(min(b.dims)))
+              for b in robot_bodies(robot) if 2 <= b.link <= 4)
+    return Keepout(base=(box, half), radius=float(np.hypot(link1[:, 0], link1[:, 1]).max()) + margin,
+                   bottom=float(link1[:, 2].min()) - margin, top=float(link1[:, 2].max()) + margin,
+                   corners=tool_pts, rest=rest, margin=clearance, outline=_outline(used, up),
+                   reach=TABLE_MARGIN, arm=arm)
+
+
+def _outline(points: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """The points (part frame) on the convex hull of ``points`` seen along ``up``."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    e1 = np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0])
+    e1 /= np.linalg.norm(e1)
+    flat = np.stack([points @ e1, points @ np.cross(up, e1)], 1)
+    try:
+        return points[ConvexHull(flat).vertices]
+    except QhullError:  # a degenerate outline (a line): all of it
+        return points
+
+
+def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float):
+    """For the placement search: (part pose, joint path) → None, or a CheckError naming what
+    comes nearer than ``clearance`` to what at the path's points (every fifth; the linking
+    moves are checked on the timed trajectory)."""
+    from ..robot.collision import check_samples
+
+    def collides(part_pose: np.ndarray, jp: JointPath):
+        scene = collision_scene(None, robot=robot, tool=tool, plan=plan, part_pose=part_pose)
+        found = check_samples(scene, jp.q[::5], clearance)
+        if not found.below:
+            return None
+        _, c = min(found.below, key=lambda b: b[1].distance)
+        return CheckError(f"the {c.first} would come within {max(c.distance, 0.0) * 1e3:.1f} mm of the {c.second}",
+                          stage="placement")
+    return collides
 
 
 def robot_report(rp: RobotPlan) -> dict:
@@ -102,12 +182,14 @@ def robot_report(rp: RobotPlan) -> dict:
 
 @dataclasses.dataclass(frozen=True)
 class TimedPlan:
-    """The plan smoothed (``toolpath``), solved on the robot (``robot_plan``) and timed."""
+    """The plan smoothed (``toolpath``), solved on the robot (``robot_plan``), timed, and
+    checked for collisions (``clearance``)."""
 
     robot_plan: RobotPlan
     toolpath: object   # postproc.motion.conditioning.ToolPath
     trajectory: object  # postproc.motion.timing.Trajectory
     timing: object     # postproc.motion.timing.TimingSettings
+    clearance: object = None  # postproc.robot.collision.Clearance of the trajectory
 
 
 def scan_speed_of(scanner: Scanner) -> float:
@@ -116,15 +198,17 @@ def scan_speed_of(scanner: Scanner) -> float:
 
 
 #: leans of the beam axis from straight down tried, in turn, when no placement reaches the path
-TILT_CAPS = (math.radians(60.0), math.radians(45.0))
+TILT_CAPS = (math.radians(60.0), math.radians(45.0), math.radians(30.0))
 
 
 def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None,
                     timings: dict[str, float] | None = None):
     """Place the part and solve the IK, remedying a path that no placement reaches: first the
-    beam axes are turned to lean at most 60°, then 45°, from straight down
-    (:func:`~postproc.planning.passes.tilt_towards`); then, for a whole-part plan, the passes
-    that are still out of reach are left out (``Plan.dropped``, reported as unreachable).
+    beam axes are turned to lean at most 60°, then 45°, then 30°, from straight down
+    (:func:`~postproc.planning.passes.tilt_towards`) — from the first of these that keeps the
+    scanner's housing above the table all along the path (a steep flank's foot scanned from the
+    side puts the housing under the table's top); then, for a whole-part plan, the passes that
+    are still out of reach are left out (``Plan.dropped``, reported as unreachable).
 
     to_path: plan → (the path to solve, anything to return with it), e.g. the conditioning
     (default: the plan's own path). Returns (plan as solved, to_path's second value, RobotPlan).
@@ -135,13 +219,18 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     to_path = to_path or (lambda p: (p.path, None))
     up = plan.up if plan.up is not None else -mean_beam(plan.path, plan.surface)
     failure = None
-    for cap in (None,) + TILT_CAPS:
+    caps = (None,) + TILT_CAPS
+    margin = (cell.motion.collision if cell is not None else 0.005)
+    clear = [k for k, cap in enumerate(caps) if _housing_above_table(
+        plan, plan.path if cap is None else tilt_towards(plan.path, up, cap), up, margin)]
+    for cap in caps[clear[0] if clear else 0:]:
         tried = plan if cap is None else dataclasses.replace(
             plan, path=tilt_towards(plan.path, up, cap), tilt_cap=cap)
         path, extra = to_path(tried)
         try:
             return tried, extra, plan_robot(tried, robot_model, cell, timings, path=path)
         except PlacementError as exc:
+            log.debug("beam tilt capped at %s: %s", "no cap" if cap is None else f"{math.degrees(cap):.0f}°", exc)
             failure = failure or exc
             last = (tried, exc)
     tried, exc = last
@@ -154,6 +243,23 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
                 tried.path.n_passes)
     path, extra = to_path(kept)
     return kept, extra, plan_robot(kept, robot_model, cell, timings, path=path)
+
+
+def _housing_above_table(plan: Plan, path: ScanPath, up: np.ndarray, margin: float) -> bool:
+    """True where the scanner's housing stays ``margin`` above the table (the part's lowest
+    point along up) at every point of ``path``."""
+    solid = plan.solid if plan.solid is not None else plan.mesh
+    rest = float((solid.vertices[np.unique(solid.faces)] @ up).min())
+    z, x = path.beam_axis, path.laser_dir
+    frame = np.stack([x, np.cross(z, x), z], -1)  # (n, 3, 3): the scanner's axes as columns
+    origin = path.position - path.standoff * z
+    for centre, size in plan.settings.scanner.body:
+        half = 0.5 * np.asarray(size)
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half + centre
+        low = (np.einsum("nij,kj->nki", frame, corners) @ up).min(axis=1) + origin @ up
+        if (low < rest + margin).any():
+            return False
+    return True
 
 
 def _drop_passes(plan: Plan, passes: list[int]) -> Plan:
@@ -182,12 +288,17 @@ def _drop_passes(plan: Plan, passes: list[int]) -> Plan:
 
 def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
                scan_speed: float | None = None, override: float = 1.0,
-               rate: float = 250.0) -> TimedPlan:
-    """Condition the path, solve the IK on it (:func:`solve_reachable`), and time it
-    (TOPP-RA + ruckig). The plan as solved is ``TimedPlan.robot_plan.plan``."""
+               rate: float = 250.0, rise: int = 0) -> TimedPlan:
+    """Condition the path, solve the IK on it (:func:`solve_reachable`), time it (TOPP-RA +
+    ruckig) and check it for collisions. Where only linking moves come too near, every
+    crossing rises to the clearance height, then twice that (``rise``: how many times so
+    far); any other collision is a CheckError naming where. The plan as solved is
+    ``TimedPlan.robot_plan.plan``."""
     from ..motion.conditioning import Conditioning, condition
     from ..motion.timing import TimingSettings, time_path
+    from ..robot.collision import check_samples
 
+    original = plan
     timings = plan.timings
     settings = TimingSettings(scan_speed=scan_speed or scan_speed_of(plan.settings.scanner),
                               override=override, rate=rate)
@@ -221,7 +332,82 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
                 raise
             plan, toolpath, rp = solve_reachable(plan, robot_model, cell, conditioned, timings)
             placement = rp.placement
-    return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings)
+    with stage("collision", timings, plan.surface.source):
+        clearance = check_samples(collision_scene(rp), traj.q, rp.cell.motion.collision)
+    if clearance.below and _in_links(clearance, traj) and rise < 2:
+        # a linking move too near: every crossing rises, higher each time, and all is solved again
+        m = rp.cell.motion
+        wider = dataclasses.replace(rp.cell, motion=dataclasses.replace(
+            m, rise_always=True, clearance=m.clearance * (2.0 if m.rise_always else 1.0)))
+        log.info("collision: %s; the linking moves rise higher (%.0f mm above the part)",
+                 collision_message(clearance, traj, m.collision, rp), wider.motion.clearance * 1e3)
+        wider = dataclasses.replace(wider, part=None if cell is None else cell.part)  # placed anew
+        return plan_timed(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1)
+    if clearance.below:
+        raise CheckError(collision_message(clearance, traj, rp.cell.motion.collision, rp), stage="collision")
+    return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings, clearance=clearance)
+
+
+def _in_links(clearance, traj) -> bool:
+    """True where every sample that came too near is on a linking move."""
+    return all(_move_at(traj, i).kind == "link" for i, _ in clearance.below)
+
+
+def collision_scene(rp: RobotPlan | None, robot=None, tool=None, plan: Plan | None = None,
+                    part_pose: np.ndarray | None = None):
+    """The collision scene of a robot plan (:class:`~postproc.robot.collision.Scene`): the
+    robot's links and the scanner (housing and mount) against the part where the plan put it,
+    the table under it and the arm itself. Without a robot plan: of ``robot`` with ``tool``
+    (flange → TCP), ``plan``'s part at ``part_pose``."""
+    from ..robot.collision import cell_scene
+
+    if rp is not None:
+        robot, tool, plan, part_pose = rp.robot, rp.tool, rp.plan, rp.joints.part_pose
+    solid = plan.solid if plan.solid is not None else plan.mesh
+    up = plan.up if plan.up is not None else -mean_beam(plan.path, plan.surface)
+    return cell_scene(robot, tool, solid, up, part_pose, plan.settings.scanner)
+
+
+def _move_at(traj, index: int):
+    """The move of the trajectory at sample ``index``."""
+    t = float(traj.t[index])
+    for m in traj.moves:
+        if m.start - 1e-9 <= t <= m.start + m.duration + 1e-9:
+            return m
+    return traj.moves[-1]
+
+
+def collision_message(clearance, traj, wanted: float, rp: RobotPlan | None = None) -> str:
+    """One line naming where a body comes nearest the part, the table or the arm: the time,
+    the pass (and segment), the move, the TCP's point in the part frame (with ``rp``), the two
+    bodies, the depth or distance."""
+    index, c = min(clearance.below, key=lambda b: b[1].distance)
+    point = ""
+    if rp is not None:
+        tcp = rp.robot.fk_fast(traj.q[index][None])[0] @ rp.tool
+        p = np.linalg.solve(rp.joints.part_pose, np.r_[tcp[:3, 3], 1.0])[:3] * 1e3
+        point = f", the TCP at ({p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f}) mm in the part frame"
+    m = _move_at(traj, index)
+    where = "on a linking move" if m.kind == "link" else "scanning"
+    at = f"pass {m.pass_no}" + (f" segment {m.segment_no}" if m.segment_no > 1 else "") if m.pass_no else "home"
+    what = (f"penetrates the {c.second} {-c.distance * 1e3:.1f} mm deep" if c.distance < 0
+            else f"comes within {c.distance * 1e3:.1f} mm of the {c.second}")
+    return (f"the {c.first} {what} at t = {traj.t[index]:.2f} s, {at}, {where}{point}; the cell wants "
+            f"{wanted * 1e3:g} mm clear ([collision] clearance_mm); {len(clearance.below)} such samples")
+
+
+def collision_report(tp: TimedPlan) -> dict:
+    """The smallest clearance of the trajectory, where it is, and what it was held to (mm)."""
+    c = tp.clearance
+    if c is None:
+        return {}
+    m = _move_at(tp.trajectory, c.smallest.index)
+    return {"min_clearance_mm": round(c.smallest.distance * 1e3, 3),
+            "min_clearance_at": {"t_s": round(float(tp.trajectory.t[c.smallest.index]), 4),
+                                 "move": m.kind, "pass": m.pass_no, "segment": m.segment_no,
+                                 "bodies": [c.smallest.first, c.smallest.second]},
+            "clearance_mm": round(tp.robot_plan.cell.motion.collision * 1e3, 3),
+            "collision_samples_evaluated": c.evaluated}
 
 
 def timing_report(tp: TimedPlan) -> dict:

@@ -34,7 +34,8 @@ class PlanSettings:
     up: direction from the part towards the scanner for whole-part plans (the part rests with
     it up); None: +z of the file. Without ``view``, closed parts, meshes of several pieces
     and sheets that wrap round are planned whole, in patches; ``up`` asks for that on an
-    open sheet too.
+    open sheet too. clearance: how far the scanner's housing keeps from the part while
+    scanning, m (the cell's [collision] clearance_mm); points nearer are not scanned.
     """
 
     scanner: Scanner = Scanner()
@@ -46,6 +47,7 @@ class PlanSettings:
     flatten_always: bool = False
     bridge: float | None = None
     up: tuple[float, float, float] | None = None
+    clearance: float = 0.005
 
     def validate(self) -> PlanSettings:
         validate_scanner(self.scanner)
@@ -65,6 +67,9 @@ class PlanSettings:
             from ..geometry.segment import unit_up
 
             unit_up(self.up)
+        if not (0.0 <= self.clearance <= 0.1):
+            raise InputError(f"the clearance ([collision] clearance_mm) must be 0 to 100 mm, not "
+                             f"{self.clearance * 1e3:g} mm", stage="settings")
         if self.view is not None and self.up is not None:
             raise InputError("--view plans one patch and --up the whole part: give one of them",
                              stage="settings")
@@ -108,6 +113,7 @@ class Plan:
     tilt_cap: float | None = None
     dropped: ScanPath | None = None
     solid: Mesh | None = None
+    collided: ScanPath | None = None
 
 
 #: called with each stage's name when it starts (the CLI's progress bar listens here)
@@ -131,13 +137,18 @@ def stage(name: str, timings: dict[str, float] | None = None, file: str | None =
 
 
 def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
-                  timings: dict[str, float], run_on: bool = False) -> tuple[Flattening | None, ScanPath]:
+                  timings: dict[str, float], run_on: bool = False
+                  ) -> tuple[Flattening | None, ScanPath, ScanPath | None]:
     """Flatten one surface if the strategy needs it and plan its passes (gaps bridged).
     run_on: prolong the pass ends over the outline where the surface beside them reaches on
     (:func:`~postproc.planning.passes.overscan`) with every strategy, not only the adaptive one:
-    patches cut out of a whole part have notched outlines."""
+    patches cut out of a whole part have notched outlines. Where the scanner's housing would
+    come nearer the part than ``settings.clearance`` the scanner leans away
+    (:func:`~postproc.planning.passes.lean_clear`); the points no lean clears are left out,
+    the runs split there, and returned third (None where there are none)."""
     from ..geometry.flatten import flatten
-    from ..planning.passes import adaptive, bridge_gaps, isovscan, keep_clear, overscan, zigzag
+    from ..planning.passes import adaptive, bridge_gaps, clear_housing, isovscan, keep_clear, overscan, zigzag
+    from ..robot.collision import housing_clear
 
     src = mesh.source
     flat = None
@@ -156,7 +167,10 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
         path = bridge_gaps(path, settings.max_bridge, clear=clear)
         if settings.strategy == "adaptive" or run_on:  # passes that meet the outline at a slant
             path = overscan(path, surface, clear=clear)
-    return flat, path
+        housing = housing_clear(mesh.vertices, mesh.faces, settings.scanner.body, settings.scanner.standoff,
+                                settings.clearance + PLAN_MARGIN)
+        path, hit = clear_housing(path, housing)
+    return flat, path, hit
 
 
 def mean_beam(path: ScanPath | None, surface: Surface) -> np.ndarray:
@@ -165,6 +179,9 @@ def mean_beam(path: ScanPath | None, surface: Surface) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
+#: the planner keeps the housing this much farther from the part than the clearance checked
+#: on the timed trajectory, m: the smoothing and the run-in and run-out move it a little
+PLAN_MARGIN = 0.003
 #: the scanner origin keeps at least this far from the part sideways, m (its housing is not
 #: modelled yet: this keeps a pass from running along a wall with the scanner touching it)
 SIDE_CLEARANCE = 0.005

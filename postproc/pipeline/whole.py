@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import InputError, ScanpostError
 from ..model import Flattening, Mesh, Patch, ScanPath, Surface
-from .stages import Plan, PlanSettings, fov_clear, mean_beam, plan_surface, stage
+from .stages import PLAN_MARGIN, Plan, PlanSettings, fov_clear, mean_beam, plan_surface, stage
 
 #: a patch smaller than this many laser footprints (Lopt × I3D) gets passes of its own only
 #: where the passes of the others leave it undigitized ...
@@ -54,11 +54,12 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
     small = seg.patches[len(big):]
     planned: list[tuple[Surface, Flattening | None, ScanPath]] = []
     notes: list[tuple[Surface, str]] = []
+    hits: list[ScanPath] = []  # what the scanner's housing would hit
     for faces in big:
-        _plan_patch(part, faces, mesh, s, timings, planned, notes)
+        _plan_patch(part, faces, mesh, s, timings, planned, notes, hits)
     if small:
         with stage("passes", timings, src):
-            _plan_small(part, small, mesh, s, timings, planned, notes, MIN_PATCH * footprint)
+            _plan_small(part, small, mesh, s, timings, planned, notes, MIN_PATCH * footprint, hits)
     if not planned:
         raise InputError("no patch of the part could be planned: " +
                          "; ".join(n for _, n in notes[:3]), file=src, stage="passes")
@@ -75,14 +76,16 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
                 for surf, note in notes]
     flat = patches[0].flattening if len(patches) == 1 else None
     return Plan(surface=scannable, flattening=flat, path=path, settings=s, timings=timings, mesh=read,
-                patches=tuple(patches), segmentation=seg, up=seg.up, solid=solid)
+                patches=tuple(patches), segmentation=seg, up=seg.up, solid=solid,
+                collided=concatenate(hits, list(range(len(hits)))) if hits else None)
 
 
 def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: dict[str, float],
-                planned: list, notes: list, depth: int = 0) -> bool:
+                planned: list, notes: list, hits: list, depth: int = 0) -> bool:
     """Plan one patch into ``planned`` (surface, flattening, path); a patch that cannot be
     flattened (or folds) is split by its normals and its pieces planned; what cannot be
-    planned goes to ``notes`` with the reason. True if anything was planned."""
+    planned goes to ``notes`` with the reason, the points left out for the housing to ``hits``.
+    True if anything was planned."""
     from ..geometry.mesh import surface_of
     from ..geometry.segment import split_by_normals
     from ..planning.passes import refine
@@ -95,7 +98,9 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
     work = refine(surf, np.zeros((len(surf.vertices), 2)), fine)[0] \
         if float(np.linalg.norm(edges, axis=2).max()) > fine else surf
     try:
-        flat, path = plan_surface(work, mesh, s, timings, run_on=True)
+        flat, path, hit = plan_surface(work, mesh, s, timings, run_on=True)
+        if hit is not None:
+            hits.append(hit)
         problem = None if flat is None or flat.flipped_faces == 0 else \
             f"its flattening folds ({flat.flipped_faces} faces turned over)"
     except ScanpostError as exc:
@@ -103,7 +108,7 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
     if problem is not None and depth < 3:
         pieces = split_by_normals(part, faces)
         if len(pieces) > 1:
-            results = [_plan_patch(part, p, mesh, s, timings, planned, notes, depth + 1) for p in pieces]
+            results = [_plan_patch(part, p, mesh, s, timings, planned, notes, hits, depth + 1) for p in pieces]
             return any(results)
     if problem is None and path.n_passes == 0:
         problem = "no pass fits on it"
@@ -116,13 +121,9 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
 
 #: groups of area left undigitized smaller than this get no fill pass, m²
 FILL_MIN_AREA = 15e-6
-
-
 #: a fill pass is kept when it digitizes at least this share of what it was planned for, and
 #: at least this share of the scannable area (a pass costs its linking moves)
 FILL_GAIN = 0.5
-
-
 FILL_WORTH = 0.003
 
 
@@ -144,7 +145,18 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
     found = groups(smp.points, smp.normals, smp.weight, missed, sample_spacing(scannable), FILL_MIN_AREA)
     if not found:
         return []
-    clear = fov_clear(mesh, s.scanner)
+    from ..robot.collision import housing_clear
+
+    fov = fov_clear(mesh, s.scanner)
+    housing = housing_clear(mesh.vertices, mesh.faces, s.scanner.body, s.scanner.standoff, s.clearance + PLAN_MARGIN)
+
+    def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:  # the fill's laser line: across
+        ok = fov(points, beam)
+        if len(points) > 1 and ok.any():
+            along = points[-1] - points[0]
+            laser = np.cross(beam, along / np.linalg.norm(along))
+            ok &= housing(points, beam, laser)
+        return ok
     cands = plan_fills(smp.points, found, s.scanner, s.interval, clear, s.strategy)
     if not cands:
         return []
@@ -162,7 +174,7 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
 
 
 def _plan_small(part, small: list[np.ndarray], mesh: Mesh, s: PlanSettings, timings: dict[str, float],
-                planned: list, notes: list, min_area: float) -> None:
+                planned: list, notes: list, min_area: float, hits: list) -> None:
     """The patches smaller than a footprint: each is left to the passes planned so far where
     they digitize ``COVERED_BY_OTHERS`` of it (simulated); otherwise the largest left is
     planned (at least ``min_area``, m²) and the rest judged again with its passes."""
@@ -192,7 +204,7 @@ def _plan_small(part, small: list[np.ndarray], mesh: Mesh, s: PlanSettings, timi
         i = max(wanted, key=lambda j: (areas[j], -j))
         todo.discard(i)
         before = len(planned)
-        _plan_patch(part, small[i], mesh, s, timings, planned, notes)
+        _plan_patch(part, small[i], mesh, s, timings, planned, notes, hits)
         new = [p for _, _, p in planned[before:]]
     for i in sorted(todo):
         why = "covered by the passes of other patches" if share[i] >= COVERED_BY_OTHERS else \

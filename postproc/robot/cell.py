@@ -30,6 +30,9 @@ A cell file::
     max_joint_step_deg = 30        # continuity bound between neighbouring points
     singularity_deg = 5            # keep |θ5| (wrist) above this
     flip_laser = true              # allow turning the scanner 180° about its beam axis
+    [collision]
+    clearance_mm = 5               # the robot and the scanner keep this far from the part,
+                                   # the table and each other
 """
 
 from __future__ import annotations
@@ -65,7 +68,10 @@ def translation(x: float, y: float, z: float) -> np.ndarray:
 class Motion:
     """Motion settings. approach: m. clearance: m, the height of the scanner origin above the
     part's top while it crosses from one patch to another. joint_margin, max_joint_step,
-    singularity: rad."""
+    singularity: rad. collision: m, how far the robot and the scanner keep from the part, the
+    table and each other (the cell's [collision] clearance_mm). rise_always: every crossing
+    between two runs rises to the clearance height, inside a patch too (a remedy for a linking
+    move that came too near; not a cell-file setting)."""
 
     approach: float = 0.05
     clearance: float = 0.05
@@ -73,6 +79,8 @@ class Motion:
     max_joint_step: float = math.radians(30.0)
     singularity: float = math.radians(5.0)
     flip_laser: bool = True
+    collision: float = 0.005
+    rise_always: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,6 +107,46 @@ class Cell:
         return None if self.part is None else np.linalg.solve(self.base, self.part)
 
 
+def rpy_of(rotation: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw (rad) of a rotation, R = Rz(yaw)·Ry(pitch)·Rx(roll) (:func:`pose`'s
+    convention); at pitch ±90° the roll is 0."""
+    r = np.asarray(rotation, float)
+    pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
+    if abs(r[2, 0]) < 1.0 - 1e-12:
+        return np.array([math.atan2(r[2, 1], r[2, 2]), pitch, math.atan2(r[1, 0], r[0, 0])])
+    return np.array([0.0, pitch, math.atan2(-r[0, 1], r[1, 1])])
+
+
+def cell_toml(cell: Cell, robot_model: str, part: np.ndarray, mount: np.ndarray, up: np.ndarray | None) -> str:
+    """The text of a cell file (the module docstring's format) for ``cell`` with the robot
+    ``robot_model``, the part fixed at ``part`` (part frame → robot base, (4, 4), m), the
+    scanner mount ``mount`` (flange → scanner origin) and the part's ``up`` (part frame)."""
+    def v(x, fmt: str = ".6f") -> str:
+        return "[" + ", ".join(format(0.0 if abs(float(a)) < 5e-13 else float(a), fmt) for a in x) + "]"
+
+    world = cell.base @ part
+    m = cell.motion
+    lines = ["# Work cell written by scanpost --save-cell: the part fixed where the placement put it.",
+             "[robot]", f'model = "{robot_model}"',
+             f"base_xyz_mm = {v(cell.base[:3, 3] * 1e3)}",
+             f"base_rpy_deg = {v(np.degrees(rpy_of(cell.base[:3, :3])), '.9f')}"]
+    if cell.home is not None:
+        lines.append(f"home_deg = {v(np.degrees(cell.home), '.9f')}")
+    lines += ["", "[part]", 'place = "fixed"', f"xyz_mm = {v(world[:3, 3] * 1e3)}",
+              f"rpy_deg = {v(np.degrees(rpy_of(world[:3, :3])), '.9f')}"]
+    if up is not None:
+        lines.append(f"up = {v(up, '.9f')}")
+    lines += ["", "[scanner]", f"mount_xyz_mm = {v(mount[:3, 3] * 1e3)}",
+              f"mount_rpy_deg = {v(np.degrees(rpy_of(mount[:3, :3])), '.9f')}",
+              "", "[motion]", f"approach_mm = {m.approach * 1e3:.6f}", f"clearance_mm = {m.clearance * 1e3:.6f}",
+              f"joint_margin_deg = {math.degrees(m.joint_margin):.9f}",
+              f"max_joint_step_deg = {math.degrees(m.max_joint_step):.9f}",
+              f"singularity_deg = {math.degrees(m.singularity):.9f}",
+              f"flip_laser = {'true' if m.flip_laser else 'false'}",
+              "", "[collision]", f"clearance_mm = {m.collision * 1e3:.6f}", ""]
+    return "\n".join(lines)
+
+
 def default_mount(tool_axis_is_x: bool, offset: float = 0.100) -> np.ndarray:
     """Flange → scanner origin for a Zephyr-like scanner on an adapter plate: the scanner
     origin ``offset`` out along the flange's tool axis, beam along that axis.
@@ -116,6 +164,7 @@ _SECTIONS = {
     "scanner": {"mount_xyz_mm", "mount_rpy_deg"},
     "motion": {"approach_mm", "clearance_mm", "joint_margin_deg", "max_joint_step_deg", "singularity_deg",
                "flip_laser"},
+    "collision": {"clearance_mm"},
 }
 
 
@@ -184,7 +233,8 @@ def load_cell(path: str | os.PathLike) -> Cell:
                     joint_margin=math.radians(num("motion", "joint_margin_deg", math.degrees(d.joint_margin))),
                     max_joint_step=math.radians(num("motion", "max_joint_step_deg", math.degrees(d.max_joint_step))),
                     singularity=math.radians(num("motion", "singularity_deg", math.degrees(d.singularity))),
-                    flip_laser=flip)
+                    flip_laser=flip,
+                    collision=num("collision", "clearance_mm", d.collision * 1e3) * 1e-3)
     if motion.max_joint_step <= 0:
         raise err("[motion] max_joint_step_deg must be positive")
     return Cell(robot_model=model, base=base, part=part, up=None if up is None else np.array(up), mount=mount,

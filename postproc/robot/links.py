@@ -32,7 +32,8 @@ class RunLinks:
 
 
 def backoffs(path: ScanPath, up: np.ndarray, top: float, approach: float, clearance: float,
-             patch_index: np.ndarray | None = None, mesh=None) -> list[RunLinks]:
+             patch_index: np.ndarray | None = None, mesh=None, body: tuple = (), keep: float = 0.008,
+             rise_always: bool = False) -> list[RunLinks]:
     """The back-offs of every run of ``path`` (part frame).
 
     up: (3,) unit, the part's up (part frame). top: the part's highest point along up, m.
@@ -48,19 +49,36 @@ def backoffs(path: ScanPath, up: np.ndarray, top: float, approach: float, cleara
     patch = np.zeros(len(path.position), dtype=np.int64) if patch is None else patch
     height = top + clearance
 
-    def backed(i: int) -> np.ndarray:  # the scanner origin at the approach or retract pose
-        return path.position[i] - (path.standoff + approach) * path.beam_axis[i]
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+
+    def backed(i: int) -> np.ndarray:  # the scanner's lowest point at the approach or retract pose
+        z = path.beam_axis[i]
+        c0 = path.position[i] - (path.standoff + approach) * z
+        if not body:
+            return c0
+        x = path.laser_dir[i] - (path.laser_dir[i] @ z) * z
+        x /= np.linalg.norm(x)
+        frame = np.stack([x, np.cross(z, x), z], 1)
+        pts = np.vstack([(corners * 0.5 * np.asarray(size) + centre) @ frame.T for centre, size in body])
+        return c0 + pts[int(np.argmin(pts @ up))]
 
     def rise(i: int) -> float:
         need = height - float(backed(i) @ up)
         return need if need > 1e-4 else 0.0
 
     # lift[k]: the crossing into run k (k = 0 from home, k = len(runs) back home) goes up
-    lift = [True] + [patch[runs[k - 1][-1]] != patch[runs[k][0]] for k in range(1, len(runs))] + [True]
+    lift = [True] + [rise_always or patch[runs[k - 1][-1]] != patch[runs[k][0]] for k in range(1, len(runs))] + [True]
     if mesh is not None:
+        housing = None
+        if body:
+            from .collision import housing_clear
+
+            housing = housing_clear(mesh.vertices, mesh.faces, body, path.standoff, keep)
         for k in range(1, len(runs)):
             if not lift[k]:
-                lift[k] = _low_crossing(mesh, backed(int(runs[k - 1][-1])), backed(int(runs[k][0])), up, clearance)
+                i, j = int(runs[k - 1][-1]), int(runs[k][0])
+                lift[k] = _low_crossing(mesh, backed(i), backed(j), up, clearance) or \
+                    (housing is not None and not _clear_crossing(path, i, j, approach, housing))
     out = []
     u = tuple(float(x) for x in up)
     for k, r in enumerate(runs):
@@ -82,3 +100,20 @@ def _low_crossing(mesh, a: np.ndarray, b: np.ndarray, up: np.ndarray, clearance:
     hit = first_hits(mesh, starts, np.tile(-up, (n, 1)))
     surface = high - hit  # the part's height under each point (−inf where there is none)
     return bool(((pts @ up) - surface < clearance).any())
+
+
+def _clear_crossing(path: ScanPath, i: int, j: int, approach: float, housing, step: float = 0.01) -> bool:
+    """True where the housing stays clear (``housing``: :func:`~postproc.robot.collision.housing_clear`)
+    moving from the retract pose of point i to the approach pose of point j in a straight
+    line, beam axis and laser line blended, at most ``step`` (m) apart."""
+    a = path.position[i] - approach * path.beam_axis[i]
+    b = path.position[j] - approach * path.beam_axis[j]
+    n = max(2, int(np.ceil(np.linalg.norm(b - a) / step)) + 1)
+    w = np.linspace(0.0, 1.0, n)[:, None]
+    beam = (1 - w) * path.beam_axis[i] + w * path.beam_axis[j]
+    beam /= np.linalg.norm(beam, axis=1, keepdims=True)
+    turn = 1.0 if path.laser_dir[i] @ path.laser_dir[j] >= 0 else -1.0  # a half turn: blended as none
+    laser = (1 - w) * path.laser_dir[i] + w * turn * path.laser_dir[j]
+    laser -= (laser * beam).sum(axis=1, keepdims=True) * beam
+    laser /= np.maximum(np.linalg.norm(laser, axis=1, keepdims=True), 1e-12)
+    return bool(housing(a + w * (b - a), beam, laser).all())

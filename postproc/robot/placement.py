@@ -9,13 +9,15 @@ best arm configuration and laser flip, the smallest of its distance to the joint
 the best whole turns of each joint, less the margin) and to the wrist singularity (less the
 threshold); unreachable points score below every reachable placement, by their share. The
 placement's score is its worst pass's. The search is global then local — scipy's Sobol
-sequence over the three numbers, then Nelder–Mead from the best few — and the best
+sequence over the three numbers, then Nelder–Mead from the best few, a second and denser
+round where no placement reaches every pass (a small arm and a large part) — and the best
 placements are then solved in full (:func:`~postproc.robot.branches.solve_path`: continuity,
 the checks that name pass and point) until one passes. Deterministic.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -25,6 +27,8 @@ from ..errors import CheckError
 from ..model import JointPath, ScanPath
 from .arm import Robot
 from .cell import Motion, pose
+
+log = logging.getLogger("scanpost")
 
 #: a placement keeping this far from joint limits and the wrist singularity is good enough
 GOOD_ENOUGH = math.radians(30.0)
@@ -78,14 +82,38 @@ def align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+@dataclass(frozen=True)
+class Keepout:
+    """Cheap collision proxies for the placement search: the flange stays out of the base's
+    box (``base``: (4, 4) pose in the base frame, (3,) half sizes, m) and of a cylinder round
+    axis 1 (``radius``, from ``bottom`` to ``top``, m: the first link), and the tool's corners
+    (K, 3) in the flange frame stay ``margin`` above the table — the part's lowest point,
+    ``rest`` its height along up in the part frame, m, reaching ``reach`` (m) beyond the
+    part's footprint, the convex hull of ``outline`` (H, 3), part frame, m; and so do the
+    arm's shoulder, elbow and wrist centre and the points halfway between them, as balls of
+    radius ``arm`` (m)."""
+
+    base: tuple[np.ndarray, np.ndarray]
+    radius: float
+    bottom: float
+    top: float
+    corners: np.ndarray
+    rest: float
+    margin: float
+    outline: np.ndarray
+    reach: float
+    arm: float
+
+
 class _Scorer:
     """Scores placements u = (distance from axis 1, height of the path's top, turn) of a path
     on a robot, vectorised over placements (module docstring)."""
 
-    def __init__(self, robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion, links, up):
+    def __init__(self, robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion, links, up,
+                 keepout: Keepout | None = None):
         from .branches import tcp_poses, via_poses, via_rows
 
-        self.robot, self.motion = robot, motion
+        self.robot, self.motion, self.keepout = robot, motion, keepout
         rows = np.concatenate([_samples(path, r) for r in path.runs()])
         v_rows, v_off, v_rise = via_rows(path, links) if links is not None else \
             (np.zeros(0, int), np.zeros(0), np.zeros((0, 3)))
@@ -93,6 +121,8 @@ class _Scorer:
         pts = path.position @ self.rest[:3, :3].T
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         self.centre = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), hi[2]])
+        if keepout is not None:  # (H, 2) the part's outline about the path's centre, placement frame
+            self.footprint = (keepout.outline @ self.rest[:3, :3].T)[:, :2] - self.centre[:2]
         tool_inv = np.linalg.inv(tool)
         self.local = []  # per flip: flange poses (n, 4, 4) relative to the placement
         origin = pose(-self.centre, (0, 0, 0)) @ self.rest
@@ -123,10 +153,50 @@ class _Scorer:
         for a in range(0, len(us), 16):
             batch = us[a:a + 16]
             lift = np.stack([pose((u[0], 0.0, u[1]), (0.0, 0.0, u[2])) for u in batch])
-            q = np.stack([opw.ik(self.robot.opw, (lift[:, None] @ local[None]).reshape(-1, 4, 4))
-                          .reshape(len(batch), len(local), 8, 6) for local in self.local], axis=1)
+            flanges = [lift[:, None] @ local[None] for local in self.local]  # per flip (b, n, 4, 4)
+            q = np.stack([opw.ik(self.robot.opw, f.reshape(-1, 4, 4)).reshape(len(batch), len(f[0]), 8, 6)
+                          for f in flanges], axis=1)
+            if self.keepout is not None:
+                self._keep_out(batch, flanges, q)
             out[a:a + 16] = self._pass_scores(q)
         return out
+
+    def _keep_out(self, batch: np.ndarray, flanges: list[np.ndarray], q: np.ndarray) -> None:
+        """Mark as out of reach (NaN) the IK branches (b, F, n, 8) of placements ``batch`` that
+        break the :class:`Keepout` proxies."""
+        k, opw = self.keepout, self.robot.opw
+        table = batch[:, 1] + k.rest - self.centre[2]  # (b,) the table's height
+        turn = batch[:, 2]
+        c, s = np.cos(turn), np.sin(turn)
+        fx = c[:, None] * self.footprint[None, :, 0] - s[:, None] * self.footprint[None, :, 1] + batch[:, :1]
+        fy = s[:, None] * self.footprint[None, :, 0] + c[:, None] * self.footprint[None, :, 1]
+        lo = np.stack([fx.min(1), fy.min(1)], -1) - k.reach  # (b, 2) the table's extent in x, y
+        hi = np.stack([fx.max(1), fy.max(1)], -1) + k.reach
+        box_pose, half = k.base
+        for fi, f in enumerate(flanges):
+            p = f[..., :3, 3]  # (b, n, 3)
+            rel = np.abs((p - box_pose[:3, 3]) @ box_pose[:3, :3])
+            inside = (rel < half).all(axis=-1) | ((np.hypot(p[..., 0], p[..., 1]) < k.radius)
+                                                  & (p[..., 2] > k.bottom) & (p[..., 2] < k.top))
+            low = (np.einsum("kc,bnrc->bnkr", k.corners, f[..., :3, :3])[..., 2] + p[..., None, 2]).min(axis=2)
+            q[:, fi][inside | (low < table[:, None] + k.margin)] = np.nan
+            # the arm: its shoulder, elbow and wrist centre (and between) above the table
+            t = q[:, fi] * opw.sign + opw.offset  # (b, n, 8, 6)
+            c1, s1 = np.cos(t[..., 0]), np.sin(t[..., 0])
+            kk, psi = np.hypot(opw.a2, opw.c3), np.arctan2(opw.a2, opw.c3)
+            xs = [np.full_like(c1, opw.a1), opw.a1 + opw.c2 * np.sin(t[..., 1])]
+            zs = [np.full_like(c1, opw.c1), opw.c1 + opw.c2 * np.cos(t[..., 1])]
+            xs.append(xs[1] + kk * np.sin(t[..., 1] + t[..., 2] + psi))
+            zs.append(zs[1] + kk * np.cos(t[..., 1] + t[..., 2] + psi))
+            xs += [0.5 * (xs[0] + xs[1]), 0.5 * (xs[1] + xs[2])]
+            zs += [0.5 * (zs[0] + zs[1]), 0.5 * (zs[1] + zs[2])]
+            hit = np.zeros(c1.shape, dtype=bool)
+            for x, z in zip(xs, zs):
+                px, py = c1 * x - s1 * opw.b, s1 * x + c1 * opw.b
+                over = ((px > lo[:, None, None, 0] - k.arm) & (px < hi[:, None, None, 0] + k.arm)
+                        & (py > lo[:, None, None, 1] - k.arm) & (py < hi[:, None, None, 1] + k.arm))
+                hit |= over & (z - k.arm < table[:, None, None] + k.margin)
+            q[:, fi][hit] = np.nan
 
     def _pass_scores(self, q: np.ndarray) -> np.ndarray:
         """q: (B, F, n, 8, 6) → (B, P)."""
@@ -182,13 +252,16 @@ def _samples(path: ScanPath, run: np.ndarray) -> np.ndarray:
 
 
 def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = Motion(),
-               home: np.ndarray | None = None, links=None, up: np.ndarray | None = None
-               ) -> tuple[Placement, JointPath]:
+               home: np.ndarray | None = None, links=None, up: np.ndarray | None = None,
+               collides=None, keepout: Keepout | None = None) -> tuple[Placement, JointPath]:
     """Find the placement of the part that keeps its path farthest from the joint limits and
     the wrist singularity (module docstring) and solve the path there.
 
     up: (3,) the part's up in its own frame (None: the path's mean beam axis reversed).
     links: the back-offs of the runs (their via poses must be reachable too).
+    collides: (part pose (4, 4), joint path) → None, or a CheckError saying what would hit
+    what along the path there; a placement where something does is passed over. keepout: the
+    cheap proxies of collisions the scoring holds to (:class:`Keepout`).
     Raises PlacementError naming the passes that no placement reaches.
     """
     from scipy.optimize import minimize
@@ -198,17 +271,18 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
 
     if robot.opw is None:
         return _place_on_grid(robot, path, tool, motion, home, links, up)
+    failure: CheckError | None = None
     if up is None:
         beam = path.beam_axis.mean(axis=0)
         up = -beam / np.linalg.norm(beam)
-    scorer = _Scorer(robot, path, tool, motion, links, np.asarray(up, float))
+    scorer = _Scorer(robot, path, tool, motion, links, np.asarray(up, float), keepout)
     reach = robot.reach
     shoulder = robot.opw.c1
     lower = np.array([0.1 * reach, shoulder - 1.0 * reach, -math.pi])
     upper = np.array([1.1 * reach, shoulder + 0.5 * reach, math.pi])
-    us = qmc.scale(qmc.Sobol(3, scramble=False).random(GLOBAL_POINTS), lower, upper)
-    table = scorer.scores(us)  # (B, P)
-    seen_u, seen_s = [us], [table]
+    sobol = qmc.Sobol(3, scramble=False)
+    seen_u: list[np.ndarray] = []
+    seen_s: list[np.ndarray] = []
 
     def objective(u: np.ndarray) -> float:
         u = np.clip(u, lower, upper)
@@ -217,19 +291,24 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         seen_s.append(s)
         return -min(float(s.min()), math.radians(45.0))
 
-    worst = table.min(axis=1)
-    starts = us[np.argsort(-worst, kind="stable")[:LOCAL_STARTS]]
-    for u0 in starts:
-        step = 0.05 * (upper - lower)
-        simplex = np.vstack([u0] + [u0 + np.eye(3)[i] * step for i in range(3)])
-        minimize(objective, u0, method="Nelder-Mead",
-                 options={"initial_simplex": simplex, "maxfev": 60, "xatol": 1e-4, "fatol": 1e-4})
+    for count in (GLOBAL_POINTS, 4 * GLOBAL_POINTS):  # the second round only where none is feasible
+        us = qmc.scale(sobol.random(count), lower, upper)
+        table = scorer.scores(us)  # (B, P)
+        seen_u.append(us)
+        seen_s.append(table)
+        worst = table.min(axis=1)
+        for u0 in us[np.argsort(-worst, kind="stable")[:LOCAL_STARTS]]:
+            step = 0.05 * (upper - lower)
+            simplex = np.vstack([u0] + [u0 + np.eye(3)[i] * step for i in range(3)])
+            minimize(objective, u0, method="Nelder-Mead",
+                     options={"initial_simplex": simplex, "maxfev": 60, "xatol": 1e-4, "fatol": 1e-4})
+        if max(float(t.min(axis=1).max()) for t in seen_s) > 0:
+            break
     all_u = np.clip(np.vstack(seen_u), lower, upper)
     all_s = np.vstack(seen_s)
     worst = all_s.min(axis=1)
     order = np.argsort(-worst, kind="stable")
     feasible = int((worst > 0).sum())
-    failure: CheckError | None = None
     tried: list[np.ndarray] = []
     span = upper - lower
     for i in order:
@@ -241,8 +320,12 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         placed = scorer.placed(all_u[i])
         try:
             jp = solve_path(robot, path, placed, tool, motion, home, links)
+            hit = collides(placed, jp) if collides is not None else None
         except CheckError as exc:
-            failure = failure or exc
+            hit = exc
+        if hit is not None:
+            log.debug("placement %s mm, %.0f°: %s", np.round(all_u[i][:2] * 1e3), math.degrees(all_u[i][2]), hit)
+            failure = failure or hit
             continue
         u = all_u[i]
         what = (f"scanned side up, its path's centre {u[0] * 1e3:.0f} mm in front of axis 1 and its "
@@ -253,10 +336,12 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     best = int(order[0])
     never = np.flatnonzero(all_s.max(axis=0) <= 0)
     left = np.flatnonzero(all_s[best] <= 0)
+    guard = (", with the flange clear of the robot's base and the scanner's housing above the table"
+             if keepout is not None else "")
     if len(never):
         msg = (f"no placement lets the robot reach pass{'es' if len(never) > 1 else ''} "
                f"{_passes(never)} (of {scorer.passes}) within the joint limits and clear of the wrist "
-               f"singularity; {len(all_u)} placements tried")
+               f"singularity{guard}; {len(all_u)} placements tried")
     elif len(left):
         msg = (f"no placement reaches every pass at once: the best of {len(all_u)} tried leaves "
                f"pass{'es' if len(left) > 1 else ''} {_passes(left)} out of reach")
@@ -274,7 +359,8 @@ def _passes(idx: np.ndarray) -> str:
 def _place_on_grid(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion,
                    home: np.ndarray | None, links, up) -> tuple[Placement, JointPath]:
     """Placement for arms without a closed-form IK: a few positions in front of the robot,
-    solved in full with the numeric IK; the one farthest from the limits wins."""
+    solved in full with the numeric IK; the one farthest from the limits wins (collisions are
+    judged on the timed trajectory only)."""
     from .branches import solve_path
 
     if up is None:

@@ -1,0 +1,566 @@
+"""Collision model and clearance checks (coal, which ships with Pinocchio).
+
+Bodies: the robot's links as capsules or boxes (``robots/<model>/collision.yaml``, fitted to
+the published collision meshes by ``robots/make_collision.py``), the scanner's housing as boxes in
+the scanner frame (:attr:`postproc.model.Scanner.body`) and the mount between the flange and
+the housing as a capsule, both carried by the flange. Obstacles: the part (a BVH of its whole
+mesh), the table it rests on (a slab under the part's footprint, 100 mm wider on each side;
+the robot's base and first link stand beside it or under it) and the arm itself (pairs of
+bodies two or more links apart; the scanner against the base and the first three links).
+
+Along a trajectory the distances are evaluated where they can have changed: from a sample,
+the next is the farthest whose joint motion cannot have moved any body by more than half its
+distance above the clearance wanted, nor by more than max(1 mm, 10 %) of its distance (each
+joint's turn times the body's reach from that joint's axis: conservative advancement), so no
+contact is stepped over and the smallest distance is found within that much (and where it is
+made exact, the samples next to it are searched for a nearer one). The distance of
+a body near the part is a lower bound within max(1 mm, 10 %) of it: the distance to the part's
+point found last, confirmed by a collision query with a margin (cheap where the margin is not
+close to the distance), an exact distance query where it is not confirmed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+#: the distance evaluations near the smallest found step at most this much motion, m
+FINE = 5e-4
+#: how many of the smallest lower bounds found are made exact at the end
+REFINE = 8
+#: bodies whose bounding sphere is farther than this from an obstacle's box are not queried, m
+FAR = 0.15
+#: the table reaches this far beyond the part's footprint, m, and this deep below it
+TABLE_MARGIN = 0.10
+TABLE_DEPTH = 1.0
+
+
+@dataclass(frozen=True)
+class Body:
+    """One body of the robot or the tool: name, the link that carries it (0 base, 1..6; the
+    tool bodies 6), kind "capsule" (dims: radius, length; centred, along z) or "box" (dims:
+    x, y, z sizes; centred), its pose (4, 4) in the link's frame, and a bounding sphere
+    (centre (3,) in the link frame, radius), m."""
+
+    name: str
+    link: int
+    kind: str
+    dims: tuple
+    pose: np.ndarray
+    centre: np.ndarray
+    radius: float
+
+
+def _capsule(name: str, link: int, a: np.ndarray, b: np.ndarray, r: float) -> Body:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    axis = b - a
+    length = float(np.linalg.norm(axis))
+    z = axis / length if length > 1e-9 else np.array([0.0, 0.0, 1.0])
+    x = np.cross(z, [1.0, 0, 0] if abs(z[0]) < 0.9 else [0, 1.0, 0])
+    x /= np.linalg.norm(x)
+    pose = np.eye(4)
+    pose[:3, :3] = np.stack([x, np.cross(z, x), z], 1)
+    pose[:3, 3] = 0.5 * (a + b)
+    return Body(name, link, "capsule", (r, length), pose, pose[:3, 3].copy(), 0.5 * length + r)
+
+
+def robot_bodies(robot) -> list[Body]:
+    """The capsules of ``robot``'s links (its folder's collision.yaml). InputError if absent."""
+    import yaml
+
+    path = Path(robot.folder) / "collision.yaml"
+    if not path.is_file():
+        raise InputError(f"the robot model {robot.name!r} has no collision model (collision.yaml)",
+                         file=str(path), stage="collision")
+    data = yaml.safe_load(path.read_text())
+    names = ["base"] + [f"link_{i}" for i in range(1, 7)]
+    out = []
+    for link, caps in (data.get("links") or {}).items():
+        if link not in names:
+            raise InputError(f"unknown link {link!r}", file=str(path), stage="collision")
+        for k, c in enumerate(caps):
+            name = f"{link}" + (f" ({k + 1})" if len(caps) > 1 else "")
+            if "box" in c:
+                box = c["box"]
+                pose = np.eye(4)
+                pose[:3, :3] = np.asarray(box["axes"], float).T  # listed as the axes, each a column
+                pose[:3, 3] = box["center"]
+                size = np.asarray(box["size"], float)
+                out.append(Body(name, names.index(link), "box", tuple(size), pose, pose[:3, 3].copy(),
+                                0.5 * float(np.linalg.norm(size))))
+            else:
+                out.append(_capsule(name, names.index(link), c["a"], c["b"], float(c["radius"])))
+    return out
+
+
+def tool_bodies(flange_to_scanner: np.ndarray, scanner) -> list[Body]:
+    """The scanner's housing boxes and the mount (a capsule of 35 mm radius from the flange to
+    the back of the housing, where that is in front of the flange), in the flange frame."""
+    out = []
+    backs = []
+    for k, (centre, size) in enumerate(scanner.body):
+        pose = flange_to_scanner @ _translation(centre)
+        c = pose[:3, 3].copy()
+        out.append(Body(f"scanner housing{'' if len(scanner.body) == 1 else f' {k + 1}'}", 6, "box",
+                        tuple(float(s) for s in size), pose, c, 0.5 * float(np.linalg.norm(size))))
+        backs.append((flange_to_scanner @ np.r_[centre[0], centre[1], centre[2] - 0.5 * size[2], 1.0])[:3])
+    if backs:
+        back = min(backs, key=lambda p: float(np.linalg.norm(p)))
+        if float(flange_to_scanner[:3, 2] @ back) > 1e-3:  # the housing starts ahead of the flange
+            out.append(_capsule("scanner mount", 6, np.zeros(3), back, 0.035))
+    return out
+
+
+def tolerance(distance: float):
+    """How far below a distance its lower bound may be (and the steps between evaluations):
+    max(1 mm, 10 %), m."""
+    return np.maximum(1e-3, 0.1 * distance)
+
+
+def _surface_cloud(v: np.ndarray, f: np.ndarray, spacing: float = 4e-3):
+    """A KD-tree of points over the mesh (its vertices and points on its faces about
+    ``spacing`` apart) and how far any point of the surface can be from the nearest of them."""
+    from scipy.spatial import cKDTree
+
+    tri = v[f]
+    edge = float(np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max())
+    m = np.clip(np.ceil(np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1) / spacing), 1, 64).astype(int)
+    pts = [v]
+    for k in np.unique(m[m > 1]):
+        sel = tri[m == k]
+        i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
+        keep = (i + j) <= k
+        a, b = i[keep] / k, j[keep] / k
+        bary = np.stack([1 - a - b, a, b], 1)
+        pts.append(np.einsum("sc,fcx->fsx", bary, sel).reshape(-1, 3))
+    cloud = np.vstack(pts)
+    spread = min(edge, float(spacing)) if (m > 1).any() else edge
+    return cKDTree(cloud), 0.6 * spread
+
+
+def _translation(v) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, 3] = v
+    return out
+
+
+def _coal_shape(body: Body):
+    import coal
+
+    if body.kind == "capsule":
+        return coal.Capsule(body.dims[0], body.dims[1])
+    return coal.Box(*body.dims)
+
+
+def _transform(pose: np.ndarray):
+    import coal
+
+    t = coal.Transform3s()
+    t.setRotation(np.ascontiguousarray(pose[:3, :3]))
+    t.setTranslation(np.ascontiguousarray(pose[:3, 3]))
+    return t
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The smallest distance found: m (negative: penetration), the time (s) or sample, and the
+    two bodies ("part" and "table" for the obstacles)."""
+
+    distance: float
+    index: int
+    first: str
+    second: str
+
+
+class Scene:
+    """The bodies and obstacles of one cell, to query at joint values (see the module docstring).
+
+    robot: a :class:`~postproc.robot.arm.Robot`. bodies: its links' and the tool's bodies.
+    part: (vertices (V, 3), faces (F, 3)) in the robot base frame, m. rest: the part's lowest
+    height along ``up`` (base frame), where the table's top is; up: (3,) base frame.
+    """
+
+    def __init__(self, robot, bodies: list[Body], part: tuple[np.ndarray, np.ndarray], up: np.ndarray,
+                 rest: float):
+        import coal
+        import pinocchio as pin
+
+        self.robot, self.bodies = robot, bodies
+        self.model = robot.model
+        self.data = self.model.createData()
+        names = ["base"] + [f"link_{i}" for i in range(1, 7)]
+        self.frame_ids = [self.model.getFrameId(n) for n in names]
+        self.joint_ids = list(range(1, 7))
+        self.shapes = [_coal_shape(b) for b in bodies]
+        self._radii = np.array([b.radius for b in bodies])
+        self._moves = np.arange(6)[None, :] < np.array([b.link for b in bodies])[:, None]  # joint j moves body k
+        v, f = part
+        bvh = coal.BVHModelOBBRSS()
+        bvh.beginModel(len(f), len(v))
+        bvh.addVertices(np.ascontiguousarray(v, dtype=float))
+        bvh.addTriangles(np.ascontiguousarray(f, dtype=np.int64))
+        bvh.endModel()
+        self.part = bvh
+        self.part_box = (v.min(axis=0), v.max(axis=0))
+        # a cheap lower bound: the nearest of points spread over the part (at most ``spread``
+        # from any point of its surface) less that spread
+        self.cloud, self.spread = _surface_cloud(v, f)
+        up = np.asarray(up, float) / np.linalg.norm(up)
+        e1 = np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(up, e1)
+        frame = np.stack([e1, e2, up], 1)
+        local = (v - v.mean(axis=0)) @ frame
+        lo, hi = local.min(axis=0), local.max(axis=0)
+        centre = v.mean(axis=0) + frame @ np.r_[0.5 * (lo[:2] + hi[:2]), 0.0]
+        centre = centre + (rest - centre @ up - 0.5 * TABLE_DEPTH) * up
+        size = np.r_[hi[:2] - lo[:2] + 2 * TABLE_MARGIN, TABLE_DEPTH]
+        self.table_pose = np.eye(4)
+        self.table_pose[:3, :3], self.table_pose[:3, 3] = frame, centre
+        self.table = coal.Box(*size)
+        self.table_half = 0.5 * size
+        self.request = coal.DistanceRequest()
+        self.result = coal.DistanceResult()
+        self.crequest = coal.CollisionRequest()
+        self.cresult = coal.CollisionResult()
+        self.witness: list[np.ndarray | None] = [None] * len(bodies)
+        self.identity = coal.Transform3s()
+        self.table_tf = _transform(self.table_pose)
+        # the pairs of bodies checked against each other: three links apart or more (the
+        # scanner against the base and the first three links), but not a pair that already
+        # touches at zero joints or at home (capsules round the links overlap at the joints)
+        self._pin = pin
+        pairs = []
+        for i, a in enumerate(bodies):
+            for j, b in enumerate(bodies[:i]):
+                if a.link == b.link:
+                    continue
+                tool = a.name.startswith("scanner") or b.name.startswith("scanner")
+                if (tool and min(a.link, b.link) <= 3) or (not tool and abs(a.link - b.link) >= 3):
+                    pairs.append((i, j))
+        self.pairs = []
+        rest_poses = [self.poses(np.zeros(6)), self.poses(robot.home)]
+        for i, j in pairs:
+            gaps = []
+            for poses in rest_poses:
+                self.result.clear()
+                gaps.append(coal.distance(self.shapes[i], _transform(poses[i]), self.shapes[j], _transform(poses[j]),
+                                          self.request, self.result))
+            if min(gaps) > 0.0:
+                self.pairs.append((i, j))
+
+    def poses(self, q: np.ndarray) -> list[np.ndarray]:
+        """World poses (4, 4) of the bodies at joint values q."""
+        pin = self._pin
+        pin.forwardKinematics(self.model, self.data, np.asarray(q, float))
+        pin.updateFramePlacements(self.model, self.data)
+        frames = [self.data.oMf[i].homogeneous for i in self.frame_ids]
+        return [frames[b.link] @ b.pose for b in self.bodies]
+
+    def reach(self, q: np.ndarray, poses: list[np.ndarray]) -> np.ndarray:
+        """(B, 6) each body's bounding-sphere reach from each joint's axis origin (0 for the
+        joints that do not move it), m."""
+        origins = np.stack([self.data.oMi[j].translation for j in self.joint_ids])
+        centres = np.stack([pose[:3, 3] for pose in poses])  # a body's pose origin: its centre
+        out = np.linalg.norm(centres[:, None] - origins[None], axis=2) + self._radii[:, None]
+        return np.where(self._moves, out, 0.0)
+
+    def _point_distance(self, k: int, pose: np.ndarray, p: np.ndarray) -> float:
+        """Distance from body k (at ``pose``) to the point p (3,): an upper bound on its
+        distance to anything containing p."""
+        b = self.bodies[k]
+        rel = pose[:3, :3].T @ (p - pose[:3, 3])
+        if b.kind == "box":
+            half = 0.5 * np.asarray(b.dims)
+            out = np.abs(rel) - half
+            return float(np.linalg.norm(np.maximum(out, 0.0))) + min(float(out.max()), 0.0)
+        r, length = b.dims
+        z = float(np.clip(rel[2], -0.5 * length, 0.5 * length))
+        return float(np.linalg.norm(rel - np.array([0.0, 0.0, z]))) - r
+
+    def exact(self, q: np.ndarray, first: str, second: str) -> float:
+        """The distance between two named bodies ("part" and "table" for the obstacles) at
+        joint values q, queried exactly."""
+        import coal
+
+        names = [b.name for b in self.bodies]
+        poses = self.poses(q)
+        k = names.index(first)
+        other = {"part": (self.part, self.identity), "table": (self.table, self.table_tf)}.get(second)
+        if other is None:
+            j = names.index(second)
+            other = (self.shapes[j], _transform(poses[j]))
+        self.result.clear()
+        return float(coal.distance(self.shapes[k], _transform(poses[k]), other[0], other[1], self.request, self.result))
+
+    def nearer(self, q: np.ndarray, first: str, second: str, than: float) -> bool:
+        """True where two named bodies come nearer than ``than`` (m) at joint values q (a
+        collision query with that margin)."""
+        import coal
+
+        names = [b.name for b in self.bodies]
+        poses = self.poses(q)
+        k = names.index(first)
+        other = {"part": (self.part, self.identity), "table": (self.table, self.table_tf)}.get(second)
+        if other is None:
+            j = names.index(second)
+            other = (self.shapes[j], _transform(poses[j]))
+        self.crequest.security_margin = max(than, 0.0)
+        self.cresult.clear()
+        return bool(coal.collide(self.shapes[k], _transform(poses[k]), other[0], other[1], self.crequest, self.cresult))
+
+    def _to_table(self, b: Body, pose: np.ndarray) -> tuple[float, bool]:
+        """A lower bound on a body's distance to the table — its largest separation along the
+        table's six face normals — and whether the body is over the table's top (its centre
+        inside the top's outline), where the bound is exact."""
+        axes = self.table_pose[:3, :3]  # the table's axes as columns
+        rel = axes.T @ (pose[:3, 3] - self.table_pose[:3, 3])  # body centre in the table frame
+        local = axes.T @ pose[:3, :3]  # body axes in the table frame (columns)
+        if b.kind == "box":
+            support = np.abs(local) @ (0.5 * np.asarray(b.dims))  # (3,) the body's half extent along each axis
+        else:
+            r, length = b.dims
+            support = np.abs(local[:, 2]) * 0.5 * length + r
+        over = bool((np.abs(rel[:2]) <= self.table_half[:2]).all() and rel[2] > 0.0)
+        return float((np.abs(rel) - self.table_half - support).max()), over
+
+    def _to_part(self, k: int, pose: np.ndarray, tf) -> float:
+        """A lower bound on body k's distance to the part, within ``tolerance`` of it: the
+        distance to the part's point found last (an upper bound) less the tolerance, confirmed
+        by a collision query with that margin (cheap where the margin is not close to the
+        distance); an exact distance query where it is not confirmed."""
+        import coal
+
+        witness = self.witness[k]
+        if witness is not None:
+            upper = self._point_distance(k, pose, witness)
+            margin = upper - tolerance(upper)
+            if margin > 0:
+                self.crequest.security_margin = margin
+                self.cresult.clear()
+                if not coal.collide(self.shapes[k], tf, self.part, self.identity, self.crequest, self.cresult):
+                    return margin
+        self.result.clear()
+        d = float(coal.distance(self.shapes[k], tf, self.part, self.identity, self.request, self.result))
+        self.witness[k] = np.array(self.result.getNearestPoint2(), float)
+        return d
+
+    def distances(self, q: np.ndarray, best: float = math.inf, clearance: float = 0.0
+                  ) -> tuple[np.ndarray, list[Contact], list[np.ndarray]]:
+        """(B,) a lower bound on each body's distance to the part, the table and the other
+        bodies it is checked against (within max(1 mm, 10 %) of the distance where it is below
+        ``FAR`` and could be below ``best`` — a distance found before —; for the others a cheaper
+        bound from points spread over the part), the closest pair of each body and checked self pair, and the poses."""
+        import coal
+
+        poses = self.poses(q)
+        dist = np.full(len(self.bodies), np.inf)
+        found: list[Contact] = []
+        lo, hi = self.part_box
+        # a cheap bound is enough where it is above both the smallest found (and its tolerance)
+        # and the clearance (a bound below the clearance must be made tight: it may be a miss)
+        need = min(FAR, max(best + float(tolerance(best)), clearance + float(tolerance(clearance))))
+        tfs = [_transform(pose) for pose in poses]
+        centres = np.stack([pose[:3, 3] for pose in poses])
+        near, _ = self.cloud.query(centres)
+        bound = near - self.spread - np.array([b.radius for b in self.bodies])
+        for k, (b, pose) in enumerate(zip(self.bodies, poses)):
+            c = pose[:3, 3]
+            gap = max(float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - c, c - hi)))) - b.radius, float(bound[k]))
+            d = self._to_part(k, pose, tfs[k]) if gap < need else gap
+            dist[k] = d
+            found.append(Contact(d, -1, b.name, "part"))
+            if b.link >= 2:  # the base and the first link stand beside or under the table
+                tgap, over = self._to_table(b, pose)
+                if tgap < FAR and not over:  # beside the table: its edge may be nearest
+                    self.result.clear()
+                    tgap = float(coal.distance(self.shapes[k], tfs[k], self.table, self.table_tf, self.request,
+                                               self.result))
+                if tgap < dist[k]:
+                    dist[k] = tgap
+                found.append(Contact(tgap, -1, b.name, "table"))
+        for i, j in self.pairs:
+            ci, cj = poses[i][:3, 3], poses[j][:3, 3]
+            gap = float(np.linalg.norm(ci - cj)) - self.bodies[i].radius - self.bodies[j].radius
+            if gap < FAR:
+                self.result.clear()
+                gap = float(coal.distance(self.shapes[i], tfs[i], self.shapes[j], tfs[j], self.request, self.result))
+            found.append(Contact(gap, -1, self.bodies[i].name, self.bodies[j].name))
+            dist[i] = min(dist[i], gap)
+            dist[j] = min(dist[j], gap)
+        return dist, found, poses
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """The result of a check along a joint path: ``smallest`` the closest contact found
+    (distance m, sample index, bodies), ``below`` the samples where some body came nearer than
+    the clearance wanted (index, the contact there), ``evaluated`` how many samples were
+    queried."""
+
+    smallest: Contact
+    below: list[tuple[int, Contact]]
+    evaluated: int
+
+
+def _tool_points(body: Body) -> tuple[np.ndarray, float]:
+    """Points of a flange-carried body (flange frame) whose displacement, plus the radius
+    times the turn, bounds that of every point of it: a box's corners, a capsule's ends."""
+    if body.kind == "box":
+        half = 0.5 * np.asarray(body.dims)
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+        return corners @ body.pose[:3, :3].T + body.pose[:3, 3], 0.0
+    r, length = body.dims
+    ends = np.array([[0.0, 0.0, -0.5 * length], [0.0, 0.0, 0.5 * length]])
+    return ends @ body.pose[:3, :3].T + body.pose[:3, 3], r
+
+
+def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
+    """Conservative advancement along the joint samples q (K, 6) (module docstring): the
+    closest contact (a lower bound within max(1 mm, 10 %) of it) and every evaluated sample
+    nearer than ``clearance`` (m) to the part, the table or the arm itself. The bodies the
+    flange carries move as the flange does (exactly, from its poses); the others by a bound
+    from the joints' motion."""
+    n = len(q)
+    best = Contact(math.inf, -1, "", "")
+    below: list[tuple[int, Contact]] = []
+    evaluated = 0
+    bounds: list[Contact] = []
+    flange = scene.robot.fk_fast(q)  # (K, 4, 4)
+    tool = [k for k, b in enumerate(scene.bodies) if b.link == 6]
+    local = [_tool_points(scene.bodies[k]) for k in tool]
+    tool_pts = np.vstack([p for p, _ in local]) if local else np.zeros((0, 3))
+    ends = np.cumsum([0] + [len(p) for p, _ in local])
+    slices = [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:])]
+    radii = [r for _, r in local]
+    i, last_step = 0, 16
+    while i < n:
+        dist, found, poses = scene.distances(q[i], best.distance, clearance)
+        evaluated += 1
+        near = min(found, key=lambda c: c.distance) if found else Contact(math.inf, i, "", "")
+        near = Contact(near.distance, i, near.first, near.second)
+        bounds.append(near)
+        if near.distance < best.distance:
+            best = near
+        if near.distance < clearance:
+            below.append((i, near))
+        reach = scene.reach(q[i], poses)  # (B, 6)
+        # how far each body may move before the next evaluation: half its distance above the
+        # clearance, and where it could come below the smallest distance found so far, no more
+        # than max(1 mm, 10 %) of its distance (the smallest is then found within that much)
+        room = np.minimum(0.5 * (dist - clearance), np.maximum(tolerance(dist), dist - best.distance))
+        room = np.maximum(room, FINE)
+        j = i + 1
+        window = max(8, int(1.5 * last_step))  # about the last step: few samples looked at twice
+        while j < n:
+            stop = min(n, i + 1 + window)
+            window *= 2
+            moved = np.abs(q[i + 1:stop] - q[i])  # (w, 6)
+            shift = 1.1 * np.maximum.accumulate(moved, axis=0) @ reach.T  # (w, B) bound on each body's displacement
+            rot = np.einsum("ab,wac->wbc", flange[i, :3, :3], flange[i + 1:stop, :3, :3])  # R_i^T R_m
+            turn = np.arccos(np.clip((np.trace(rot, axis1=1, axis2=2) - 1) / 2, -1, 1))
+            if tool:  # every tool point at once: (w, P) displacements, then the max over each body's
+                at_i = tool_pts @ flange[i, :3, :3].T + flange[i, :3, 3]
+                at_m = np.einsum("pa,wba->wpb", tool_pts, flange[i + 1:stop, :3, :3]) + flange[i + 1:stop, None, :3, 3]
+                moved_pts = np.linalg.norm(at_m - at_i[None], axis=2)
+                arc = 2 * np.sin(0.5 * turn)
+                for k, sl, r in zip(tool, slices, radii):
+                    shift[:, k] = np.maximum.accumulate(moved_pts[:, sl].max(axis=1) + r * arc)
+            over = np.flatnonzero((shift > room[None, :]).any(axis=1))
+            if len(over):
+                j = i + 1 + int(over[0])
+                break
+            j = stop
+        last_step = j - i
+        i = j
+    # the smallest lower bounds made exact (a few), until the smallest is exact
+    exact: set[int] = set()
+    for _ in range(REFINE):
+        low = min(bounds, key=lambda c: c.distance) if bounds else None
+        if low is None or low.index in exact:
+            break
+        e = scene.exact(q[low.index], low.first, low.second)
+        exact.add(low.index)
+        bounds = [Contact(max(e, c.distance), c.index, c.first, c.second) if c.index == low.index else c
+                  for c in bounds]
+    if bounds:
+        best = min(bounds, key=lambda c: c.distance)
+    if best.index in exact:  # the samples between its evaluated neighbours: any nearer there?
+        at = [c.index for c in bounds]
+        k = at.index(best.index)
+        lo, hi = (at[k - 1] if k else best.index), (at[k + 1] if k + 1 < len(at) else n)
+        for m in range(lo + 1, hi):
+            if m != best.index and scene.nearer(q[m], best.first, best.second, best.distance - 1e-4):
+                e = scene.exact(q[m], best.first, best.second)
+                if e < best.distance:
+                    best = Contact(e, m, best.first, best.second)
+    # the samples below the clearance on a lower bound: kept where the exact distance is too
+    confirmed = []
+    for i, c in below:
+        e = scene.exact(q[i], c.first, c.second)
+        if e < clearance:
+            confirmed.append((i, Contact(e, i, c.first, c.second)))
+    return Clearance(smallest=best, below=confirmed, evaluated=evaluated)
+
+
+def cell_scene(robot, tool: np.ndarray, mesh, up: np.ndarray, part_pose: np.ndarray, scanner) -> Scene:
+    """The :class:`Scene` of a cell: ``robot`` (an :class:`~postproc.robot.arm.Robot`) with the
+    scanner (``tool``: flange → TCP (4, 4), m; ``scanner``: its standoff and housing) against
+    ``mesh`` (:class:`~postproc.model.Mesh`, part frame, m) placed at ``part_pose`` (part →
+    base), on a table at its lowest point along ``up`` (part frame)."""
+    pose = np.asarray(part_pose, float)
+    v = mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
+    up_base = pose[:3, :3] @ (np.asarray(up, float) / np.linalg.norm(up))
+    rest = float((v[np.unique(mesh.faces)] @ up_base).min())
+    to_scanner = tool @ _translation((0.0, 0.0, -scanner.standoff))  # flange → C0
+    bodies = robot_bodies(robot) + tool_bodies(to_scanner, scanner)
+    return Scene(robot, bodies, (v, mesh.faces), up_base, rest)
+
+
+def housing_clear(vertices: np.ndarray, faces: np.ndarray, body: tuple, standoff: float, clearance: float):
+    """For the planner: (points (n, 3), beam axes (n, 3), laser lines (n, 3)) → (n,) bool,
+    True where the scanner's housing (``body``: :attr:`~postproc.model.Scanner.body`, its
+    origin ``standoff`` (m) back from the point along the beam) keeps ``clearance`` (m) from
+    the part (``vertices``, ``faces``, in the points' frame). Collision queries with that
+    margin (cheap where the housing is far). The robot may turn the scanner half a turn about
+    its beam (the laser line reversed: the line is the same), so a housing that is not the
+    same both ways is checked both ways."""
+    import coal
+
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(faces), len(vertices))
+    bvh.addVertices(np.ascontiguousarray(vertices, dtype=float))
+    bvh.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
+    bvh.endModel()
+    turned = tuple(((-c[0], -c[1], c[2]), tuple(size)) for c, size in body)
+    both = tuple((tuple(c), tuple(size)) for c, size in body)
+    both += tuple(b for b in turned if not any(np.allclose(np.r_[b[0], b[1]], np.r_[a[0], a[1]]) for a in both))
+    boxes = [(coal.Box(*size), np.asarray(centre, float)) for centre, size in both]
+    request = coal.CollisionRequest()
+    request.security_margin = clearance
+    result = coal.CollisionResult()
+    identity = coal.Transform3s()
+
+    def clear(points: np.ndarray, beam: np.ndarray, laser: np.ndarray) -> np.ndarray:
+        ok = np.ones(len(points), dtype=bool)
+        for i in range(len(points)):
+            z = beam[i]
+            x = laser[i] - (laser[i] @ z) * z
+            x /= np.linalg.norm(x)
+            frame = np.stack([x, np.cross(z, x), z], 1)
+            origin = points[i] - standoff * z
+            for shape, centre in boxes:
+                tf = coal.Transform3s()
+                tf.setRotation(frame)
+                tf.setTranslation(origin + frame @ centre)
+                result.clear()
+                if coal.collide(shape, tf, bvh, identity, request, result):
+                    ok[i] = False
+                    break
+        return ok
+    return clear

@@ -1,0 +1,307 @@
+"""Collision safety: the bodies, the conservative advancement, the planner's remedies (the
+scanner leans away from a post, a crossing rises over it), the report and ``check``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from postproc.model import Mesh, Scanner, ScanPath
+from postproc.robot.arm import load_robot
+from postproc.robot.collision import Scene, check_samples, housing_clear, robot_bodies, tool_bodies
+
+from conftest import plane
+
+#: the issue's test part: a 250 × 180 × 10 mm plate, a post R 15 mm, 120 mm tall, at its middle
+POST_AXIS = (125.0, 90.0)
+TWO_BOX = """[scanner]
+name = "two-box test scanner"
+standoff_mm = 60.0
+laser_width_mm = 77.0
+distance_min_mm = 35.0
+distance_max_mm = 79.0
+fov_depth_mm = 115.0
+overlap = 0.15
+frame_rate_hz = 30.0
+line_pitch_mm = 1.0
+
+[[scanner.body]]
+center_mm = [0.0, 0.0, -100.0]
+size_mm = [70.0, 110.0, 200.0]
+
+[[scanner.body]]
+center_mm = [0.0, 70.0, -150.0]
+size_mm = [40.0, 30.0, 80.0]
+"""
+TWO_BOX_BODY = [((0.0, 0.0, -0.100), (0.070, 0.110, 0.200)), ((0.0, 0.070, -0.150), (0.040, 0.030, 0.080))]
+
+
+def post_plate():
+    """The plate with its post (trimesh, mm)."""
+    import manifold3d as m3d
+    import trimesh
+
+    part = m3d.Manifold.cube((250.0, 180.0, 10.0))
+    part = part + m3d.Manifold.cylinder(120.0, 15.0, 15.0, 64).translate((*POST_AXIS, 10.0))
+    mesh = part.to_mesh()
+    return trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts))
+
+
+@pytest.fixture(scope="module")
+def post(tmp_path_factory):
+    """(the plate with its post as STL, the two-box scanner TOML)."""
+    folder = tmp_path_factory.mktemp("post")
+    post_plate().export(folder / "post.stl")
+    (folder / "two_box.toml").write_text(TWO_BOX)
+    return folder / "post.stl", folder / "two_box.toml"
+
+
+def test_every_shipped_robot_has_a_collision_model_clear_of_itself_at_home():
+    for model in ("rv-7frl", "rv-4fr", "kr6-r900-sixx", "kr16-2", "irb120"):
+        robot = load_robot(model)
+        bodies = robot_bodies(robot)
+        assert {b.link for b in bodies} >= {0, 1, 2, 3, 4, 5}, model
+        assert all(b.radius > 0.01 for b in bodies)
+
+
+def _plate_scene(robot, tool, part_pose, scanner=Scanner()):
+    from postproc.robot.cell import translation
+
+    mesh = plane(0.3, 0.2)
+    v = mesh.vertices @ part_pose[:3, :3].T + part_pose[:3, 3]
+    up = part_pose[:3, :3] @ np.array([0.0, 0.0, 1.0])
+    bodies = robot_bodies(robot) + tool_bodies(tool @ translation(0, 0, -scanner.standoff), scanner)
+    return Scene(robot, bodies, (v, mesh.faces), up, float((v @ up).min()))
+
+
+def _down_at(robot, tool, point: np.ndarray) -> np.ndarray:
+    """Joint values with the TCP at ``point`` (base frame), beam straight down."""
+    from postproc.robot import opw
+
+    target = np.eye(4)
+    target[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    target[:3, 3] = point
+    q = opw.ik(robot.opw, (target @ np.linalg.inv(tool))[None])[0]
+    ok = q[~np.isnan(q).any(axis=1)]
+    inside = ok[((ok >= robot.limits.lower) & (ok <= robot.limits.upper)).all(axis=1)]
+    return inside[np.argmin(np.abs(inside[:, 2] - 1.5))]
+
+
+def test_housing_over_a_plate_is_the_standoff_away():
+    """Beam straight down over a plate: the housing's front face is at C0, d* = 60 mm above
+    it; nothing else of the arm comes nearer."""
+    from postproc.robot.cell import default_mount, translation
+
+    robot = load_robot("rv-7frl")
+    tool = default_mount(False) @ translation(0, 0, 0.060)
+    part_pose = translation(0.45, -0.1, 0.2)
+    scene = _plate_scene(robot, tool, part_pose)
+    q = np.stack([_down_at(robot, tool, np.array([0.45 + x, 0.0, 0.2])) for x in np.linspace(0.05, 0.25, 60)])
+    found = check_samples(scene, q, 0.005)
+    assert found.smallest.first == "scanner housing" and found.smallest.second in ("part", "table")
+    # a lower bound within max(1 mm, 10 %) (every sample is as near here: a few are made exact)
+    assert 0.9 * 0.060 - 1e-9 <= found.smallest.distance <= 0.060 + 2e-4
+    assert scene.exact(q[found.smallest.index], "scanner housing", "part") == pytest.approx(0.060, abs=2e-4)
+    assert not found.below
+    assert found.evaluated < len(q)  # far from the part: samples skipped
+
+
+def test_conservative_advancement_does_not_step_over_a_thin_wall():
+    """The scanner sweeps through a 0-thick wall standing on the plate: the check finds the
+    contact though it evaluates few of the samples, and its smallest distance is the exact
+    smallest over every sample."""
+    from postproc.robot.cell import default_mount, translation
+
+    robot = load_robot("rv-7frl")
+    tool = default_mount(False) @ translation(0, 0, 0.060)
+    wall = Mesh(vertices=np.array([[0.60, -0.3, 0.2], [0.60, 0.3, 0.2], [0.60, 0.3, 0.5], [0.60, -0.3, 0.5]]),
+                faces=np.array([[0, 1, 2], [0, 2, 3]]))
+    bodies = robot_bodies(robot) + tool_bodies(tool @ translation(0, 0, -0.060), Scanner())
+    scene = Scene(robot, bodies, (wall.vertices, wall.faces), np.array([0.0, 0.0, 1.0]), 0.0)
+    q = np.stack([_down_at(robot, tool, np.array([x, 0.0, 0.25])) for x in np.linspace(0.45, 0.75, 400)])
+    found = check_samples(scene, q, 0.005)
+    assert found.below and found.smallest.distance <= 0.0
+    assert found.evaluated < len(q)
+    # far from the wall the bound holds: compared with exact distances at every sample
+    q_far = q[:120]
+    got = check_samples(scene, q_far, 0.005)
+    exact = min(scene.exact(qi, got.smallest.first, "part") for qi in q_far)
+    assert got.smallest.distance >= exact - 1e-9
+    assert got.smallest.distance <= exact + max(1e-3, 0.1 * exact)
+
+
+def test_housing_check_holds_both_ways_round_an_asymmetric_housing():
+    """The robot may turn the scanner half a turn about the beam: a housing box off to one side
+    is checked on both sides."""
+    def wall(y):  # a wall across world y = const
+        return Mesh(vertices=np.array([[-0.05, y, 0.0], [0.05, y, 0.0], [0.05, y, 0.3], [-0.05, y, 0.3]]),
+                    faces=np.array([[0, 1, 2], [0, 2, 3]]))
+    # beam down, laser along world x: the scanner's y is world −y, so the box (scanner +y
+    # 70 mm, 40 mm wide) is at world y −90..−50 mm, 90..130 mm up; turned, at +50..+90 mm
+    side = (((0.0, 0.07, -0.05), (0.04, 0.04, 0.04)),)
+    down, x = np.array([[0.0, 0.0, -1.0]]), np.array([[1.0, 0.0, 0.0]])
+    near = wall(0.093)  # 3 mm from the turned box, 143 mm from the box as it is
+    clear = housing_clear(near.vertices, near.faces, side, 0.060, 0.005)
+    assert not clear(np.zeros((1, 3)), down, x) and not clear(np.zeros((1, 3)), down, -x)
+    far = wall(0.2)
+    clear = housing_clear(far.vertices, far.faces, side, 0.060, 0.005)
+    assert clear(np.zeros((1, 3)), down, x) and clear(np.zeros((1, 3)), down, -x)
+
+
+def test_a_crossing_beside_a_post_rises_for_the_housing():
+    """Two runs of one patch, the straight crossing between them 40 mm beside the post: the
+    scanner origin's line misses it, the housing (110 mm across) does not, so it rises."""
+    from postproc.robot.links import backoffs
+
+    tm = post_plate()
+    part = Mesh(vertices=np.asarray(tm.vertices) * 1e-3, faces=np.asarray(tm.faces))
+    y = POST_AXIS[1] * 1e-3 - 0.040
+    pos = np.array([[0.02, y, 0.01], [0.06, y, 0.01], [0.20, y, 0.01], [0.24, y, 0.01]])
+    n = len(pos)
+    path = ScanPath(position=pos, laser_dir=np.tile([0.0, 1.0, 0.0], (n, 1)),
+                    beam_axis=np.tile([0.0, 0.0, -1.0], (n, 1)), pass_index=np.zeros(n, np.int64),
+                    segment_index=np.array([0, 0, 1, 1]), strategy="isovscan", pass_interval=0.065,
+                    laser_width=0.077, standoff=0.060)
+    up, top = np.array([0.0, 0.0, 1.0]), 0.130
+    bare = backoffs(path, up, top, 0.05, 0.05, mesh=part)
+    housed = backoffs(path, up, top, 0.05, 0.05, mesh=part, body=Scanner().body, keep=0.008)
+    assert len(bare[0].after) == 1 and len(bare[1].before) == 1  # no rise for the origin alone
+    assert len(housed[0].after) == 2 and housed[0].after[1][1] > 0.05  # rises for the housing
+
+
+@pytest.fixture(scope="module")
+def post_job(post, tmp_path_factory):
+    """The main command on the plate with its post, two-box scanner, --view 0,0,1, MELFA:
+    (exit code, stderr, folder with p.prg, r.json, t.csv, cell.toml)."""
+    import contextlib
+    import io
+
+    from postproc.cli import main
+
+    part, scanner = post
+    folder = tmp_path_factory.mktemp("post_job")
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = main([str(part), "--robot", "melfa", "--view", "0,0,1", "--scanner", str(scanner),
+                     "-o", str(folder / "p.prg"), "--report", str(folder / "r.json"),
+                     "--trajectory", str(folder / "t.csv"), "--save-cell", str(folder / "cell.toml")])
+    return code, err.getvalue(), folder
+
+
+def test_the_scanner_leans_off_the_post_and_the_replay_keeps_it_clear(post, post_job):
+    """The issue's check: the program is written, the replayed housing stays 1 mm and more from
+    the part and above the table, the plate beyond 45 mm of the post's axis is 90 % digitized
+    and more, and the reported smallest clearance is not above the replay's plus 1 mm."""
+    from replay import housing_clearance, replay
+
+    part, _ = post
+    code, err, folder = post_job
+    assert code == 0, err
+    r = json.loads((folder / "r.json").read_text())
+    h = housing_clearance(part, "mm", folder / "t.csv", folder / "r.json", TWO_BOX_BODY, 0.060, spacing=1e-3)
+    assert h["min_mm"] is not None and h["min_mm"] >= 1.0 and h["table_mm"] >= 1.0
+    assert r["min_clearance_mm"] <= h["min_mm"] + 1.0
+    assert r["min_clearance_mm"] >= r["clearance_mm"] == 5.0
+    assert r["uncovered_area_mm2"].get("collision", 0) > 0  # what no lean clears is left out
+
+    def far(p):
+        return np.hypot(p[:, 0] - POST_AXIS[0] * 1e-3, p[:, 1] - POST_AXIS[1] * 1e-3) > 0.045
+    got = replay(part, "mm", folder / "t.csv", folder / "r.json", cone=30.0, where=far)
+    assert got["coverage"] >= 0.90
+    assert "clearance" in err
+
+
+def test_check_passes_the_program_and_fails_a_position_moved_onto_the_post(post, post_job, tmp_path, cli):
+    """``check`` with the saved cell: the program as written passes the collision check; with
+    one scan position moved onto the post it exits 1 naming that position and the bodies."""
+    import re
+    import shutil
+
+    part, scanner = post
+    code, err, folder = post_job
+    assert code == 0, err
+    ok = cli("check", folder / "p.prg", "--robot", "melfa", "--part", part, "--cell", folder / "cell.toml",
+             "--scanner", scanner, "--report", tmp_path / "ok.json")
+    assert ok.code == 0, ok.err
+    rep = json.loads((tmp_path / "ok.json").read_text())
+    assert rep["min_clearance_mm"] >= 5.0 and "collisions" in ok.err
+    # move a scan position (the middle of the Mvs positions) onto the post's axis
+    pose = json.loads((folder / "r.json").read_text())["part_pose"]
+    axis = np.array(pose)[:3, :3] @ np.array([*POST_AXIS, 10.0]) + np.array(pose)[:3, 3]
+    text = (folder / "p.prg").read_text()
+    names = re.findall(r"^\d+ Mvs (P\d+)", text, flags=re.M)
+    name = names[len(names) // 2]
+    line = re.search(rf"^{name}=\(([-\d.]+),([-\d.]+),", text, flags=re.M)
+    edited = text.replace(line.group(0), f"{name}=({axis[0]:.3f},{axis[1]:.3f},")
+    shutil.copy(folder / "p.prg", tmp_path / "p.prg")
+    (tmp_path / "p.prg").write_text(edited)
+    bad = cli("check", tmp_path / "p.prg", "--robot", "melfa", "--part", part, "--cell", folder / "cell.toml",
+              "--scanner", scanner)
+    assert bad.code == 1
+    failed = [ln for ln in bad.err.splitlines() if "FAILED" in ln]
+    assert any(f" {name} (" in ln and "penetrates the part" in ln for ln in failed), bad.err
+
+
+def test_saved_cell_reproduces_the_placement(post, post_job, tmp_path, cli):
+    """--save-cell writes the placement as place = "fixed": the same program from it."""
+    part, scanner = post
+    code, err, folder = post_job
+    again = cli(part, "--robot", "melfa", "--view", "0,0,1", "--scanner", scanner, "--cell", folder / "cell.toml",
+                "-o", tmp_path / "p.prg")
+    assert again.code == 0, again.err
+    assert "placed as the cell file says" in again.err or "cell" in again.err
+    a = [ln for ln in (folder / "p.prg").read_text().splitlines() if ln.startswith("P")]
+    b = [ln for ln in (tmp_path / "p.prg").read_text().splitlines() if ln.startswith("P")]
+    assert a == b
+
+
+def test_without_the_remedies_the_housing_would_hit_the_post(post):
+    """The same plan with no housing to avoid: its points put the two-box housing into the post."""
+    import dataclasses
+
+    from postproc.config import load_scanner
+    from postproc.geometry.mesh import load_mesh
+    from postproc.pipeline import PlanSettings, plan_file
+
+    part, scanner_file = post
+    scanner = load_scanner(scanner_file)
+    bare = plan_file(part, PlanSettings(scanner=dataclasses.replace(scanner, body=()), view=(0.0, 0.0, 1.0)))
+    mesh = load_mesh(part)
+    clear = housing_clear(mesh.vertices, mesh.faces, scanner.body, scanner.standoff, 0.0)
+    assert not clear(bare.path.position, bare.path.beam_axis, bare.path.laser_dir).all()
+    planned = plan_file(part, PlanSettings(scanner=scanner, view=(0.0, 0.0, 1.0)))
+    assert clear(planned.path.position, planned.path.beam_axis, planned.path.laser_dir).all()
+    leaned = np.degrees(np.arccos(np.clip(-planned.path.beam_axis[:, 2], -1, 1)))
+    assert leaned.max() > 5.0  # leaning away is what keeps most of it
+
+
+def test_a_scan_past_a_wall_leans_away_from_it(tmp_path):
+    """A plate with a 100 mm wall along one long side: the passes beside it would put the
+    housing into the wall; planned, the scanner leans away and stays clear, and most of the
+    strip beside the wall is still scanned."""
+    import dataclasses
+
+    import manifold3d as m3d
+    import trimesh
+
+    from postproc.config import load_scanner
+    from postproc.geometry.mesh import load_mesh
+    from postproc.pipeline import PlanSettings, plan_file, simulation_report
+
+    part = m3d.Manifold.cube((250.0, 180.0, 10.0)) + m3d.Manifold.cube((250.0, 10.0, 100.0)).translate((0, 170.0, 10.0))
+    mesh = part.to_mesh()
+    path = tmp_path / "wall.stl"
+    trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts)).export(path)
+    (tmp_path / "s.toml").write_text(TWO_BOX)
+    scanner = load_scanner(tmp_path / "s.toml")
+    view = (0.0, 0.0, 1.0)
+    bare = plan_file(path, PlanSettings(scanner=dataclasses.replace(scanner, body=()), view=view, max_angle=0.5))
+    m = load_mesh(path)
+    clear = housing_clear(m.vertices, m.faces, scanner.body, scanner.standoff, 0.0)
+    assert not clear(bare.path.position, bare.path.beam_axis, bare.path.laser_dir).all()
+    plan = plan_file(path, PlanSettings(scanner=scanner, view=view, max_angle=0.5))
+    assert clear(plan.path.position, plan.path.beam_axis, plan.path.laser_dir).all()
+    _, sim = simulation_report(plan)
+    assert sim["coverage"] > 0.85
