@@ -4,6 +4,7 @@ scanner leans away from a post, a crossing rises over it), the report and ``chec
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -86,19 +87,23 @@ def _down_at(robot, tool, point: np.ndarray) -> np.ndarray:
     q = opw.ik(robot.opw, (target @ np.linalg.inv(tool))[None])[0]
     ok = q[~np.isnan(q).any(axis=1)]
     inside = ok[((ok >= robot.limits.lower) & (ok <= robot.limits.upper)).all(axis=1)]
-    return inside[np.argmin(np.abs(inside[:, 2] - 1.5))]
+    return inside[np.argmin(np.abs(inside - robot.home).sum(axis=1))]  # the branch nearest home
 
 
-def test_housing_over_a_plate_is_the_standoff_away():
+@pytest.mark.parametrize("model", ["rv-7frl", "rv-4fr", "kr6-r900-sixx", "kr16-2", "irb120"])
+def test_housing_over_a_plate_is_the_standoff_away(model):
     """Beam straight down over a plate: the housing's front face is at C0, d* = 60 mm above
-    it; nothing else of the arm comes nearer."""
+    it, on every robot (the scanner rides on the flange, not on the last link's frame);
+    nothing else of the arm comes nearer."""
     from postproc.robot.cell import default_mount, translation
 
-    robot = load_robot("rv-7frl")
-    tool = default_mount(False) @ translation(0, 0, 0.060)
-    part_pose = translation(0.45, -0.1, 0.2)
+    robot = load_robot(model)
+    tool = default_mount(robot.dialect == "krl") @ translation(0, 0, 0.060)
+    x0 = 0.55 * robot.reach  # in front of the arm, within its reach
+    part_pose = translation(x0, -0.1, 0.25 * robot.reach)
     scene = _plate_scene(robot, tool, part_pose)
-    q = np.stack([_down_at(robot, tool, np.array([0.45 + x, 0.0, 0.2])) for x in np.linspace(0.05, 0.25, 60)])
+    z = part_pose[2, 3]
+    q = np.stack([_down_at(robot, tool, np.array([x0 + x, 0.0, z])) for x in np.linspace(0.05, 0.15, 40)])
     found = check_samples(scene, q, 0.005)
     assert found.smallest.first == "scanner housing" and found.smallest.second in ("part", "table")
     # a lower bound within max(1 mm, 10 %) (every sample is as near here: a few are made exact)
@@ -305,3 +310,38 @@ def test_a_scan_past_a_wall_leans_away_from_it(tmp_path):
     assert clear(plan.path.position, plan.path.beam_axis, plan.path.laser_dir).all()
     _, sim = simulation_report(plan)
     assert sim["coverage"] > 0.85
+
+
+def test_every_pair_near_a_sample_is_made_exact():
+    """At one sample pair A's bound is the lowest (4.2 mm, exact 5.1 mm) but pair B is the one
+    below the 5 mm clearance (bound 4.4 mm, exact 4.5 mm): the check reports B."""
+    from postproc.robot.collision import Body, Contact
+
+    exact = {("a", "part"): 0.0051, ("b", "part"): 0.0045}
+
+    class Robot:
+        @staticmethod
+        def fk_fast(q):
+            return np.tile(np.eye(4), (len(q), 1, 1))
+
+    class Stub:
+        robot = Robot()
+        bodies = [Body("a", 3, "box", (0.1, 0.1, 0.1), np.eye(4), np.zeros(3), 0.1),
+                  Body("b", 4, "box", (0.1, 0.1, 0.1), np.eye(4), np.zeros(3), 0.1)]
+
+        def distances(self, q, best=math.inf, clearance=0.0):
+            return (np.array([0.0042, 0.0044]), [Contact(0.0042, -1, "a", "part"), Contact(0.0044, -1, "b", "part")],
+                    [np.eye(4), np.eye(4)])
+
+        def reach(self, q, poses):
+            return np.ones((2, 6))
+
+        def exact(self, q, first, second):
+            return exact[(first, second)]
+
+        def nearer(self, q, first, second, than):
+            return exact[(first, second)] < than
+
+    found = check_samples(Stub(), np.zeros((1, 6)), 0.005)
+    assert found.smallest.first == "b" and found.smallest.distance == pytest.approx(0.0045)
+    assert [(i, c.first) for i, c in found.below] == [(0, "b")]

@@ -123,7 +123,7 @@ def _scene(args: argparse.Namespace, robot):
                          "writes it)", file=args.cell, stage="cell")
     scanner = load_scanner(args.scanner) if args.scanner else Scanner()
     mesh = load_mesh(args.part, args.units)
-    up = cell.up if cell.up is not None else np.array([0.0, 0.0, 1.0])
+    up = next((u for u in (cell.table_up, cell.up) if u is not None), np.array([0.0, 0.0, 1.0]))
 
     def scene(tool: np.ndarray):
         return cell_scene(robot, tool, mesh, up, cell.part_in_base(), scanner)
@@ -149,7 +149,16 @@ def run(args: argparse.Namespace) -> int:
 
     if args.report and os.path.splitext(args.report)[1].lower() != ".json":
         raise InputError("give a .json file name", file=args.report, stage="settings")
-    robot = load_robot(args.robot_model or args.robot)
+    model = args.robot_model
+    if args.cell:  # the cell's robot, where it names one
+        from ..robot.cell import load_cell
+
+        named = load_cell(args.cell).robot_model
+        if model and named and named != model:
+            raise InputError(f"the cell is for the robot {named!r}, not --robot-model {model}",
+                             file=args.cell, stage="settings")
+        model = model or named
+    robot = load_robot(model or args.robot)
     module = dialect(args.robot)
     wanted = module.__name__.rsplit(".", 1)[1]
     if robot.dialect != wanted:

@@ -254,13 +254,15 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     if args.report:
         files[args.report] = report_json(report)
     if args.save_cell:
+        from ..pipeline.stages import mean_beam
         from ..robot.cell import Cell, cell_toml, translation
 
         rp = tp.robot_plan
+        table_up = plan.up if plan.up is not None else -mean_beam(plan.path, plan.surface)
         files[args.save_cell] = cell_toml(rp.cell if rp.cell is not None else Cell(), rp.robot.name,
                                           rp.joints.part_pose,
                                           rp.tool @ translation(0.0, 0.0, -plan.settings.scanner.standoff),
-                                          plan.up)
+                                          plan.up, table_up)
     if args.fmu:
         from ..offline.fmu import TrajectorySamples, build_trajectory_fmu
 

@@ -42,8 +42,11 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
     solid = Mesh(part.vertices, part.faces, src)  # wound outwards: where the scanner may be
     flat, path, hit = plan_surface(surface, solid, settings, timings)
     if path.n_passes == 0:
-        raise InputError("the scanner's housing would come nearer the part than the clearance at every "
-                         "point of the path", file=src, stage="passes")
+        why = ("the scanner's housing would come nearer the part than the clearance at every point "
+               "of the path, leaning or not" if hit is not None else
+               "no point of the path leaves room for the scanner (it would be inside the part, against "
+               "a wall, or see the part nearer than its field of view begins)")
+        raise InputError(why, file=src, stage="passes")
     path = dataclasses.replace(path, patch_index=np.zeros(len(path.position), dtype=np.int64))
     patch = Patch(surface=surface, flattening=flat, view=mean_beam(path, surface), passes=path.n_passes)
     return Plan(surface=surface, flattening=flat, path=path, settings=settings, timings=timings,

@@ -115,8 +115,8 @@ def _keepout(robot, tool: np.ndarray, plan: Plan, solid, up: np.ndarray, clearan
     tool_pts = np.vstack([corners(b) for b in tool_bodies(to_scanner, plan.settings.scanner)])
     used = solid.vertices[np.unique(solid.faces)]
     rest = float((used @ up).min())
-    arm = max((b.dims[0] if b.kind == "capsule" else 0.5 * float(min(b.dims)))
-              for b in robot_bodies(robot) if 2 <= b.link <= 4)
+    arm = max(((b.dims[0] if b.kind == "capsule" else 0.5 * float(min(b.dims)))
+               for b in robot_bodies(robot) if 2 <= b.link <= 4), default=0.0)
     return Keepout(base=(box, half), radius=float(np.hypot(link1[:, 0], link1[:, 1]).max()) + margin,
                    bottom=float(link1[:, 2].min()) - margin, top=float(link1[:, 2].max()) + margin,
                    corners=tool_pts, rest=rest, margin=clearance, outline=_outline(used, up),
@@ -393,7 +393,8 @@ def collision_message(clearance, traj, wanted: float, rp: RobotPlan | None = Non
     what = (f"penetrates the {c.second} {-c.distance * 1e3:.1f} mm deep" if c.distance < 0
             else f"comes within {c.distance * 1e3:.1f} mm of the {c.second}")
     return (f"the {c.first} {what} at t = {traj.t[index]:.2f} s, {at}, {where}{point}; the cell wants "
-            f"{wanted * 1e3:g} mm clear ([collision] clearance_mm); {len(clearance.below)} such samples")
+            f"{wanted * 1e3:g} mm clear ([collision] clearance_mm); so near at {len(clearance.below)} of the "
+            f"{clearance.evaluated} samples evaluated")
 
 
 def collision_report(tp: TimedPlan) -> dict:

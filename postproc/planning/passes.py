@@ -655,10 +655,7 @@ def keep_clear(path: ScanPath, clear, index: bool = False):
             if b - a >= 2:
                 rows.append(r[a:b])
     if not rows:
-        empty = dataclasses.replace(path, position=path.position[:0], laser_dir=path.laser_dir[:0],
-                                    beam_axis=path.beam_axis[:0], pass_index=path.pass_index[:0],
-                                    segment_index=path.segment_index[:0],
-                                    on_part=None if path.on_part is None else path.on_part[:0])
+        empty = _rows(path, np.zeros(0, dtype=np.int64))
         return (empty, np.zeros(0, dtype=np.int64)) if index else empty
     count: dict[int, int] = {}
     for r in rows:
@@ -680,6 +677,8 @@ def densify(path: ScanPath, step: float) -> tuple[ScanPath, np.ndarray]:
     """The path with points added along each run so that none is more than ``step`` (m) from
     the next: positions interpolated, beam axes and laser lines blended (and made unit and
     square again). Returns (the path, (N',) bool: True for the added points)."""
+    if not len(path.position):
+        return path, np.zeros(0, dtype=bool)
     rows, weights = [], []
     for r in path.runs():
         d = np.linalg.norm(np.diff(path.position[r], axis=0), axis=1)
@@ -709,6 +708,8 @@ def clear_housing(path: ScanPath, housing, step: float = 2e-3) -> tuple[ScanPath
     apart along the runs: the scanner leans away where that clears it (:func:`lean_clear`),
     the rest is left out, the runs split there. Returns (the path, the points left out or
     None); the points added for the check stay only where they lean or end a run."""
+    if not len(path.position):
+        return path, None
     dense, added = densify(path, step)
     ok = housing(dense.position, dense.beam_axis, dense.laser_dir)
     if ok.all():

@@ -20,6 +20,8 @@ A cell file::
     xyz_mm = [450, 0, 100]
     rpy_deg = [0, 0, 0]
     up = [0, 0, 1]                 # the part's up as it rests (part frame); --up wins
+    table_up = [0, 0, 1]           # which way the table's top faces (part frame), for check;
+                                   # default: up, else +z
     [scanner]
     mount_xyz_mm = [0, 0, 100]     # flange → scanner origin
     mount_rpy_deg = [0, 0, 0]
@@ -30,6 +32,7 @@ A cell file::
     max_joint_step_deg = 30        # continuity bound between neighbouring points
     singularity_deg = 5            # keep |θ5| (wrist) above this
     flip_laser = true              # allow turning the scanner 180° about its beam axis
+    rise_always = false            # every crossing between runs rises to the clearance height
     [collision]
     clearance_mm = 5               # the robot and the scanner keep this far from the part,
                                    # the table and each other
@@ -70,8 +73,8 @@ class Motion:
     part's top while it crosses from one patch to another. joint_margin, max_joint_step,
     singularity: rad. collision: m, how far the robot and the scanner keep from the part, the
     table and each other (the cell's [collision] clearance_mm). rise_always: every crossing
-    between two runs rises to the clearance height, inside a patch too (a remedy for a linking
-    move that came too near; not a cell-file setting)."""
+    between two runs rises to the clearance height, inside a patch too (the remedy for a
+    linking move that came too near)."""
 
     approach: float = 0.05
     clearance: float = 0.05
@@ -91,7 +94,9 @@ class Cell:
     the world. part: (4, 4) part frame in the world, or None for automatic placement.
     up: (3,) the part's up as it rests, in the part frame, or None (the command line's).
     mount: (4, 4) flange → scanner origin, or None for the robot's default mount.
-    home: (6,) rad or None for the robot's home. motion: :class:`Motion`.
+    home: (6,) rad or None for the robot's home. motion: :class:`Motion`. table_up: (3,)
+    which way the table's top faces, part frame, or None (``up``, else +z): the collision
+    check of ``scanpost check``.
     """
 
     robot_model: str | None = None
@@ -101,6 +106,7 @@ class Cell:
     mount: np.ndarray | None = None
     home: np.ndarray | None = None
     motion: Motion = Motion()
+    table_up: np.ndarray | None = None
 
     def part_in_base(self) -> np.ndarray | None:
         """(4, 4) part frame in the robot base frame, or None when placed automatically."""
@@ -117,10 +123,12 @@ def rpy_of(rotation: np.ndarray) -> np.ndarray:
     return np.array([0.0, pitch, math.atan2(-r[0, 1], r[1, 1])])
 
 
-def cell_toml(cell: Cell, robot_model: str, part: np.ndarray, mount: np.ndarray, up: np.ndarray | None) -> str:
+def cell_toml(cell: Cell, robot_model: str, part: np.ndarray, mount: np.ndarray, up: np.ndarray | None,
+              table_up: np.ndarray) -> str:
     """The text of a cell file (the module docstring's format) for ``cell`` with the robot
     ``robot_model``, the part fixed at ``part`` (part frame → robot base, (4, 4), m), the
-    scanner mount ``mount`` (flange → scanner origin) and the part's ``up`` (part frame)."""
+    scanner mount ``mount`` (flange → scanner origin), the part's ``up`` (part frame; None
+    for a plan of one surface) and the way the table's top faces (``table_up``)."""
     def v(x, fmt: str = ".6f") -> str:
         return "[" + ", ".join(format(0.0 if abs(float(a)) < 5e-13 else float(a), fmt) for a in x) + "]"
 
@@ -136,6 +144,7 @@ def cell_toml(cell: Cell, robot_model: str, part: np.ndarray, mount: np.ndarray,
               f"rpy_deg = {v(np.degrees(rpy_of(world[:3, :3])), '.9f')}"]
     if up is not None:
         lines.append(f"up = {v(up, '.9f')}")
+    lines.append(f"table_up = {v(np.asarray(table_up) / np.linalg.norm(table_up), '.9f')}")
     lines += ["", "[scanner]", f"mount_xyz_mm = {v(mount[:3, 3] * 1e3)}",
               f"mount_rpy_deg = {v(np.degrees(rpy_of(mount[:3, :3])), '.9f')}",
               "", "[motion]", f"approach_mm = {m.approach * 1e3:.6f}", f"clearance_mm = {m.clearance * 1e3:.6f}",
@@ -143,6 +152,7 @@ def cell_toml(cell: Cell, robot_model: str, part: np.ndarray, mount: np.ndarray,
               f"max_joint_step_deg = {math.degrees(m.max_joint_step):.9f}",
               f"singularity_deg = {math.degrees(m.singularity):.9f}",
               f"flip_laser = {'true' if m.flip_laser else 'false'}",
+              f"rise_always = {'true' if m.rise_always else 'false'}",
               "", "[collision]", f"clearance_mm = {m.collision * 1e3:.6f}", ""]
     return "\n".join(lines)
 
@@ -160,10 +170,10 @@ def default_mount(tool_axis_is_x: bool, offset: float = 0.100) -> np.ndarray:
 
 _SECTIONS = {
     "robot": {"model", "base_xyz_mm", "base_rpy_deg", "home_deg"},
-    "part": {"place", "xyz_mm", "rpy_deg", "up"},
+    "part": {"place", "xyz_mm", "rpy_deg", "up", "table_up"},
     "scanner": {"mount_xyz_mm", "mount_rpy_deg"},
     "motion": {"approach_mm", "clearance_mm", "joint_margin_deg", "max_joint_step_deg", "singularity_deg",
-               "flip_laser"},
+               "flip_laser", "rise_always"},
     "collision": {"clearance_mm"},
 }
 
@@ -224,18 +234,25 @@ def load_cell(path: str | os.PathLike) -> Cell:
     flip = data.get("motion", {}).get("flip_laser", True)
     if not isinstance(flip, bool):
         raise err("[motion] flip_laser must be true or false")
+    rise = data.get("motion", {}).get("rise_always", False)
+    if not isinstance(rise, bool):
+        raise err("[motion] rise_always must be true or false")
     d = Motion()
     up = vec("part", "up", 3, None)
     if up is not None and not any(up):
         raise err("[part] up must not be all zero")
+    table_up = vec("part", "table_up", 3, None)
+    if table_up is not None and not any(table_up):
+        raise err("[part] table_up must not be all zero")
     motion = Motion(approach=num("motion", "approach_mm", d.approach * 1e3) * 1e-3,
                     clearance=num("motion", "clearance_mm", d.clearance * 1e3) * 1e-3,
                     joint_margin=math.radians(num("motion", "joint_margin_deg", math.degrees(d.joint_margin))),
                     max_joint_step=math.radians(num("motion", "max_joint_step_deg", math.degrees(d.max_joint_step))),
                     singularity=math.radians(num("motion", "singularity_deg", math.degrees(d.singularity))),
-                    flip_laser=flip,
+                    flip_laser=flip, rise_always=rise,
                     collision=num("collision", "clearance_mm", d.collision * 1e3) * 1e-3)
     if motion.max_joint_step <= 0:
         raise err("[motion] max_joint_step_deg must be positive")
     return Cell(robot_model=model, base=base, part=part, up=None if up is None else np.array(up), mount=mount,
-                home=None if home is None else np.radians(home), motion=motion)
+                home=None if home is None else np.radians(home), motion=motion,
+                table_up=None if table_up is None else np.array(table_up))

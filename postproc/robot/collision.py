@@ -6,7 +6,7 @@ the scanner frame (:attr:`postproc.model.Scanner.body`) and the mount between th
 the housing as a capsule, both carried by the flange. Obstacles: the part (a BVH of its whole
 mesh), the table it rests on (a slab under the part's footprint, 100 mm wider on each side;
 the robot's base and first link stand beside it or under it) and the arm itself (pairs of
-bodies two or more links apart; the scanner against the base and the first three links).
+bodies three or more links apart; the scanner against the base and the first three links).
 
 Along a trajectory the distances are evaluated where they can have changed: from a sample,
 the next is the farthest whose joint motion cannot have moved any body by more than half its
@@ -21,6 +21,8 @@ close to the distance), an exact distance query where it is not confirmed.
 
 from __future__ import annotations
 
+import dataclasses
+import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +30,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+
+log = logging.getLogger("scanpost")
+_WARNED: set[str] = set()
 
 #: the distance evaluations near the smallest found step at most this much motion, m
 FINE = 5e-4
@@ -44,8 +49,9 @@ TABLE_DEPTH = 1.0
 class Body:
     """One body of the robot or the tool: name, the link that carries it (0 base, 1..6; the
     tool bodies 6), kind "capsule" (dims: radius, length; centred, along z) or "box" (dims:
-    x, y, z sizes; centred), its pose (4, 4) in the link's frame, and a bounding sphere
-    (centre (3,) in the link frame, radius), m."""
+    x, y, z sizes; centred), its pose (4, 4) in its frame — the link's, or the flange's
+    where ``on_flange`` (the scanner and its mount) —, and a bounding sphere (centre (3,) in
+    that frame, radius), m."""
 
     name: str
     link: int
@@ -54,6 +60,7 @@ class Body:
     pose: np.ndarray
     centre: np.ndarray
     radius: float
+    on_flange: bool = False
 
 
 def _capsule(name: str, link: int, a: np.ndarray, b: np.ndarray, r: float) -> Body:
@@ -70,13 +77,17 @@ def _capsule(name: str, link: int, a: np.ndarray, b: np.ndarray, r: float) -> Bo
 
 
 def robot_bodies(robot) -> list[Body]:
-    """The capsules of ``robot``'s links (its folder's collision.yaml). InputError if absent."""
+    """The capsules and boxes of ``robot``'s links (its folder's collision.yaml); none, with
+    a warning, for a robot folder without one (then only the scanner is checked)."""
     import yaml
 
     path = Path(robot.folder) / "collision.yaml"
     if not path.is_file():
-        raise InputError(f"the robot model {robot.name!r} has no collision model (collision.yaml)",
-                         file=str(path), stage="collision")
+        if robot.name not in _WARNED:
+            _WARNED.add(robot.name)
+            log.warning("the robot model %r has no collision model (%s): its links are not checked for "
+                        "collisions, only the scanner is", robot.name, path)
+        return []
     data = yaml.safe_load(path.read_text())
     names = ["base"] + [f"link_{i}" for i in range(1, 7)]
     out = []
@@ -107,12 +118,12 @@ def tool_bodies(flange_to_scanner: np.ndarray, scanner) -> list[Body]:
         pose = flange_to_scanner @ _translation(centre)
         c = pose[:3, 3].copy()
         out.append(Body(f"scanner housing{'' if len(scanner.body) == 1 else f' {k + 1}'}", 6, "box",
-                        tuple(float(s) for s in size), pose, c, 0.5 * float(np.linalg.norm(size))))
+                        tuple(float(s) for s in size), pose, c, 0.5 * float(np.linalg.norm(size)), on_flange=True))
         backs.append((flange_to_scanner @ np.r_[centre[0], centre[1], centre[2] - 0.5 * size[2], 1.0])[:3])
     if backs:
         back = min(backs, key=lambda p: float(np.linalg.norm(p)))
         if float(flange_to_scanner[:3, 2] @ back) > 1e-3:  # the housing starts ahead of the flange
-            out.append(_capsule("scanner mount", 6, np.zeros(3), back, 0.035))
+            out.append(dataclasses.replace(_capsule("scanner mount", 6, np.zeros(3), back, 0.035), on_flange=True))
     return out
 
 
@@ -128,8 +139,8 @@ def _surface_cloud(v: np.ndarray, f: np.ndarray, spacing: float = 4e-3):
     from scipy.spatial import cKDTree
 
     tri = v[f]
-    edge = float(np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max())
-    m = np.clip(np.ceil(np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1) / spacing), 1, 64).astype(int)
+    longest = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)  # (F,)
+    m = np.clip(np.ceil(longest / spacing), 1, 64).astype(int)
     pts = [v]
     for k in np.unique(m[m > 1]):
         sel = tri[m == k]
@@ -139,7 +150,9 @@ def _surface_cloud(v: np.ndarray, f: np.ndarray, spacing: float = 4e-3):
         bary = np.stack([1 - a - b, a, b], 1)
         pts.append(np.einsum("sc,fcx->fsx", bary, sel).reshape(-1, 3))
     cloud = np.vstack(pts)
-    spread = min(edge, float(spacing)) if (m > 1).any() else edge
+    # a point of a triangle is within its longest edge / √3 of a corner: of the sub-triangles
+    # (similar, 1/m the size) for the points spread on it
+    spread = float((longest / m).max()) if len(longest) else 0.0
     return cKDTree(cloud), 0.6 * spread
 
 
@@ -193,8 +206,9 @@ class Scene:
         self.robot, self.bodies = robot, bodies
         self.model = robot.model
         self.data = self.model.createData()
-        names = ["base"] + [f"link_{i}" for i in range(1, 7)]
+        names = ["base"] + [f"link_{i}" for i in range(1, 7)] + ["flange"]
         self.frame_ids = [self.model.getFrameId(n) for n in names]
+        self._frame_of = [7 if b.on_flange else b.link for b in bodies]  # index into frame_ids
         self.joint_ids = list(range(1, 7))
         self.shapes = [_coal_shape(b) for b in bodies]
         self._radii = np.array([b.radius for b in bodies])
@@ -260,7 +274,7 @@ class Scene:
         pin.forwardKinematics(self.model, self.data, np.asarray(q, float))
         pin.updateFramePlacements(self.model, self.data)
         frames = [self.data.oMf[i].homogeneous for i in self.frame_ids]
-        return [frames[b.link] @ b.pose for b in self.bodies]
+        return [frames[f] @ b.pose for f, b in zip(self._frame_of, self.bodies)]
 
     def reach(self, q: np.ndarray, poses: list[np.ndarray]) -> np.ndarray:
         """(B, 6) each body's bounding-sphere reach from each joint's axis origin (0 for the
@@ -428,11 +442,12 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
     from the joints' motion."""
     n = len(q)
     best = Contact(math.inf, -1, "", "")
-    below: list[tuple[int, Contact]] = []
+    below: list[int] = []
     evaluated = 0
-    bounds: list[Contact] = []
+    bounds: list[Contact] = []  # per evaluated sample, its smallest contact
+    contacts: dict[int, list[Contact]] = {}  # per evaluated sample, every pair's bound
     flange = scene.robot.fk_fast(q)  # (K, 4, 4)
-    tool = [k for k, b in enumerate(scene.bodies) if b.link == 6]
+    tool = [k for k, b in enumerate(scene.bodies) if b.on_flange]
     local = [_tool_points(scene.bodies[k]) for k in tool]
     tool_pts = np.vstack([p for p, _ in local]) if local else np.zeros((0, 3))
     ends = np.cumsum([0] + [len(p) for p, _ in local])
@@ -442,13 +457,13 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
     while i < n:
         dist, found, poses = scene.distances(q[i], best.distance, clearance)
         evaluated += 1
-        near = min(found, key=lambda c: c.distance) if found else Contact(math.inf, i, "", "")
-        near = Contact(near.distance, i, near.first, near.second)
+        contacts[i] = [Contact(c.distance, i, c.first, c.second) for c in found]
+        near = min(contacts[i], key=lambda c: c.distance) if found else Contact(math.inf, i, "", "")
         bounds.append(near)
         if near.distance < best.distance:
             best = near
         if near.distance < clearance:
-            below.append((i, near))
+            below.append(i)
         reach = scene.reach(q[i], poses)  # (B, 6)
         # how far each body may move before the next evaluation: half its distance above the
         # clearance, and where it could come below the smallest distance found so far, no more
@@ -479,15 +494,30 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
         last_step = j - i
         i = j
     # the smallest lower bounds made exact (a few), until the smallest is exact
-    exact: set[int] = set()
+    exact: dict[int, Contact] = {}
+
+    def tighten(i: int, under: float = math.inf) -> Contact:
+        """Sample i's nearest pair, exact: every pair whose bound is below the nearest exact
+        distance found (and below ``under``) made exact."""
+        if i in exact:
+            return exact[i]
+        nearest = Contact(math.inf, i, "", "")
+        for c in sorted(contacts[i], key=lambda c: c.distance):
+            if c.distance >= min(nearest.distance, under):
+                break
+            e = scene.exact(q[i], c.first, c.second)
+            if e < nearest.distance:
+                nearest = Contact(e, i, c.first, c.second)
+        if under == math.inf:
+            exact[i] = nearest
+        return nearest
+
     for _ in range(REFINE):
         low = min(bounds, key=lambda c: c.distance) if bounds else None
         if low is None or low.index in exact:
             break
-        e = scene.exact(q[low.index], low.first, low.second)
-        exact.add(low.index)
-        bounds = [Contact(max(e, c.distance), c.index, c.first, c.second) if c.index == low.index else c
-                  for c in bounds]
+        e = tighten(low.index)
+        bounds = [e if c.index == low.index else c for c in bounds]
     if bounds:
         best = min(bounds, key=lambda c: c.distance)
     if best.index in exact:  # the samples between its evaluated neighbours: any nearer there?
@@ -499,12 +529,12 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
                 e = scene.exact(q[m], best.first, best.second)
                 if e < best.distance:
                     best = Contact(e, m, best.first, best.second)
-    # the samples below the clearance on a lower bound: kept where the exact distance is too
+    # the samples below the clearance on a lower bound: kept where an exact distance is too
     confirmed = []
-    for i, c in below:
-        e = scene.exact(q[i], c.first, c.second)
-        if e < clearance:
-            confirmed.append((i, Contact(e, i, c.first, c.second)))
+    for i in below:
+        c = tighten(i, clearance) if i not in exact else exact[i]
+        if c.distance < clearance:
+            confirmed.append((i, c))
     return Clearance(smallest=best, below=confirmed, evaluated=evaluated)
 
 
