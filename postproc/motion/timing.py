@@ -169,19 +169,6 @@ def _eval_toppra(traj):
     return evaluate
 
 
-def _nearest_branch(robot, flange: np.ndarray, q_ref: np.ndarray) -> np.ndarray | None:
-    """The IK solution of one flange pose closest to q_ref (same configuration), or None."""
-    if robot.opw is None:
-        sol = robot.ik_numeric(flange[None], seed=q_ref[None])[0]
-        return None if np.isnan(sol).any() else sol
-    sol = robot.ik(flange[None])[0]
-    ok = ~np.isnan(sol[:, 0])
-    if not ok.any():
-        return None
-    d = np.abs(sol[ok] - q_ref).max(axis=1)
-    return sol[ok][int(np.argmin(d))]
-
-
 def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
               settings: TimingSettings, approach: float = 0.05, standoff: float = 0.06) -> Trajectory:
     """Time the conditioned joint path (see the module docstring).

@@ -297,11 +297,9 @@ class Scene:
         z = float(np.clip(rel[2], -0.5 * length, 0.5 * length))
         return float(np.linalg.norm(rel - np.array([0.0, 0.0, z]))) - r
 
-    def exact(self, q: np.ndarray, first: str, second: str) -> float:
-        """The distance between two named bodies ("part" and "table" for the obstacles) at
-        joint values q, queried exactly."""
-        import coal
-
+    def _pair(self, q: np.ndarray, first: str, second: str):
+        """(shape, transform) of two named bodies ("part" and "table" for the obstacles) at
+        joint values q."""
         names = [b.name for b in self.bodies]
         poses = self.poses(q)
         k = names.index(first)
@@ -309,24 +307,26 @@ class Scene:
         if other is None:
             j = names.index(second)
             other = (self.shapes[j], _transform(poses[j]))
+        return (self.shapes[k], _transform(poses[k])), other
+
+    def exact(self, q: np.ndarray, first: str, second: str) -> float:
+        """The distance between two named bodies ("part" and "table" for the obstacles) at
+        joint values q, queried exactly."""
+        import coal
+
+        (a, ta), (b, tb) = self._pair(q, first, second)
         self.result.clear()
-        return float(coal.distance(self.shapes[k], _transform(poses[k]), other[0], other[1], self.request, self.result))
+        return float(coal.distance(a, ta, b, tb, self.request, self.result))
 
     def nearer(self, q: np.ndarray, first: str, second: str, than: float) -> bool:
         """True where two named bodies come nearer than ``than`` (m) at joint values q (a
         collision query with that margin)."""
         import coal
 
-        names = [b.name for b in self.bodies]
-        poses = self.poses(q)
-        k = names.index(first)
-        other = {"part": (self.part, self.identity), "table": (self.table, self.table_tf)}.get(second)
-        if other is None:
-            j = names.index(second)
-            other = (self.shapes[j], _transform(poses[j]))
+        (a, ta), (b, tb) = self._pair(q, first, second)
         self.crequest.security_margin = max(than, 0.0)
         self.cresult.clear()
-        return bool(coal.collide(self.shapes[k], _transform(poses[k]), other[0], other[1], self.crequest, self.cresult))
+        return bool(coal.collide(a, ta, b, tb, self.crequest, self.cresult))
 
     def _to_table(self, b: Body, pose: np.ndarray) -> tuple[float, bool]:
         """A lower bound on a body's distance to the table — its largest separation along the
@@ -552,6 +552,25 @@ def cell_scene(robot, tool: np.ndarray, mesh, up: np.ndarray, part_pose: np.ndar
     return Scene(robot, bodies, (v, mesh.faces), up_base, rest)
 
 
+_LAST_BVH: list = []  # (vertices, faces, BVH) of the last part: the patches of a part share it
+
+
+def _part_bvh(vertices: np.ndarray, faces: np.ndarray):
+    """A coal BVH of a mesh, the last one kept for the same (unchanging) arrays."""
+    import coal
+
+    if _LAST_BVH and _LAST_BVH[0] is vertices and _LAST_BVH[1] is faces \
+            and not vertices.flags.writeable and not faces.flags.writeable:
+        return _LAST_BVH[2]
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(faces), len(vertices))
+    bvh.addVertices(np.ascontiguousarray(vertices, dtype=float))
+    bvh.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
+    bvh.endModel()
+    _LAST_BVH[:] = [vertices, faces, bvh]
+    return bvh
+
+
 def housing_clear(vertices: np.ndarray, faces: np.ndarray, body: tuple, standoff: float, clearance: float):
     """For the planner: (points (n, 3), beam axes (n, 3), laser lines (n, 3)) → (n,) bool,
     True where the scanner's housing (``body``: :attr:`~postproc.model.Scanner.body`, its
@@ -562,11 +581,7 @@ def housing_clear(vertices: np.ndarray, faces: np.ndarray, body: tuple, standoff
     same both ways is checked both ways."""
     import coal
 
-    bvh = coal.BVHModelOBBRSS()
-    bvh.beginModel(len(faces), len(vertices))
-    bvh.addVertices(np.ascontiguousarray(vertices, dtype=float))
-    bvh.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
-    bvh.endModel()
+    bvh = _part_bvh(vertices, faces)
     turned = tuple(((-c[0], -c[1], c[2]), tuple(size)) for c, size in body)
     both = tuple((tuple(c), tuple(size)) for c, size in body)
     both += tuple(b for b in turned if not any(np.allclose(np.r_[b[0], b[1]], np.r_[a[0], a[1]]) for a in both))
