@@ -97,3 +97,6 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, signum: int = 2) -> None:
         self.signum = signum
         super().__init__(f"signal {signum}")
+
+    def __reduce__(self):  # across processes (the CAD reader's child) with its number
+        return (type(self), (self.signum,))

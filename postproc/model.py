@@ -22,15 +22,42 @@ class Mesh:
     """A triangle mesh as read from a file, in metres.
 
     vertices: (V, 3) float64, m. faces: (F, 3) int64 indices into ``vertices``.
-    source: the file it came from (for messages).
+    source: the file it came from (for messages). cad_face: (F,) int64, the CAD face (B-rep
+    face tag) each triangle tessellates, for a part read from STEP or IGES; None for a mesh
+    file. cad: what the CAD reader found (:class:`CadInfo`), None for a mesh file.
     """
 
     vertices: np.ndarray
     faces: np.ndarray
     source: str = "<mesh>"
+    cad_face: np.ndarray | None = None
+    cad: CadInfo | None = None
 
     def __post_init__(self) -> None:
-        _frozen(self.vertices, self.faces)
+        _frozen(self.vertices, self.faces, *(() if self.cad_face is None else (self.cad_face,)))
+
+
+@dataclasses.dataclass(frozen=True)
+class CadInfo:
+    """A CAD file as read and tessellated (:mod:`postproc.geometry.cad`).
+
+    format: "STEP" or "IGES". solids: the names of the solids read (an assembly's parts);
+    empty for a file of surfaces only. sheets: surfaces that belong to no solid. faces: CAD
+    faces tessellated. tessellation: the chordal tolerance, m. max_edge: the longest
+    triangle edge asked for, m. ignored: what was read and left out, {what: count} (PMI,
+    annotation curves, empty shapes, faces that could not be tessellated). read_s,
+    tessellate_s: seconds the two stages took.
+    """
+
+    format: str
+    solids: tuple[str, ...]
+    sheets: int
+    faces: int
+    tessellation: float
+    max_edge: float
+    ignored: tuple[tuple[str, int], ...] = ()
+    read_s: float = 0.0
+    tessellate_s: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,7 +68,8 @@ class Part:
     closed pieces point out (open sheets: the side most of their area had in the file).
     normals: (F, 3) unit face normals. areas: (F,) m². face_ids: (F,) index of each face in
     the mesh as read. piece: (F,) connected piece of each face. solid: (P,) per piece, closed
-    or nearly closed. source: the file it came from.
+    or nearly closed. source: the file it came from. cad_face: (F,) the CAD face of each face
+    (a part read from STEP or IGES), else None.
     """
 
     vertices: np.ndarray
@@ -52,9 +80,11 @@ class Part:
     piece: np.ndarray
     solid: np.ndarray
     source: str = "<mesh>"
+    cad_face: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        _frozen(self.vertices, self.faces, self.normals, self.areas, self.face_ids, self.piece, self.solid)
+        _frozen(self.vertices, self.faces, self.normals, self.areas, self.face_ids, self.piece, self.solid,
+                *(() if self.cad_face is None else (self.cad_face,)))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -66,15 +66,46 @@ def area_samples(vertices: np.ndarray, faces: np.ndarray, spacing: float, rng) -
     return pts, face
 
 
+def gmsh_mesh(part: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (V, 3) m, faces (F, 3)) of a STEP or IGES file as gmsh meshes it by itself:
+    its default sizes, refined by curvature (20 elements a full turn) where it can, at most 2 mm."""
+    import gmsh
+
+    gmsh.initialize(readConfigFiles=False, interruptible=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.occ.importShapes(str(part))
+        gmsh.model.occ.synchronize()
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 2.0)
+        try:
+            gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 20)
+            gmsh.model.mesh.generate(2)
+        except Exception:  # a periodic face it cannot mesh so: its plain sizes then
+            gmsh.model.mesh.clear()
+            gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+            gmsh.model.mesh.generate(2)
+        tags, xyz, _ = gmsh.model.mesh.getNodes()
+        types, _, nodes = gmsh.model.mesh.getElements(2)
+        tri = np.asarray(nodes[list(types).index(2)], np.int64).reshape(-1, 3)
+        index = np.zeros(int(np.max(tags)) + 1, np.int64)
+        index[np.asarray(tags, np.int64)] = np.arange(len(tags))
+        return np.asarray(xyz, float).reshape(-1, 3) * 1e-3, index[tri]
+    finally:
+        gmsh.finalize()
+
+
 def load_run(part: Path, units: str, report: Path):
     """(report dict, part vertices (V, 3) m in its frame, faces (F, 3), part pose (4, 4) m,
     tool (4, 4) m, vertices in the robot base frame) of a main-command run."""
     import trimesh
 
     rep = json.loads(Path(report).read_text())
-    mesh = trimesh.load(str(part), force="mesh", process=False)
-    verts = np.asarray(mesh.vertices, float) * UNITS[units]
-    faces = np.asarray(mesh.faces, np.int64)
+    if Path(part).suffix.lower() in (".step", ".stp", ".iges", ".igs"):
+        verts, faces = gmsh_mesh(part)
+    else:
+        mesh = trimesh.load(str(part), force="mesh", process=False)
+        verts = np.asarray(mesh.vertices, float) * UNITS[units]
+        faces = np.asarray(mesh.faces, np.int64)
     part_pose = np.array(rep["part_pose"], float)
     part_pose[:3, 3] *= 1e-3
     tool = np.array(rep["tool_pose"], float)

@@ -59,9 +59,15 @@ def test_ascii_text_that_is_not_a_mesh(cli, tmp_path):
 
 
 def test_unsupported_type(cli, tmp_path):
+    f = tmp_path / "part.3mf"
+    f.write_text("<model/>")
+    check_fails(cli, tmp_path, [f], "part.3mf", "unsupported file type")
+
+
+def test_step_cut_short(cli, tmp_path):
     f = tmp_path / "part.step"
     f.write_text("ISO-10303-21;")
-    check_fails(cli, tmp_path, [f], "part.step", "unsupported file type")
+    check_fails(cli, tmp_path, [f], "part.step", "cut short")
 
 
 def test_nan_coordinates(cli, tmp_path):

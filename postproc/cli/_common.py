@@ -8,6 +8,7 @@ import math
 import os
 
 from ..errors import InputError
+from ..geometry.cad import TESSELLATION, TESSELLATION_RANGE
 from ..geometry.mesh import UNITS
 from ..model import Scanner
 from ..pipeline import STRATEGIES, PlanSettings
@@ -60,10 +61,10 @@ def add_verbosity(parser: argparse.ArgumentParser) -> None:
 
 def add_planning(parser: argparse.ArgumentParser) -> None:
     """PART and the options that decide the scan path."""
-    parser.add_argument("part", metavar="PART", help="part mesh: STL (binary or ASCII), OBJ or PLY")
+    parser.add_argument("part", metavar="PART", help="the part: a mesh (STL, binary or ASCII; OBJ; PLY) "
+                                                     "or a CAD file (STEP .step/.stp, IGES .iges/.igs)")
     g = parser.add_argument_group("part")
-    g.add_argument("--units", choices=list(UNITS), default="mm",
-                   help="length unit of the mesh file (default: mm)")
+    add_part_file(g)
     g.add_argument("--up", type=_vector, metavar="X,Y,Z",
                    help="the part's up as it rests (part frame, towards the scanner; default: the "
                         "file's +z, or the cell's [part] up): closed parts, meshes of several "
@@ -91,6 +92,15 @@ def add_planning(parser: argparse.ArgumentParser) -> None:
                         "splitting the pass (default: twice the laser width; 0: never)")
 
 
+def add_part_file(g: argparse._ActionsContainer) -> None:
+    """--units and --tessellation: how the part file is read."""
+    g.add_argument("--units", choices=list(UNITS),
+                   help="length unit of a mesh file (default: mm); a STEP or IGES file declares its own")
+    g.add_argument("--tessellation", type=_number, metavar="MM",
+                   help=f"chordal tolerance of a STEP or IGES part's triangles ({TESSELLATION_RANGE[0] * 1e3:g} to "
+                        f"{TESSELLATION_RANGE[1] * 1e3:g}; default {TESSELLATION * 1e3:g} mm)")
+
+
 def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSettings:
     """PlanSettings from the parsed planning options; raises InputError for bad values."""
     from ..config import load_scanner
@@ -109,6 +119,7 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
         pass_interval=None if args.pass_interval is None else args.pass_interval * 1e-3,
         view=args.view, max_angle=math.radians(args.max_angle), units=args.units,
         bridge=None if args.bridge is None else args.bridge * 1e-3,
+        tessellation=None if args.tessellation is None else args.tessellation * 1e-3,
         **{**extra, "up": args.up if args.up is not None else extra.get("up")})
     return settings.validate()
 
@@ -124,6 +135,19 @@ def add_robot(parser: argparse.ArgumentParser) -> None:
                    help="robot model (see 'scanpost robots'), or a folder with robot.urdf and limits.yaml")
     g.add_argument("--cell", metavar="FILE",
                    help="work cell (TOML): robot base, part placement, scanner mount, home, motion")
+
+
+def cad_lines(r: dict, shown: int = 4) -> list[str]:
+    """The summary line of a STEP or IGES part (none for a mesh file)."""
+    c = r.get("cad")
+    if not c:
+        return []
+    names = c["solids"][:shown] + ([f"{len(c['solids']) - shown} more"] if len(c["solids"]) > shown else [])
+    what = [f"{len(c['solids'])} solid{'s' * (len(c['solids']) != 1)} ({', '.join(names)})"] if names else []
+    what += [f"{c['sheets']} face{'s' * (c['sheets'] != 1)} in no solid"] if c["sheets"] else []
+    return [f"  CAD       {c['format']}, {' and '.join(what)}: {c['cad_faces']} faces tessellated to "
+            f"{c['tessellation_mm']:g} mm ({c['triangles']} triangles, edges up to {c['max_edge_mm']:g} mm); "
+            f"read {c['read_s']:.2f} s, tessellate {c['tessellate_s']:.2f} s"]
 
 
 def patch_lines(r: dict, shown: int = 8) -> list[str]:

@@ -9,7 +9,7 @@ import os
 import sys
 
 from ..errors import InputError
-from ._common import add_verbosity, input_files
+from ._common import add_part_file, add_verbosity, input_files
 
 #: --robot choice -> program suffix
 PROGRAMS = {"melfa": ".prg", "kuka": ".src"}
@@ -33,9 +33,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g = p.add_argument_group("collisions", "with --part and --cell (the part placed as the cell says, "
                                            "e.g. the main command's --save-cell): the robot's links "
                                            "and the scanner against the part, its table and the arm")
-    g.add_argument("--part", metavar="PART", help="part mesh: STL, OBJ or PLY")
-    g.add_argument("--units", choices=["mm", "cm", "m", "in"], default="mm",
-                   help="length unit of the part file (default: mm)")
+    g.add_argument("--part", metavar="PART", help="the part: STL, OBJ or PLY mesh, or STEP or IGES")
+    add_part_file(g)
     g.add_argument("--cell", metavar="FILE", help="work cell (TOML) with the part's place fixed")
     g.add_argument("--scanner", metavar="FILE", help="scanner description (TOML): standoff and "
                                                       "housing; default: the Kreon Zephyr II")
@@ -122,7 +121,7 @@ def _scene(args: argparse.Namespace, robot):
                          "[part] place = \"fixed\" with its pose (the main command's --save-cell "
                          "writes it)", file=args.cell, stage="cell")
     scanner = load_scanner(args.scanner) if args.scanner else Scanner()
-    mesh = load_mesh(args.part, args.units)
+    mesh = load_mesh(args.part, args.units, None if args.tessellation is None else args.tessellation * 1e-3)
     up = next((u for u in (cell.table_up, cell.up) if u is not None), np.array([0.0, 0.0, 1.0]))
 
     def scene(tool: np.ndarray):

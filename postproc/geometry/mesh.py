@@ -23,25 +23,39 @@ log = logging.getLogger("scanpost")
 
 UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254}
 _UNIT_NAMES = {"mm": "millimetres", "cm": "centimetres", "m": "metres", "in": "inches"}
-SUFFIXES = (".stl", ".obj", ".ply")
+SUFFIXES = (".stl", ".obj", ".ply")  # and the CAD files of :mod:`.cad`
 #: A part whose bounding-box diagonal falls outside this range (m) is taken as a unit error.
 SIZE_RANGE = (0.010, 20.0)
 
 
-def load_mesh(path: str | os.PathLike, units: str = "mm") -> Mesh:
-    """Read a triangle mesh file and return it in metres.
+def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: float | None = None,
+              timings: dict[str, float] | None = None) -> Mesh:
+    """Read a part file and return its triangle mesh in metres.
 
     Parameters
     ----------
-    path: an STL (binary or ASCII), OBJ or PLY file.
-    units: the length unit of the file's coordinates, one of ``UNITS``.
+    path: an STL (binary or ASCII), OBJ or PLY mesh, or a STEP or IGES CAD file
+        (:func:`postproc.geometry.cad.load_cad`: tessellated, CAD face of each triangle kept).
+    units: the length unit of a mesh file's coordinates, one of ``UNITS`` (default mm); a CAD
+        file declares its own, and ``units`` is then ignored with a warning.
+    tessellation: a CAD file's chordal tolerance, m (default ``cad.TESSELLATION``).
+    timings: a CAD file's read and tessellate seconds are added to it.
 
     Raises
     ------
     InputError: the file is missing, unreadable, empty, not a triangle mesh, holds NaN or
     infinite coordinates, or has a size that the units make absurd.
     """
+    from .cad import is_cad, load_cad
+
     name = os.fspath(path)
+    if is_cad(name):
+        if units is not None:
+            log.warning("%s: read: --units %s is ignored: a CAD file declares its own units", name, units)
+        return load_cad(name, tessellation, timings)
+    if tessellation is not None:
+        log.warning("%s: read: --tessellation is ignored: it applies to STEP and IGES files", name)
+    units = "mm" if units is None else units
     if units not in UNITS:
         raise InputError(f"unknown units {units!r}; choose one of {', '.join(UNITS)}",
                          file=name, stage="read")
@@ -51,8 +65,9 @@ def load_mesh(path: str | os.PathLike, units: str = "mm") -> Mesh:
         raise InputError("is a folder, not a mesh file", file=name, stage="read")
     suffix = os.path.splitext(name)[1].lower()
     if suffix not in SUFFIXES:
-        raise InputError(f"unsupported file type {suffix or '(none)'!r}; "
-                         f"scanpost reads {', '.join(SUFFIXES)}", file=name, stage="read")
+        raise InputError(f"unsupported file type {suffix or '(none)'!r}; scanpost reads meshes "
+                         f"({', '.join(SUFFIXES)}) and CAD files (.step, .stp, .iges, .igs)",
+                         file=name, stage="read")
     if os.path.getsize(name) == 0:
         raise InputError("the file is empty", file=name, stage="read")
 
@@ -320,8 +335,9 @@ def prepare(mesh: Mesh) -> Part:
         faces, face_ids, normals, areas = faces[keep], face_ids[keep], normals[keep], areas[keep]
         renumber = np.cumsum(~tiny) - 1
         piece, solid = renumber[piece[keep]], solid[~tiny]
+    cad = None if mesh.cad_face is None else mesh.cad_face[face_ids]
     return Part(vertices=vertices, faces=faces, normals=normals, areas=areas, face_ids=face_ids,
-                piece=piece, solid=solid, source=src)
+                piece=piece, solid=solid, source=src, cad_face=cad)
 
 
 def _manifold_faces(topo: EdgeTopology, normals: np.ndarray) -> np.ndarray:

@@ -115,41 +115,73 @@ def split_by_normals(part: Part, faces: np.ndarray, k: int = 2, iterations: int 
     """Split a patch into ``k`` connected regions of similar normals: variational shape
     approximation with normal proxies (Cohen-Steiner, Alliez, Desbrun 2004, the L²,¹ metric).
     Seeds start at the most different normals; each round grows the regions from their seeds
-    over the face adjacency (a priority queue on the distortion area·|n − N|², so every
-    region is connected), re-fits each proxy N to its region's area-weighted mean normal
-    and re-seeds at the face that fits it best.
+    over the adjacency (a priority queue on the distortion Σ area·|n − N|², so every region
+    is connected), re-fits each proxy N to its region's area-weighted mean normal and re-seeds
+    at the element that fits it best.
+
+    The elements are the triangles; on a part read from CAD they are the patch's CAD faces
+    when it has several (a patch is not cut through a CAD face; a face's distortion against N,
+    Σ a·|n − N|² over its triangles, is A·|n̄ − N|² + Σ a·|n − n̄|² with n̄ its area-weighted
+    mean normal), and the triangles of a patch of one face.
 
     Returns the face index arrays (into the part's faces) of the regions, largest first; the
     patch itself when it cannot be split.
     """
-    import heapq
-
     from ..model import edge_topology
 
     n, a = part.normals[faces], part.areas[faces]
     if len(faces) < 2 * k:
         return [faces]
     topo = edge_topology(part.faces[faces])
-    # neighbours through shared edges (two faces per interior edge of the patch)
+    # neighbouring faces: the two faces of each interior edge of the patch
     edge_of = topo.face_edges.reshape(-1)
     face_of = np.repeat(np.arange(len(faces)), 3)
     order = np.argsort(edge_of, kind="stable")
     e_sorted, f_sorted = edge_of[order], face_of[order]
     pair = np.flatnonzero(e_sorted[1:] == e_sorted[:-1])
     u, v = f_sorted[pair], f_sorted[pair + 1]
-    nbr = [[] for _ in range(len(faces))]
+    if part.cad_face is not None:
+        ids, element = np.unique(part.cad_face[faces], return_inverse=True)
+        if len(ids) >= k:
+            area = np.bincount(element, weights=a, minlength=len(ids))
+            mean = np.stack([np.bincount(element, weights=a * n[:, j], minlength=len(ids)) for j in range(3)], 1)
+            mean /= area[:, None]
+            spread = np.bincount(element, weights=a * np.sum((n - mean[element]) ** 2, axis=1), minlength=len(ids))
+            eu, ev = element[u], element[v]
+            cut = eu != ev
+            label = _grow_regions(area, mean, spread, eu[cut], ev[cut], k, iterations)
+            regions = [faces] if label is None else _regions(part, faces, label[element], k)
+            if len(regions) > 1:
+                return regions
+    label = _grow_regions(a, n, np.zeros(len(a)), u, v, k, iterations)
+    return [faces] if label is None else _regions(part, faces, label, k)
+
+
+def _grow_regions(area: np.ndarray, normal: np.ndarray, spread: np.ndarray, u: np.ndarray, v: np.ndarray,
+                  k: int, iterations: int) -> np.ndarray | None:
+    """The VSA rounds of :func:`split_by_normals` over elements of ``area`` (E,), area-weighted
+    mean normal ``normal`` (E, 3) and spread Σ a·|n − normal|² (E,) (0 for a triangle),
+    adjacent in pairs (u, v). An element's distortion against a proxy N is
+    area·|normal − N|² + spread. Returns the region of each element, or None where an element
+    is not reached (the elements are not connected)."""
+    import heapq
+
+    nbr: list[list[int]] = [[] for _ in range(len(area))]
     for x, y in zip(u.tolist(), v.tolist()):
         nbr[x].append(y)
         nbr[y].append(x)
-    mean = a @ n
-    seeds = [int(np.argmin(n @ (mean / np.linalg.norm(mean))))]
+    mean = area @ normal
+    seeds = [int(np.argmin(normal @ (mean / np.linalg.norm(mean))))]
     while len(seeds) < k:  # the next seed: the normal farthest from all seeds so far
-        seeds.append(int(np.argmin(np.max(n @ n[seeds].T, axis=1))))
-    proxy = n[seeds].copy()
-    label = np.full(len(faces), -1, dtype=np.int64)
+        nxt = int(np.argmin(np.max(normal @ normal[seeds].T, axis=1)))
+        if nxt in seeds:  # every normal alike: nothing to split
+            return None
+        seeds.append(nxt)
+    proxy = normal[seeds].copy()
+    label = np.full(len(area), -1, dtype=np.int64)
     for _ in range(iterations):
         label[:] = -1
-        err = a[:, None] * np.sum((n[:, None, :] - proxy[None]) ** 2, axis=2)  # (F, k)
+        err = area[:, None] * np.sum((normal[:, None, :] - proxy[None]) ** 2, axis=2) + spread[:, None]  # (E, k)
         heap = [(0.0, s, r) for r, s in enumerate(seeds)]
         while heap:
             _, f, r = heapq.heappop(heap)
@@ -159,18 +191,24 @@ def split_by_normals(part: Part, faces: np.ndarray, k: int = 2, iterations: int 
             for g in nbr[f]:
                 if label[g] < 0:
                     heapq.heappush(heap, (float(err[g, r]), g, r))
-        if (label < 0).any():  # not reachable from any seed (cannot happen in one piece)
-            return [faces]
+        if (label < 0).any():
+            return None
         new = []
         for r in range(k):
             sel = label == r
-            m = a[sel] @ n[sel]
+            if not sel.any():  # a region lost all its elements: keep what there is
+                return label
+            m = area[sel] @ normal[sel]
             proxy[r] = m / np.linalg.norm(m)
             idx = np.flatnonzero(sel)
-            new.append(int(idx[np.argmin(err[idx, r] / a[idx])]))
+            new.append(int(idx[np.argmin(err[idx, r] / area[idx])]))
         if new == seeds:
             break
         seeds = new
+    return label
+
+
+def _regions(part: Part, faces: np.ndarray, label: np.ndarray, k: int) -> list[np.ndarray]:
     out = [faces[label == r] for r in range(k) if (label == r).any()]
     out.sort(key=lambda f: -float(part.areas[f].sum()))
     return out if len(out) > 1 else [faces]

@@ -35,13 +35,17 @@ log = logging.getLogger("scanpost")
 class Conditioning:
     """Settings: tolerances (m, rad), closest knot spacing (m), resampling step (m),
     run-in/run-out length (m; None: chosen from the scan speed by ``pipeline.plan_timed``,
-    10 mm when conditioning alone)."""
+    10 mm when conditioning alone). up: (3,) the part's up (part frame); a run-in or run-out
+    never goes down along it (a pass that ends on a fillet or a slope would otherwise carry
+    the scanner on down towards the table): its end tangent loses its downward part. None:
+    straight along the end tangents."""
 
     position_tolerance: float = 0.05e-3
     angle_tolerance: float = math.radians(0.5)
     min_knot_spacing: float = 5.0e-3
     step: float = 1.0e-3
     run_in: float | None = None
+    up: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -67,6 +71,13 @@ class ToolPath:
 
 def _normalize(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _level(t: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """The unit tangent ``t`` without its part along ``up`` (straight along up: kept as it is)."""
+    flat = t - (t @ up) * up
+    n = float(np.linalg.norm(flat))
+    return flat / n if n > 1e-6 else t
 
 
 def _fit(t: np.ndarray, data: np.ndarray, n_ctrl: int):
@@ -121,6 +132,10 @@ def condition(path: ScanPath, settings: Conditioning = Conditioning()) -> ToolPa
         ext = np.arange(1, n_ext + 1) * (run_in / n_ext)
         k = min(3, len(pos) - 1)
         t0, t1 = _normalize(pos[k] - pos[0]), _normalize(pos[-1] - pos[-1 - k])
+        if settings.up is not None:  # neither the run-in (along -t0) nor the run-out (t1) goes down
+            up = _normalize(np.asarray(settings.up, dtype=np.float64))
+            t0 = _level(t0, -up) if t0 @ up > 0 else t0
+            t1 = _level(t1, up) if t1 @ up < 0 else t1
         # where driven points are far apart (a flat stretch), points on the chord between them:
         # least squares leaves a knot span with no data free to ring
         t_fit, fit = _fill_gaps(t, np.hstack([pos, vc, vl]), 0.25 * settings.min_knot_spacing)

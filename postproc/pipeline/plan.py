@@ -19,8 +19,11 @@ def plan_file(part: str | os.PathLike, settings: PlanSettings = PlanSettings()) 
 
     settings.validate()  # before reading a large file for nothing
     timings: dict[str, float] = {}
-    with stage("read", timings, os.fspath(part)):
-        mesh = load_mesh(part, settings.units)
+    read: dict[str, float] = {}
+    with stage("read", read, os.fspath(part)):
+        mesh = load_mesh(part, settings.units, settings.tessellation, timings)
+    if "read" not in timings:  # a CAD file's reader times its read and tessellate stages itself
+        timings["read"] = read["read"]
     return plan_mesh(mesh, settings, timings)
 
 

@@ -52,13 +52,37 @@ def plan_report(plan: Plan) -> dict:
         "beam_tilt_cap_deg": None if plan.tilt_cap is None else r(math.degrees(plan.tilt_cap), 3),
         "unreachable_passes": 0 if plan.dropped is None else plan.dropped.n_passes,
         "scannable_area_mm2": r(plan.surface.area * 1e6, 3),
+        "cad": cad_report(plan),
         "patches": [{"patch": i + 1, "faces": int(len(p.surface.faces)),
+                     **({"cad_faces": _cad_faces(plan, p)} if cad_of(plan) is not None else {}),
                      "area_mm2": r(p.surface.area * 1e6, 3),
                      "view": [r(float(x), 6) for x in p.view], "passes": p.passes,
                      "e_lscm": r(p.flattening.e_lscm, 9) if p.flattening else None,
                      **({"fill": True} if p.fill else {}),
                      **({"note": p.note} if p.note else {})} for i, p in enumerate(plan.patches)],
     }
+
+
+def cad_of(plan: Plan):
+    """The :class:`~postproc.model.CadInfo` of a plan of a STEP or IGES part, else None."""
+    return None if plan.mesh is None else plan.mesh.cad
+
+
+def cad_report(plan: Plan) -> dict | None:
+    """What the CAD reader found and how long it took (None for a mesh file). The two times
+    are the only figures of a report that change from one run to the next."""
+    cad = cad_of(plan)
+    if cad is None:
+        return None
+    return {"format": cad.format, "solids": list(cad.solids), "sheets": cad.sheets, "cad_faces": cad.faces,
+            "triangles": int(len(plan.mesh.faces)), "tessellation_mm": rounded(cad.tessellation * 1e3),
+            "max_edge_mm": rounded(cad.max_edge * 1e3, 3), "ignored": dict(cad.ignored),
+            "read_s": rounded(cad.read_s, 2), "tessellate_s": rounded(cad.tessellate_s, 2)}
+
+
+def _cad_faces(plan: Plan, patch) -> list[int]:
+    """The CAD faces (tags) a patch's triangles belong to."""
+    return [int(t) for t in np.unique(plan.mesh.cad_face[patch.surface.face_ids])]
 
 
 def _isovscan_beside(plan: Plan) -> dict:

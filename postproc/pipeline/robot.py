@@ -304,6 +304,9 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
     settings = TimingSettings(scan_speed=scan_speed or scan_speed_of(plan.settings.scanner),
                               override=override, rate=rate)
     cond = conditioning or Conditioning()
+    if cond.up is None:  # run-ins and run-outs never go down towards the table
+        up = plan.up if plan.up is not None else -mean_beam(plan.path, plan.surface)
+        cond = dataclasses.replace(cond, up=tuple(float(x) for x in up))
     if cond.run_in is None:  # enough to reach scan speed at 1 m/s², at most 50 mm; doubled below if short
         v = settings.scan_speed
         cond = dataclasses.replace(cond, run_in=min(0.05, max(2e-3, v * v / (2 * 1.0))))

@@ -28,7 +28,8 @@ class PlanSettings:
     pass_interval: I3D in m, or None for Lopt·(1 − overlap).
     view: direction from the part towards the scanner, for selecting a face of a closed part.
     max_angle: radians, the selection cone around ``view``.
-    units: length unit of the mesh file.
+    units: length unit of a mesh file (None: mm; a STEP or IGES file declares its own).
+    tessellation: chordal tolerance of a CAD file's tessellation, m (None: 0.1 mm).
     flatten_always: compute the LSCM flattening even for the zigzag (e.g. for ``--uv-mesh``).
     bridge: largest gap in a pass (m) that is scanned straight across (holes, notches) rather
     than splitting the pass; None: twice the laser width; 0: never.
@@ -44,14 +45,24 @@ class PlanSettings:
     pass_interval: float | None = None
     view: tuple[float, float, float] | None = None
     max_angle: float = math.radians(60.0)
-    units: str = "mm"
+    units: str | None = None
     flatten_always: bool = False
     bridge: float | None = None
     up: tuple[float, float, float] | None = None
     clearance: float = 0.005
+    tessellation: float | None = None
 
     def validate(self) -> PlanSettings:
+        from ..geometry.cad import TESSELLATION_RANGE
+        from ..geometry.mesh import UNITS
+
         validate_scanner(self.scanner)
+        if self.units is not None and self.units not in UNITS:
+            raise InputError(f"unknown units {self.units!r}; choose one of {', '.join(UNITS)}", stage="settings")
+        lo, hi = TESSELLATION_RANGE
+        if self.tessellation is not None and not (math.isfinite(self.tessellation) and lo <= self.tessellation <= hi):
+            raise InputError(f"--tessellation must be {lo * 1e3:g} to {hi * 1e3:g} mm, not "
+                             f"{self.tessellation * 1e3:g} mm", stage="settings")
         if self.strategy not in STRATEGIES:
             raise InputError(f"unknown strategy {self.strategy!r}; choose one of "
                              f"{', '.join(STRATEGIES)}", stage="settings")
@@ -141,7 +152,7 @@ def stage(name: str, timings: dict[str, float] | None = None, file: str | None =
 
 
 def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
-                  timings: dict[str, float], run_on: bool = False
+                  timings: dict[str, float], run_on: bool = False, up: np.ndarray | None = None
                   ) -> tuple[Flattening | None, ScanPath, ScanPath | None]:
     """Flatten one surface if the strategy needs it and plan its passes (gaps bridged).
     run_on: prolong the pass ends over the outline where the surface beside them reaches on
@@ -149,10 +160,12 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     patches cut out of a whole part have notched outlines. Where the scanner's housing would
     come nearer the part than ``settings.clearance`` the scanner leans away
     (:func:`~postproc.planning.passes.lean_clear`); the points no lean clears are left out,
-    the runs split there, and returned third (None where there are none)."""
+    the runs split there, and returned third (None where there are none). up: a whole part's
+    up as it rests on the table, which the housing keeps clear of too; None (one surface, the
+    paper's case): the part only."""
     from ..geometry.flatten import flatten
     from ..planning.passes import adaptive, bridge_gaps, clear_housing, isovscan, keep_clear, overscan, zigzag
-    from ..robot.collision import housing_clear
+    from ..robot.collision import housing_clear, with_table
 
     src = mesh.source
     flat = None
@@ -171,7 +184,8 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
         path = bridge_gaps(path, settings.max_bridge, clear=clear)
         if settings.strategy == "adaptive" or run_on:  # passes that meet the outline at a slant
             path = overscan(path, surface, clear=clear)
-        housing = housing_clear(mesh.vertices, mesh.faces, settings.scanner.body, settings.scanner.standoff,
+        obstacles = (mesh.vertices, mesh.faces) if up is None else with_table(mesh.vertices, mesh.faces, up)
+        housing = housing_clear(*obstacles, settings.scanner.body, settings.scanner.standoff,
                                 settings.clearance + PLAN_MARGIN)
         path, hit = clear_housing(path, housing)
     return flat, path, hit

@@ -98,7 +98,7 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
     work = refine(surf, np.zeros((len(surf.vertices), 2)), fine)[0] \
         if float(np.linalg.norm(edges, axis=2).max()) > fine else surf
     try:
-        flat, path, hit = plan_surface(work, mesh, s, timings, run_on=True)
+        flat, path, hit = plan_surface(work, mesh, s, timings, run_on=True, up=s.up if s.up is not None else (0, 0, 1))
         if hit is not None:
             hits.append(hit)
         problem = None if flat is None or flat.flipped_faces == 0 else \
@@ -145,10 +145,11 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
     found = groups(smp.points, smp.normals, smp.weight, missed, sample_spacing(scannable), FILL_MIN_AREA)
     if not found:
         return []
-    from ..robot.collision import housing_clear
+    from ..robot.collision import housing_clear, with_table
 
     fov = fov_clear(mesh, s.scanner)
-    housing = housing_clear(mesh.vertices, mesh.faces, s.scanner.body, s.scanner.standoff, s.clearance + PLAN_MARGIN)
+    housing = housing_clear(*with_table(mesh.vertices, mesh.faces, seg.up), s.scanner.body, s.scanner.standoff,
+                            s.clearance + PLAN_MARGIN)
 
     def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:  # the fill's laser line: across
         ok = fov(points, beam)

@@ -224,16 +224,7 @@ class Scene:
         # a cheap lower bound: the nearest of points spread over the part (at most ``spread``
         # from any point of its surface) less that spread
         self.cloud, self.spread = _surface_cloud(v, f)
-        up = np.asarray(up, float) / np.linalg.norm(up)
-        e1 = np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0])
-        e1 /= np.linalg.norm(e1)
-        e2 = np.cross(up, e1)
-        frame = np.stack([e1, e2, up], 1)
-        local = (v - v.mean(axis=0)) @ frame
-        lo, hi = local.min(axis=0), local.max(axis=0)
-        centre = v.mean(axis=0) + frame @ np.r_[0.5 * (lo[:2] + hi[:2]), 0.0]
-        centre = centre + (rest - centre @ up - 0.5 * TABLE_DEPTH) * up
-        size = np.r_[hi[:2] - lo[:2] + 2 * TABLE_MARGIN, TABLE_DEPTH]
+        frame, centre, size = table_box(v, up, rest)
         self.table_pose = np.eye(4)
         self.table_pose[:3, :3], self.table_pose[:3, 3] = frame, centre
         self.table = coal.Box(*size)
@@ -569,6 +560,45 @@ def _part_bvh(vertices: np.ndarray, faces: np.ndarray):
     bvh.endModel()
     _LAST_BVH[:] = [vertices, faces, bvh]
     return bvh
+
+
+def table_box(vertices: np.ndarray, up: np.ndarray, rest: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The table the part rests on: (frame (3, 3), its columns the table's axes, z = up;
+    centre (3,); size (3,)), m, in the frame of ``vertices``: a slab ``TABLE_DEPTH`` deep with
+    its top at height ``rest`` along ``up``, ``TABLE_MARGIN`` wider than the part's footprint
+    on each side."""
+    v = np.asarray(vertices, float)
+    up = np.asarray(up, float) / np.linalg.norm(up)
+    e1 = np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(up, e1)
+    frame = np.stack([e1, e2, up], 1)
+    local = (v - v.mean(axis=0)) @ frame
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    centre = v.mean(axis=0) + frame @ np.r_[0.5 * (lo[:2] + hi[:2]), 0.0]
+    centre = centre + (rest - centre @ up - 0.5 * TABLE_DEPTH) * up
+    return frame, centre, np.r_[hi[:2] - lo[:2] + 2 * TABLE_MARGIN, TABLE_DEPTH]
+
+
+#: the planner keeps the scanner's housing this much farther from the table than from the
+#: part, m: where the beam turns fast (a pass running onto a fillet or a slope at its ends)
+#: the smoothing turns the scanner by a few degrees, and the housing is long
+PLAN_TABLE_MARGIN = 0.010
+
+
+def with_table(vertices: np.ndarray, faces: np.ndarray, up: np.ndarray,
+               lift: float = PLAN_TABLE_MARGIN) -> tuple[np.ndarray, np.ndarray]:
+    """The part's triangles and the 12 of the table under it (:func:`table_box`, its top at
+    the part's lowest point along ``up``, raised by ``lift``, m): what the scanner's housing
+    must keep clear of, for the planner."""
+    up = np.asarray(up, float) / np.linalg.norm(up)
+    used = np.unique(faces)
+    frame, centre, size = table_box(vertices[used], up, float((vertices[used] @ up).min()) + lift)
+    corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]) * size
+    box_v = centre + corners @ frame.T
+    box_f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                      [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    return np.vstack([vertices, box_v]), np.vstack([faces, box_f + len(vertices)])
 
 
 def housing_clear(vertices: np.ndarray, faces: np.ndarray, body: tuple, standoff: float, clearance: float):

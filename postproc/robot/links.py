@@ -71,9 +71,9 @@ def backoffs(path: ScanPath, up: np.ndarray, top: float, approach: float, cleara
     if mesh is not None:
         housing = None
         if body:
-            from .collision import housing_clear
+            from .collision import housing_clear, with_table
 
-            housing = housing_clear(mesh.vertices, mesh.faces, body, path.standoff, keep)
+            housing = housing_clear(*with_table(mesh.vertices, mesh.faces, up), body, path.standoff, keep)
         for k in range(1, len(runs)):
             if not lift[k]:
                 i, j = int(runs[k - 1][-1]), int(runs[k][0])
