@@ -583,7 +583,7 @@ def table_box(vertices: np.ndarray, up: np.ndarray, rest: float) -> tuple[np.nda
 #: the planner keeps the scanner's housing this much farther from the table than from the
 #: part, m: where the beam turns fast (a pass running onto a fillet or a slope at its ends)
 #: the smoothing turns the scanner by a few degrees, and the housing is long
-PLAN_TABLE_MARGIN = 0.010
+PLAN_TABLE_MARGIN = 0.008
 
 
 def with_table(vertices: np.ndarray, faces: np.ndarray, up: np.ndarray,
