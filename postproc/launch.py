@@ -31,7 +31,8 @@ def run() -> None:
         code = 128 + getattr(exc, "signum", signal.SIGINT)
     _quiet_signals()  # nothing more to stop: finish the exit in peace
     try:
-        sys.stdout.flush()
+        if sys.stdout is not None:  # None: started with stdout closed
+            sys.stdout.flush()
     except BrokenPipeError:  # the reader went away (`| head`): the program did not all arrive
         from .cli import stdout_gone
 

@@ -317,3 +317,17 @@ def test_extreme_speeds_finish(cli, tmp_path, argv):
     r = json.loads((tmp_path / "r.json").read_text())
     assert r["cycle_time_s"] >= r["cycle_time_lower_bound_s"] > 0
     assert max(r["peak_velocity_fraction"]) <= 1.01 and max(r["peak_jerk_fraction"]) <= 1.05
+
+
+@pytest.mark.parametrize("argv, code", [(("plan", PART), 2), (("plan", PART, "-o", "p.csv"), 0), (("robots",), 2)])
+def test_closed_stdout_is_an_error_where_the_output_goes_there(tmp_path, argv, code):
+    """Started with stdout closed (`>&-`): one error line where the output would go to stdout,
+    else the run as usual; never a traceback."""
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    run = subprocess.run([sys.executable, "-m", "postproc", *map(str, argv), "-q"] if argv[0] != "robots"
+                         else [sys.executable, "-m", "postproc", *argv], cwd=tmp_path, env=env,
+                         stderr=subprocess.PIPE, text=True, preexec_fn=lambda: os.close(1), timeout=300)
+    assert run.returncode == code, run.stderr
+    assert "Traceback" not in run.stderr
+    if code == 2:
+        assert run.stderr.strip().startswith("scanpost: error: standard output is closed")

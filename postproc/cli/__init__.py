@@ -68,6 +68,12 @@ def main(argv: list[str] | None = None) -> int:
         print("scanpost: error: give a part file or a subcommand", file=sys.stderr)
         return 2
     _configure_logging(getattr(args, "verbose", 0) - getattr(args, "quiet", 0))
+    if sys.stdout is None:  # started with stdout closed (`>&-`)
+        if not getattr(args, "output", None) and (hasattr(args, "output") or getattr(args, "command", "") == "robots"):
+            hint = ": give -o FILE" if hasattr(args, "output") else ""
+            print(f"scanpost: error: standard output is closed, and the output goes there{hint}", file=sys.stderr)
+            return 2
+        sys.stdout = open(os.devnull, "w")  # nothing of this command goes there  # noqa: SIM115
     with _terminate_as_interrupt():
         try:
             return args.run(args)
