@@ -127,7 +127,8 @@ _notes: list[tuple[int, str]] = []
 
 
 def _read_and_tessellate(name: str, fmt: str, tol: float):
-    """(what was left out, the tessellation (:func:`_tessellate`), (read s, tessellate s))."""
+    """(what was left out, the tessellation (:func:`_tessellate`), (read s, tessellate s), the
+    reader's notes to log)."""
     _notes.clear()
     with _gmsh(name) as gmsh:
         t0 = time.perf_counter()

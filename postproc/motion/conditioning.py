@@ -134,7 +134,7 @@ def condition(path: ScanPath, settings: Conditioning = Conditioning()) -> ToolPa
         t0, t1 = _normalize(pos[k] - pos[0]), _normalize(pos[-1] - pos[-1 - k])
         if settings.up is not None:  # neither the run-in (along -t0) nor the run-out (t1) goes down
             up = _normalize(np.asarray(settings.up, dtype=np.float64))
-            t0 = _level(t0, -up) if t0 @ up > 0 else t0
+            t0 = _level(t0, up) if t0 @ up > 0 else t0
             t1 = _level(t1, up) if t1 @ up < 0 else t1
         # where driven points are far apart (a flat stretch), points on the chord between them:
         # least squares leaves a knot span with no data free to ring
