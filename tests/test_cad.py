@@ -342,9 +342,13 @@ def test_main_command_digitizes_the_block(cad_dir, tmp_path, cli):
     d, _ = cad_dir
     traj, rep = tmp_path / "t.csv", tmp_path / "r.json"
     run = cli(d / "block.step", "--robot", "melfa", "-o", tmp_path / "BLOCK.prg", "--trajectory", traj,
-              "--report", rep)
+              "--report", rep, "--save-cell", tmp_path / "cell.toml")
     assert run.code == 0, run.err
     assert "tessellate" in run.err.splitlines()[-1]
+    # the program, checked with the STEP part where the cell put it: no collision
+    check = cli("check", tmp_path / "BLOCK.prg", "--robot", "melfa", "--part", d / "block.step",
+                "--cell", tmp_path / "cell.toml")
+    assert check.code == 0, check.err
     got = replay(d / "block.step", "mm", traj, rep)
     assert got["coverage"] >= 0.93, got
     # the up-facing area replayed is the block's: the flat top (boss top and pocket floor in

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from ..errors import InputError
-from ._common import add_planning, add_robot, add_verbosity, input_files, settings_from_args
+from ._common import add_planning, add_robot, add_verbosity, cad_lines, input_files, settings_from_args
 
 COLUMNS = ("pass", "segment", "q1", "q2", "q3", "q4", "q5", "q6", "branch", "laser_flipped")
 
@@ -72,11 +72,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def summary(rp, rep: dict) -> str:
+    from ..pipeline.report import cad_report
+
     j = rp.joints
     margins = ", ".join(f"J{i + 1} {m:.1f}°" for i, m in enumerate(rep["joint_limit_margin_deg"]))
     flips = rep["laser_flipped_passes"]
     return "\n".join([
         f"scanpost ik: {os.path.basename(rp.plan.surface.source)} on {rp.robot.title} ({rp.robot.name})",
+        *cad_lines({"cad": cad_report(rp.plan)}),
         f"  part      {rp.placement}",
         f"  path      {j.pass_index.max() + 1} passes, {len(j.q)} points, configuration(s) "
         f"{rep['configurations']}, laser turned 180° on passes {flips if flips else 'none'}",
