@@ -405,3 +405,43 @@ def test_an_open_sheet_is_turned_towards_up(cli, tmp_path):
 def test_whole_part_view_cone_is_below_a_right_angle(block, cli, tmp_path):
     run = cli("plan", block[0], "--max-angle", "120", "-o", tmp_path / "p.csv")
     assert run.code == 2 and "--max-angle" in run.err and "--view" in run.err and run.out == ""
+
+
+def test_a_near_miss_while_scanning_plans_again_with_a_wider_margin(monkeypatch, caplog):
+    """The timed trajectory comes too near the part while scanning (faked once here): the part
+    is planned again with the housing 5 mm farther, and the second plan is what is solved."""
+    import dataclasses
+
+    import postproc.robot.collision as collision
+    from postproc.pipeline import PlanSettings, plan_mesh, plan_timed
+    from postproc.pipeline.robot import REPLAN_MARGIN
+
+    tm, _ = machined_block()
+    mesh = Mesh(np.asarray(tm.vertices, float) * 1e-3, np.asarray(tm.faces, np.int64), "block.stl")
+    plan = plan_mesh(mesh, PlanSettings())
+    real, calls, margins = collision.check_samples, [], []
+
+    def once_too_near(scene, q, wanted, *args, **kw):
+        got = real(scene, q, wanted, *args, **kw)
+        if len(q) > 1000:  # the timed trajectory's check (the placement checks a few poses)
+            calls.append(len(q))
+        if len(calls) == 1 and len(q) > 1000:  # its nearest sample (scanning), faked 1 mm too near
+            return dataclasses.replace(got, below=[(got.smallest.index, dataclasses.replace(
+                got.smallest, distance=wanted - 1e-3))])
+        return got
+
+    import postproc.pipeline.plan as plan_module
+    real_plan = plan_module.plan_mesh
+
+    def recorded(m, s, *a, **kw):
+        margins.append(s.margin)
+        return real_plan(m, s, *a, **kw)
+
+    monkeypatch.setattr(collision, "check_samples", once_too_near)
+    monkeypatch.setattr(plan_module, "plan_mesh", recorded)
+    with caplog.at_level("INFO", logger="scanpost"):
+        tp = plan_timed(plan, "rv-7frl")
+    assert len(calls) == 2 and margins == [pytest.approx(plan.settings.margin + REPLAN_MARGIN)]
+    assert "planning again with the housing 5 mm farther" in caplog.text
+    assert tp.robot_plan.plan.settings.margin == pytest.approx(plan.settings.margin + REPLAN_MARGIN)
+    assert not tp.clearance.below  # the second plan is clear

@@ -289,11 +289,13 @@ def _drop_passes(plan: Plan, passes: list[int]) -> Plan:
 
 def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
                scan_speed: float | None = None, override: float = 1.0,
-               rate: float = 250.0, rise: int = 0) -> TimedPlan:
+               rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
     """Condition the path, solve the IK on it (:func:`solve_reachable`), time it (TOPP-RA +
     ruckig) and check it for collisions. Where only linking moves come too near, every
     crossing rises to the clearance height, then twice that (``rise``: how many times so
-    far); any other collision is a CheckError naming where. The plan as solved is
+    far); where the scanner comes too near while scanning (the smoothing turned it), the part
+    is planned again with the housing ``REPLAN_MARGIN`` farther, twice at most (``replan``);
+    any other collision is a CheckError naming where. The plan as solved is
     ``TimedPlan.robot_plan.plan``."""
     from ..motion.conditioning import Conditioning, condition
     from ..motion.timing import TimingSettings, sampled, time_path
@@ -349,9 +351,23 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
                  collision_message(clearance, traj, m.collision, rp), wider.motion.clearance * 1e3)
         wider = dataclasses.replace(wider, part=None if cell is None else cell.part)  # placed anew
         return plan_timed(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1)
+    if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj):
+        from .plan import plan_mesh
+
+        s = original.settings
+        wider = dataclasses.replace(s, margin=s.margin + REPLAN_MARGIN)
+        log.info("collision: %s; planning again with the housing %.0f mm farther from the part",
+                 collision_message(clearance, traj, rp.cell.motion.collision, rp), (wider.margin - s.margin) * 1e3)
+        again = plan_mesh(original.mesh, wider, original.timings)
+        return plan_timed(again, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan + 1)
     if clearance.below:
         raise CheckError(collision_message(clearance, traj, rp.cell.motion.collision, rp), stage="collision")
     return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings, clearance=clearance)
+
+
+#: how much farther the planner keeps the housing each time the timed trajectory still came
+#: too near while scanning, m
+REPLAN_MARGIN = 0.005
 
 
 def _in_links(clearance, traj) -> bool:

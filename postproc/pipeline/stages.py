@@ -19,6 +19,10 @@ from ..model import Flattening, Mesh, Patch, Scanner, ScanPath, Surface
 
 STRATEGIES = ("isovscan", "zigzag", "adaptive")
 
+#: the planner keeps the housing this much farther from the part than the clearance checked
+#: on the timed trajectory, m: the smoothing and the run-in and run-out move it a little
+PLAN_MARGIN = 0.003
+
 
 @dataclasses.dataclass(frozen=True)
 class PlanSettings:
@@ -38,6 +42,9 @@ class PlanSettings:
     and sheets that wrap round are planned whole, in patches; ``up`` asks for that on an
     open sheet too. clearance: how far the scanner's housing keeps from the part while
     scanning, m (the cell's [collision] clearance_mm); points nearer are not scanned.
+    margin: how much farther than ``clearance`` the planner keeps the housing from the part,
+    m (the smoothing turns the scanner a little; the main command widens it where the timed
+    trajectory still comes too near).
     """
 
     scanner: Scanner = Scanner()
@@ -51,6 +58,7 @@ class PlanSettings:
     up: tuple[float, float, float] | None = None
     clearance: float = 0.005
     tessellation: float | None = None
+    margin: float = PLAN_MARGIN
 
     def validate(self) -> PlanSettings:
         from ..geometry.cad import TESSELLATION_RANGE
@@ -81,6 +89,9 @@ class PlanSettings:
             from ..geometry.segment import unit_up
 
             unit_up(self.up)
+        if not (0.0 <= self.margin <= 0.05):
+            raise InputError(f"the planner's housing margin must be 0 to 50 mm, not {self.margin * 1e3:g} mm",
+                             stage="settings")
         if not (0.0 <= self.clearance <= 0.1):
             raise InputError(f"the clearance ([collision] clearance_mm) must be 0 to 100 mm, not "
                              f"{self.clearance * 1e3:g} mm", stage="settings")
@@ -186,7 +197,7 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
             path = overscan(path, surface, clear=clear)
         obstacles = (mesh.vertices, mesh.faces) if up is None else with_table(mesh.vertices, mesh.faces, up)
         housing = housing_clear(*obstacles, settings.scanner.body, settings.scanner.standoff,
-                                settings.clearance + PLAN_MARGIN)
+                                settings.clearance + settings.margin)
         path, hit = clear_housing(path, housing)
     return flat, path, hit
 
@@ -197,9 +208,6 @@ def mean_beam(path: ScanPath | None, surface: Surface) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-#: the planner keeps the housing this much farther from the part than the clearance checked
-#: on the timed trajectory, m: the smoothing and the run-in and run-out move it a little
-PLAN_MARGIN = 0.003
 #: the scanner origin keeps at least this far from the part sideways, m (its housing is not
 #: modelled yet: this keeps a pass from running along a wall with the scanner touching it)
 SIDE_CLEARANCE = 0.005

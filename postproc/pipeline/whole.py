@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import InputError, ScanpostError
 from ..model import Flattening, Mesh, Patch, ScanPath, Surface
-from .stages import PLAN_MARGIN, Plan, PlanSettings, fov_clear, mean_beam, plan_surface, stage
+from .stages import Plan, PlanSettings, fov_clear, mean_beam, plan_surface, stage
 
 #: a patch smaller than this many laser footprints (Lopt × I3D) gets passes of its own only
 #: where the passes of the others leave it undigitized ...
@@ -149,7 +149,7 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
 
     fov = fov_clear(mesh, s.scanner)
     housing = housing_clear(*with_table(mesh.vertices, mesh.faces, seg.up), s.scanner.body, s.scanner.standoff,
-                            s.clearance + PLAN_MARGIN)
+                            s.clearance + s.margin)
 
     def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:  # the fill's laser line: across
         ok = fov(points, beam)
