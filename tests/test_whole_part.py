@@ -445,3 +445,23 @@ def test_a_near_miss_while_scanning_plans_again_with_a_wider_margin(monkeypatch,
     assert "planning again with the housing 5 mm farther" in caplog.text
     assert tp.robot_plan.plan.settings.margin == pytest.approx(plan.settings.margin + REPLAN_MARGIN)
     assert not tp.clearance.below  # the second plan is clear
+
+
+def test_placement_takes_a_path_with_a_pass_number_missing():
+    """A pass number with no point left (a whole-part plan drops some) is no constraint on the
+    placement (it used to end in a numpy error)."""
+    import dataclasses
+
+    from postproc.pipeline import PlanSettings, plan_mesh
+    from postproc.pipeline.robot import plan_robot
+
+    plan = plan_mesh(plane(), PlanSettings())
+    p = plan.path
+    assert p.n_passes >= 3
+    keep = p.pass_index != 1
+    gap = dataclasses.replace(p, position=p.position[keep], laser_dir=p.laser_dir[keep], beam_axis=p.beam_axis[keep],
+                              pass_index=p.pass_index[keep], segment_index=p.segment_index[keep],
+                              on_part=None if p.on_part is None else p.on_part[keep],
+                              patch_index=None if p.patch_index is None else p.patch_index[keep])
+    rp = plan_robot(dataclasses.replace(plan, path=gap), "rv-7frl")
+    assert np.isfinite(rp.joints.q).all() and len(rp.joints.q) == int(keep.sum())

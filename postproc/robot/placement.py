@@ -205,6 +205,9 @@ class _Scorer:
         robot = self.robot
         res = np.empty((q.shape[0], self.passes))
         for p in range(self.passes):
+            if len(self.groups[p]) == 0:  # a pass number with no point left (its points dropped)
+                res[:, p] = np.inf
+                continue
             qp = q[:, :, self.groups[p]]  # (B, F, m, 8, 6)
             bad = np.isnan(qp).any(-1)  # (B, F, m, 8)
             share = bad.mean(axis=2)
