@@ -106,20 +106,33 @@ CLASS_COLOURS = {0: (220, 40, 40), 1: (40, 170, 60), 2: (240, 200, 30)}
 OTHER_COLOUR = (170, 170, 170)
 
 
-def coverage_ply(mesh, surface, klass: np.ndarray) -> str:
+def coverage_ply(mesh, surface, klass: np.ndarray, noise: np.ndarray | None = None) -> str:
     """ASCII PLY of the whole part (mm) with a colour per face: the scanned surface by its
-    digitizing class (missed red, once green, overlap yellow), the other faces grey. Opens in
-    CloudCompare and MeshLab."""
+    digitizing class (missed red, once green, overlap yellow), the other faces grey; with
+    ``noise`` ((F,) per face of the surface, m, NaN where none) also the predicted noise in µm
+    as each face's ``quality`` (−1 where nothing is digitized). Opens in CloudCompare and
+    MeshLab (which colours by face quality)."""
     colours = np.tile(OTHER_COLOUR, (len(mesh.faces), 1))
+    quality = np.full(len(mesh.faces), -1.0)
     if surface.face_ids is not None:
         colours[surface.face_ids] = [CLASS_COLOURS[int(k)] for k in klass]
+        if noise is not None:
+            quality[surface.face_ids] = np.where(np.isfinite(noise), np.round(np.nan_to_num(noise) * 1e6, 3), -1.0)
     head = ["ply", "format ascii 1.0", "comment scanpost coverage: red missed, green once, "
             "yellow overlap, grey not scanned", f"element vertex {len(mesh.vertices)}",
             "property float x", "property float y", "property float z",
             f"element face {len(mesh.faces)}", "property list uchar int vertex_indices",
-            "property uchar red", "property uchar green", "property uchar blue", "end_header"]
+            "property uchar red", "property uchar green", "property uchar blue"]
+    if noise is not None:
+        head.insert(3, "comment quality: predicted noise, um (-1: not digitized)")
+        head.append("property float quality")
+    head.append("end_header")
     verts = [f"{x:.6f} {y:.6f} {z:.6f}" for x, y, z in _clean(mesh.vertices * 1e3, 6)]
-    faces = [f"3 {a} {b} {c} {r} {g} {bl}" for (a, b, c), (r, g, bl) in zip(mesh.faces, colours)]
+    if noise is None:
+        faces = [f"3 {a} {b} {c} {r} {g} {bl}" for (a, b, c), (r, g, bl) in zip(mesh.faces, colours)]
+    else:
+        faces = [f"3 {a} {b} {c} {r} {g} {bl} {q:g}" for (a, b, c), (r, g, bl), q in
+                 zip(mesh.faces, colours, quality + 0.0)]
     return "\n".join(head + verts + faces) + "\n"
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 
 import numpy as np
 
@@ -197,6 +198,24 @@ class Scanner:
     body: the housing, boxes ((centre (3,), size (3,)) m) in the scanner frame — origin at C0,
     z along the beam towards the part, x along the laser line. The Zephyr II's is an estimate
     (no public drawing gives its dimensions): 70 × 110 × 90 mm behind C0.
+    fan_apex: how far behind C0 the laser fan's apex (the emitter) lies, m: the line is
+    ``laser_width · (fan_apex + d) / (fan_apex + standoff)`` wide at the distance d from C0
+    along the beam. The Zephyr II's 60 mm is an assumption (no public drawing; the emitter is
+    inside the 90 mm deep housing): 38.5 mm wide at the top of the field of view, 112 mm at
+    its bottom (H = 115 mm).
+    camera_base, camera_angle: the triangulation camera sits ``camera_base`` (m) from the
+    laser plane along the scanner's y and looks at the laser plane at ``camera_angle`` (rad,
+    its line of sight to the driven point against the beam): in the scanner frame at
+    (0, ±camera_base, standoff − camera_base / tan camera_angle). camera_side: "+y", "-y" or
+    "both" (two cameras; a point is seen by either). camera_max_angle: the largest angle
+    between a surface normal and the line of sight to the camera at which the camera still
+    sees the laser there, rad. The Zephyr II's (45 mm, 30°, "+y", 80°) are assumptions.
+    noise_distance, noise_sigma: the digitizing noise (standard deviation, m) at distances
+    from C0 (m, increasing), at normal incidence; noise_angle, noise_factor: its growth with
+    the view angle (rad, increasing; factors ≥ 0), multiplied in; linear between the values,
+    constant beyond. The Zephyr II's distance curve is drawn to the facts of the paper (§4.1,
+    Fig. 13: 0.015 mm at 35 and 79 mm, least at 60 mm; the figure's values are not in its
+    text); its angle factors are assumptions.
     mass: the scanner's mass, kg; cog: (3,) its centre of gravity in the scanner frame, m;
     inertia: (3,) its principal moments of inertia about the centre of gravity along the
     scanner frame's axes, kg·m² (zeros: not given) — the payload the programs set. The Zephyr
@@ -214,9 +233,34 @@ class Scanner:
     noise_threshold: float = 0.000015
     line_pitch: float = 0.001
     body: tuple = (((0.0, 0.0, -0.045), (0.070, 0.110, 0.090)),)
+    fan_apex: float = 0.060
+    camera_base: float = 0.045
+    camera_angle: float = math.radians(30.0)
+    camera_side: str = "+y"
+    camera_max_angle: float = math.radians(80.0)
+    noise_distance: tuple = (0.0, 0.015, 0.030, 0.045, 0.060, 0.075, 0.090, 0.105, 0.115)
+    noise_sigma: tuple = (40e-6, 26e-6, 16.75e-6, 11.5e-6, 9e-6, 13e-6, 20.5e-6, 30e-6, 38e-6)
+    noise_angle: tuple = tuple(math.radians(a) for a in (0.0, 30.0, 45.0, 60.0, 75.0, 90.0))
+    noise_factor: tuple = (1.0, 1.05, 1.15, 1.35, 1.8, 3.0)
     mass: float = 0.5
     cog: tuple = (0.0, 0.0, -0.045)
     inertia: tuple = (0.0, 0.0, 0.0)
+
+    def line_width(self, depth):
+        """The laser line's width at ``depth`` (m, from C0 along the beam; array or float), m."""
+        return self.laser_width * (self.fan_apex + depth) / (self.fan_apex + self.standoff)
+
+    def camera_offsets(self) -> tuple[tuple[float, float], ...]:
+        """Each camera's (y, z) in the scanner frame, m (x = 0)."""
+        z = self.standoff - self.camera_base / math.tan(self.camera_angle)
+        sides = {"+y": (1.0,), "-y": (-1.0,), "both": (1.0, -1.0)}[self.camera_side]
+        return tuple((s * self.camera_base, z) for s in sides)
+
+    def noise(self, depth, view):
+        """Predicted noise (standard deviation, m) at ``depth`` (m from C0) and ``view`` angle
+        (rad): the distance curve times the angle factor."""
+        return (np.interp(depth, self.noise_distance, self.noise_sigma)
+                * np.interp(view, self.noise_angle, self.noise_factor))
 
 
 @dataclasses.dataclass(frozen=True)

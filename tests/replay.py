@@ -5,10 +5,14 @@ reads only the files the main command writes — the trajectory CSV (t, q1..q6, 
 report (robot model, part pose, tool pose in mm) — moves the robot with Pinocchio's forward
 kinematics of the robot's URDF, and casts the laser fan forward at every sample where the
 scan output is on: rays in the plane of the tool's z (the beam) and x (the laser line) from the
-scanner origin C0 (``standoff`` behind the TCP), ``laser_width`` wide at the standoff, kept
-where they hit the part first, inside the distance range along the beam and within the view
-angle. The part's up-facing faces (normals within ``cone`` of up) are covered with area
-samples; a sample is digitized when a kept hit lands within ``radius`` of it.
+fan's apex (the report's ``scanner_model.fan_apex_mm`` behind the scanner origin C0, itself
+``standoff`` behind the TCP), ``laser_width`` wide at the standoff, kept where they hit the
+part first, inside the distance range along the beam (from C0), within the view angle, and
+where a camera of the report's ``scanner_model.cameras_mm`` (tool frame, from C0) sees the
+hit unblocked, the face turned to it by at most ``camera_max_angle_deg`` (a report without a
+scanner model: the apex at C0, no camera). The part's up-facing faces (normals within
+``cone`` of up) are covered with area samples; a sample is digitized when a kept hit lands
+within ``radius`` of it.
 
     python tests/replay.py PART --units U --trajectory traj.csv --report report.json [--up X,Y,Z]
 """
@@ -137,14 +141,21 @@ def replay(part: Path, units: str, trajectory: Path, report: Path, up=(0.0, 0.0,
     pts, _ = area_samples(world, faces[upward], spacing, rng)
     if where is not None:
         pts = pts[where((pts - part_pose[:3, 3]) @ part_pose[:3, :3])]
-    # the fan, forward
-    half = math.atan(0.5 * laser_width / standoff)
+    # the fan, forward from its apex
+    model = rep.get("scanner_model") or {}
+    apex = 1e-3 * float(model.get("fan_apex_mm", 0.0))
+    cameras = [1e-3 * np.asarray(c, float) for c in model.get("cameras_mm", [])]
+    cos_cam = math.cos(math.radians(float(model.get("camera_max_angle_deg", 90.0))))
+    half = math.atan(0.5 * laser_width / (standoff + apex))
     phi = np.linspace(-half, half, rays)
     z, x = poses[:, :3, 2], poses[:, :3, 0]
+    y = np.cross(z, x)
     c0 = poses[:, :3, 3] - standoff * z
     dirs = (np.cos(phi)[None, :, None] * z[:, None] + np.sin(phi)[None, :, None] * x[:, None]).reshape(-1, 3)
-    origins = np.repeat(c0, rays, axis=0)
+    origins = np.repeat(c0 - apex * z, rays, axis=0)
+    start = np.repeat(c0, rays, axis=0)
     axis = np.repeat(z, rays, axis=0)
+    side = np.repeat(y, rays, axis=0)
     tm = trimesh.Trimesh(world, faces, process=False)
     hits = []
     caster = RayMeshIntersector(tm)
@@ -159,9 +170,24 @@ def replay(part: Path, units: str, trajectory: Path, report: Path, up=(0.0, 0.0,
     for a in range(0, len(dirs), 400_000):
         o, d, ax = origins[a:a + 400_000], dirs[a:a + 400_000], axis[a:a + 400_000]
         loc, ray, tri = caster.intersects_location(o, d, multiple_hits=False)
-        depth = np.einsum("ij,ij->i", loc - o[ray], ax[ray])
+        depth = np.einsum("ij,ij->i", loc - start[a:a + 400_000][ray], ax[ray])
         cosv = -np.einsum("ij,ij->i", d[ray], face_n[tri])
         ok = (depth >= distance[0]) & (depth <= distance[1]) & (cosv >= math.cos(math.radians(view)))
+        if cameras:  # a camera must see the lit point
+            k = np.flatnonzero(ok)
+            seen = np.zeros(len(k), dtype=bool)
+            for cam in cameras:
+                pos = (start[a:a + 400_000][ray[k]] + cam[1] * side[a:a + 400_000][ray[k]]
+                       + cam[2] * ax[ray[k]])
+                sight = loc[k] - pos
+                dist = np.linalg.norm(sight, axis=1)
+                sight /= dist[:, None]
+                turned = -np.einsum("ij,ij->i", sight, face_n[tri[k]]) >= cos_cam
+                t_loc, t_ray, _ = caster.intersects_location(pos[turned], sight[turned], multiple_hits=False)
+                first = np.full(int(turned.sum()), np.inf)
+                first[t_ray] = np.einsum("ij,ij->i", t_loc - pos[turned][t_ray], sight[turned][t_ray])
+                seen[np.flatnonzero(turned)[first >= dist[turned] - 2e-4]] = True
+            ok[k[~seen]] = False
         hits.append(loc[ok])
     hits = np.vstack(hits) if hits else np.zeros((0, 3))
     got = np.zeros(len(pts), dtype=bool)

@@ -16,7 +16,8 @@ class PassSpacing:
     distances: (M,) m, from each driven point of pass p on the part (not the overscan past
     the outline) whose nearest point on pass p + 1 is not an end of a run there, to the
     polyline of pass p + 1.
-    pair: (M,) the pass p each distance belongs to.
+    pair: (M,) the pass p each distance belongs to (its strip, :func:`pass_strips`: a pass run
+    twice counts once).
     """
 
     distances: np.ndarray
@@ -59,6 +60,20 @@ def densify(points: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
     return dense, end
 
 
+def pass_strips(path: ScanPath) -> np.ndarray:
+    """(P,) the strip of each pass, from 0: a pass run a second time over the same driven
+    points, back the other way (the whole-line orientation's tilted second pass), shares the
+    strip of the pass before it; every other pass has a strip of its own."""
+    strip = np.zeros(path.n_passes, dtype=np.int64)
+    prev = None
+    for p in range(path.n_passes):
+        pts = path.position[path.pass_index == p]
+        twin = prev is not None and len(pts) == len(prev) and len(pts) > 0 and np.allclose(pts, prev[::-1])
+        strip[p] = strip[p - 1] if twin else (strip[p - 1] + 1 if p else 0)
+        prev = pts
+    return strip
+
+
 def pass_spacing(path: ScanPath, resolution: float | None = None) -> PassSpacing:
     """Distances from the points of each pass to the next pass (see :class:`PassSpacing`).
 
@@ -69,9 +84,12 @@ def pass_spacing(path: ScanPath, resolution: float | None = None) -> PassSpacing
 
     step = resolution or path.pass_interval / 100.0
     runs = path.runs()
-    by_pass: dict[int, list[np.ndarray]] = {}
+    strip = pass_strips(path)
+    by_pass: dict[int, list[np.ndarray]] = {}  # by strip: a pass run twice counts once
     for r in runs:
-        by_pass.setdefault(int(path.pass_index[r[0]]), []).append(r)
+        p = int(path.pass_index[r[0]])
+        if p == 0 or strip[p] != strip[p - 1]:
+            by_pass.setdefault(int(strip[p]), []).append(r)
     dists, pairs = [], []
     for p in sorted(by_pass):
         if p + 1 not in by_pass:

@@ -4,25 +4,32 @@ The scanned surface is covered with area-uniform sample points (each face split 
 equal sub-triangles, one sample at the centroid of each, m chosen from the face's area), so
 that coverage is an area share that does not depend on how the part was meshed. The laser
 line is swept continuously along each run of the path: at a point of the run the scanner
-sits at C0 = CE − d*·VC and its laser fan lies in the plane of VC and VL, apex at C0, Lopt
-wide at the standoff d*; between path points C0, VC and VL are interpolated linearly. A
-sample is digitized by a pass when the fan of that pass sweeps over it and
+sits at C0 = CE − d*·VC and its laser fan lies in the plane of VC and VL, its apex
+``fan_apex`` behind C0, Lopt wide at the standoff d* (:meth:`~postproc.model.Scanner.line_width`);
+between path points C0, VC and VL are interpolated linearly. A laser-line scanner
+triangulates: a sample is digitized by a pass when the fan of that pass sweeps over it and
 
-- its depth along the beam axis is inside the admissible distance range,
-- the view angle (between the ray from C0 and the sample's normal) is at most
+- the laser reaches it: the ray from the fan's apex meets no face of the whole part before
+  it (the part occludes itself; embree is used when the ``embreex`` package is there),
+- its depth along the beam axis (from C0) is inside the admissible distance range,
+- the view angle (between the laser ray and the sample's normal) is at most
   ``max_view_angle``,
-- the ray from C0 meets no face of the whole part before it (the part occludes itself;
-  embree is used when the ``embreex`` package is there).
+- a camera sees it (:meth:`~postproc.model.Scanner.camera_offsets`): the segment from the
+  camera to the sample meets no face, and the sample's face is turned towards the camera by
+  at most ``camera_max_angle``.
 
-The camera's own line of sight is not modelled. A sample that no pass digitizes gets the
-reason of its nearest miss: ``view angle`` (swept, in sight and in range, seen too
-obliquely) before ``out of range`` (in sight, too near or too far) before ``occluded`` (the
-part blocks the ray) before ``not swept`` (no laser line passed over it). Per face the class
-(missed, once, overlap) is the one of most of its area.
+Its predicted noise is the scanner's noise table at that depth and view angle, the least of
+the passes that digitize it; it is of quality where that is at most the noise threshold. A
+sample that no pass digitizes gets the reason of its nearest miss: ``camera`` (reached, in
+range and angle, unseen by the camera) before ``view angle`` (swept, reached, in range,
+seen too obliquely) before ``out of range`` (reached, too near or too far) before
+``occluded`` (the part blocks the laser) before ``not swept`` (no laser line passed over it).
+Per face the class (missed, once, overlap) is the one of most of its area.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -33,8 +40,8 @@ from ..model import Mesh, Scanner, ScanPath, Surface
 
 MISSED, ONCE, OVERLAP = 0, 1, 2
 #: why a sample was not digitized (index 0: it was)
-REASONS = ("digitized", "not swept", "occluded", "out of range", "view angle")
-DIGITIZED, NOT_SWEPT, OCCLUDED, OUT_OF_RANGE, VIEW_ANGLE = range(5)
+REASONS = ("digitized", "not swept", "occluded", "out of range", "view angle", "camera")
+DIGITIZED, NOT_SWEPT, OCCLUDED, OUT_OF_RANGE, VIEW_ANGLE, CAMERA = range(6)
 #: the fan is followed in pieces of this many path steps (the samples near each piece tried)
 _CHUNK = 32
 
@@ -75,8 +82,9 @@ class Coverage:
     smallest view angle, rad (NaN if none).
     Per face of the surface (F,): passes (the passes that digitized most of its area),
     distance (mean depth of its digitized samples, m, NaN if none), view_angle (smallest, rad),
-    klass (MISSED, ONCE or OVERLAP, by most of its area); digitized (P, F) bool, most of the
-    face digitized by pass p.
+    klass (MISSED, ONCE or OVERLAP, by most of its area); face_noise (mean predicted noise of
+    its digitized samples, m, NaN if none); digitized (P, F) bool, most of the face digitized
+    by pass p.
     frames: laser lines along the path at the frame spacing; rays: occlusion rays cast.
     """
 
@@ -86,10 +94,12 @@ class Coverage:
     sample_pass_pairs: np.ndarray
     depth: np.ndarray
     view: np.ndarray
+    noise: np.ndarray
     passes: np.ndarray
     distance: np.ndarray
     view_angle: np.ndarray
     klass: np.ndarray
+    face_noise: np.ndarray
     digitized: np.ndarray
     frames: int
     rays: int
@@ -140,7 +150,8 @@ def sample_surface(surface: Surface, spacing: float) -> Samples:
 
 def _sweep(path: ScanPath, step: float, mask: np.ndarray | None):
     """The laser line along each run, at most ``step`` apart: a list of (pass, C0 (m, 3),
-    VC, VL, W) per run, W the unit normal of the laser plane pointing along the travel.
+    VC, VL, W) per run, W the unit normal of the laser plane pointing along the travel (the
+    scanner frame's y is VC × VL).
     mask: points where the laser is on (None: everywhere); each stretch of it is a run."""
     out = []
     for run in path.runs():
@@ -197,15 +208,16 @@ def simulate(mesh: Mesh, surface: Surface, path: ScanPath, scanner: Scanner,
     # closer than a quarter millimetre only refine the plane's interpolation: a scanner with
     # a 10 µm line pitch does not make the simulation 100 times slower
     runs = _sweep(path, max(min(step, scanner.line_pitch), MIN_FRAME_STEP), scanning)
-    d_star = path.standoff
-    tan_half = 0.5 * path.laser_width / d_star
+    scanner = dataclasses.replace(scanner, standoff=path.standoff, laser_width=path.laser_width)
+    d_star, apex = path.standoff, scanner.fan_apex
     dmin, dmax = scanner.distance_min, scanner.distance_max
     # farthest a digitizable point can be from the driven point CE
-    radius = max(math.hypot(dmax - d_star, dmax * tan_half), math.hypot(d_star - dmin, dmin * tan_half)) + 1e-3
+    radius = max(math.hypot(dmax - d_star, 0.5 * scanner.line_width(dmax)),
+                 math.hypot(d_star - dmin, 0.5 * scanner.line_width(dmin))) + 1e-3
     tree = cKDTree(samples.points)
     cos_view = math.cos(settings.max_view_angle)
 
-    found: list[tuple[np.ndarray, ...]] = []  # (sample, pass, C0, direction, distance, depth, reason)
+    found: list[tuple[np.ndarray, ...]] = []  # per piece: sample, pass, C0, beam, line, depth, reason
     frames = 0
     for pas, c0, vc, vl, w in runs:
         frames += len(c0)
@@ -224,33 +236,54 @@ def simulate(mesh: Mesh, surface: Surface, path: ScanPath, scanner: Scanner,
             axis = vc[k] + t[:, None] * (vc[k + 1] - vc[k])
             axis /= np.linalg.norm(axis, axis=1, keepdims=True)
             line = vl[k] + t[:, None] * (vl[k + 1] - vl[k])
+            line -= np.einsum("ij,ij->i", line, axis)[:, None] * axis
+            line /= np.linalg.norm(line, axis=1, keepdims=True)
             ray = samples.points[ids] - o
             depth = np.einsum("ij,ij->i", ray, axis)
-            lateral = np.abs(np.einsum("ij,ij->i", ray, line)) / np.linalg.norm(line, axis=1)
-            fan = (depth > 0) & (lateral <= depth * tan_half)
-            ids, o, ray, depth = ids[fan], o[fan], ray[fan], depth[fan]
-            dist = np.linalg.norm(ray, axis=1)
-            u = ray / dist[:, None]
-            cos_v = -np.einsum("ij,ij->i", u, samples.normals[ids])
-            reason = np.where((depth < dmin) | (depth > dmax), OUT_OF_RANGE,
-                              np.where(cos_v < cos_view - 1e-12, VIEW_ANGLE, DIGITIZED))
-            found.append((ids, np.full(len(ids), pas), o, u, dist, depth, reason, cos_v))
+            lateral = np.abs(np.einsum("ij,ij->i", ray, line))
+            fan = (depth + apex > 0) & (lateral <= 0.5 * scanner.line_width(depth))
+            found.append((ids[fan], np.full(int(fan.sum()), pas), o[fan], axis[fan], line[fan], depth[fan]))
 
     if found:
-        ids, pas, o, u, dist, depth, reason, cos_v = (np.concatenate(x) for x in zip(*found))
+        ids, pas, o, axis, line, depth = (np.concatenate(x) for x in zip(*found))
     else:
         ids = pas = np.zeros(0, dtype=np.int64)
-        o = u = np.zeros((0, 3))
-        dist = depth = cos_v = np.zeros(0)
-        reason = np.zeros(0, dtype=np.int64)
-    hit = first_hits(mesh, o, u)  # every ray of the fan that reaches a sample
+        o = axis = line = np.zeros((0, 3))
+        depth = np.zeros(0)
+    pts, normals = samples.points[ids], samples.normals[ids]
+    source = o - apex * axis  # the fan's apex: where the laser comes from
+    ray = pts - source
+    dist = np.linalg.norm(ray, axis=1)
+    u = ray / np.maximum(dist, 1e-12)[:, None]
+    cos_v = -np.einsum("ij,ij->i", u, normals)
+    reason = np.where((depth < dmin) | (depth > dmax), OUT_OF_RANGE,
+                      np.where(cos_v < cos_view - 1e-12, VIEW_ANGLE, DIGITIZED))
+    hit = first_hits(mesh, source, u)  # every ray of the fan that reaches a sample
     reason[hit < dist - (1e-4 + 1e-4 * dist)] = OCCLUDED
+    n_rays = len(source)
+    # the camera: it must see the lit point, from at least one of its places
+    todo = np.flatnonzero(reason == DIGITIZED)
+    seen = np.zeros(len(todo), dtype=bool)
+    y_axis = np.cross(axis[todo], line[todo])
+    cos_cam = math.cos(scanner.camera_max_angle)
+    for y_off, z_off in scanner.camera_offsets():
+        cam = o[todo] + y_off * y_axis + z_off * axis[todo]
+        sight = pts[todo] - cam
+        length = np.linalg.norm(sight, axis=1)
+        sight /= np.maximum(length, 1e-12)[:, None]
+        faces_it = -np.einsum("ij,ij->i", sight, normals[todo]) >= cos_cam
+        rest = np.flatnonzero(faces_it & ~seen)
+        hit = first_hits(mesh, cam[rest], sight[rest])
+        n_rays += len(rest)
+        seen[rest[hit >= length[rest] - (1e-4 + 1e-4 * length[rest])]] = True
+    reason[todo[~seen]] = CAMERA
     good = reason == DIGITIZED
+    noise = scanner.noise(depth, np.arccos(np.clip(cos_v, -1.0, 1.0)))
 
     n_pass = path.n_passes
     pairs = np.unique(np.stack([pas[good], ids[good]], 1), axis=0) if good.any() else np.zeros((0, 2), np.int64)
     sample_passes = np.bincount(pairs[:, 1], minlength=n_s) if len(pairs) else np.zeros(n_s, np.int64)
-    # the reason of a sample never digitized: its nearest miss (view > range > occluded > not swept)
+    # the reason of a sample never digitized: its nearest miss (camera > view > range > occluded > not swept)
     why = np.full(n_s, NOT_SWEPT, dtype=np.int64)
     bad = ~good
     if bad.any():
@@ -258,18 +291,22 @@ def simulate(mesh: Mesh, surface: Surface, path: ScanPath, scanner: Scanner,
     why[sample_passes > 0] = DIGITIZED
     first = np.full(n_s, np.nan)
     view = np.full(n_s, np.nan)
+    least = np.full(n_s, np.nan)
     if good.any():
         order = np.lexsort((-cos_v[good], ids[good]))
         g_ids = ids[good][order]
         head = np.r_[True, g_ids[1:] != g_ids[:-1]]
         first[g_ids[head]] = depth[good][order][head]
         view[g_ids[head]] = np.arccos(np.clip(cos_v[good][order][head], -1, 1))
-    return _per_face(surface, samples, pairs, sample_passes, why, first, view, n_pass, frames, len(o))
+        best = np.full(n_s, np.inf)
+        np.minimum.at(best, ids[good], noise[good])
+        least[np.isfinite(best)] = best[np.isfinite(best)]
+    return _per_face(surface, samples, pairs, sample_passes, why, first, view, least, n_pass, frames, n_rays)
 
 
 def _per_face(surface: Surface, samples: Samples, pairs: np.ndarray, sample_passes: np.ndarray,
-              why: np.ndarray, depth: np.ndarray, view: np.ndarray, n_pass: int, frames: int,
-              rays: int) -> Coverage:
+              why: np.ndarray, depth: np.ndarray, view: np.ndarray, noise: np.ndarray, n_pass: int,
+              frames: int, rays: int) -> Coverage:
     """The per-face summary of the samples: what holds for most of each face's area."""
     n_face = len(surface.faces)
     w, f = samples.weight, samples.face
@@ -285,6 +322,8 @@ def _per_face(surface: Surface, samples: Samples, pairs: np.ndarray, sample_pass
     ok = sample_passes > 0
     with np.errstate(invalid="ignore"):
         distance = np.bincount(f[ok], weights=depth[ok], minlength=n_face) / np.bincount(f[ok], minlength=n_face)
+        face_noise = (np.bincount(f[ok], weights=w[ok] * noise[ok], minlength=n_face)
+                      / np.bincount(f[ok], weights=w[ok], minlength=n_face))
     view_angle = np.full(n_face, np.nan)
     if ok.any():
         order = np.lexsort((view[ok], f[ok]))
@@ -293,30 +332,39 @@ def _per_face(surface: Surface, samples: Samples, pairs: np.ndarray, sample_pass
         view_angle[ff[head]] = view[ok][order][head]
     klass = np.where(overlap, OVERLAP, np.where(covered, ONCE, MISSED))
     return Coverage(samples=samples, sample_passes=sample_passes, reason=why, sample_pass_pairs=pairs,
-                    depth=depth, view=view, passes=digitized.sum(axis=0), distance=distance,
-                    view_angle=view_angle, klass=klass, digitized=digitized, frames=frames, rays=rays)
+                    depth=depth, view=view, noise=noise, passes=digitized.sum(axis=0), distance=distance,
+                    view_angle=view_angle, klass=klass, face_noise=face_noise, digitized=digitized,
+                    frames=frames, rays=rays)
 
 
-def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length: float = 0.01) -> dict:
-    """coverage, overlap_fraction and missed_fraction (area shares, from the samples), the
+def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length: float = 0.01,
+                     noise_threshold: float | None = None) -> dict:
+    """coverage, quality_coverage (the share digitized with a predicted noise at most
+    ``noise_threshold``, m; None: not given), overlap_fraction and missed_fraction (area shares,
+    from the samples; a sample a pass and its tilted twin both digitize counts as overlap), the
     overlap width between adjacent passes (mean, std
     in mm over ``bin_length`` stretches along the pass, zeros included)."""
     from scipy.spatial import cKDTree
 
+    from ..planning.metrics import pass_strips
+
     w = cov.samples.weight
     total = float(w.sum())
     pairs = cov.sample_pass_pairs
+    strip = pass_strips(path)  # a pass run twice (tilted one way, then the other) is one strip
+    pair_strip = strip[pairs[:, 0]] if len(pairs) else np.zeros(0, np.int64)
     widths = []
-    for p in range(path.n_passes - 1):
-        rows = np.flatnonzero(path.pass_index == p)
+    for p in range(int(strip.max()) if len(strip) else 0):
+        rows = np.flatnonzero(strip[path.pass_index] == p)
+        rows = rows[path.pass_index[rows] == path.pass_index[rows[0]]] if len(rows) else rows
         if len(rows) < 2:
             continue
         pos = path.position[rows]
         s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))]
         mine = np.zeros(len(w), dtype=bool)
         nxt = np.zeros(len(w), dtype=bool)
-        mine[pairs[pairs[:, 0] == p, 1]] = True
-        nxt[pairs[pairs[:, 0] == p + 1, 1]] = True
+        mine[pairs[pair_strip == p, 1]] = True
+        nxt[pairs[pair_strip == p + 1, 1]] = True
         both = np.flatnonzero(mine & nxt)
         n_bins = max(1, int(s[-1] / bin_length))
         width = np.zeros(n_bins)
@@ -329,11 +377,13 @@ def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length
     missed = cov.sample_passes == 0
     return {
         "coverage": float(w[~missed].sum() / total),
+        "quality_coverage": (None if noise_threshold is None else
+                             float(w[~missed & (cov.noise <= noise_threshold * (1 + 1e-9))].sum() / total)),
         "overlap_fraction": float(w[cov.sample_passes > 1].sum() / total),
         "missed_fraction": float(w[missed].sum() / total),
         "overlap_width_mean_mm": float(widths.mean() * 1e3) if len(widths) else None,
         "overlap_width_std_mm": float(widths.std() * 1e3) if len(widths) else None,
         "laser_frames": cov.frames,
-        "coverage_samples": int(len(w)),
+        "coverage_samples": len(w),
         "rays": cov.rays,
     }
