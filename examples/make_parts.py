@@ -28,6 +28,11 @@ Parts
     A = 8.55 mm. The amplitudes were tuned by bisection so that the LSCM error e_LSCM measured with
     ``postproc.geometry.flatten.flatten(select_surface(load_mesh(path)))`` is close to the paper's
     values: target 1.04 % (low) and 3.14 % (high).
+``corrugated_sheet.stl``
+    Open corrugated sheet, 240 × 200 mm, z = A sin(2πx/40) with 40 mm waves and 62° flanks
+    (A = 40·tan 62°/2π ≈ 11.97 mm): shorter than the 77 mm laser line, the case where the
+    paper's orientation (the beam along the normal at the driven point) misses the flanks
+    (§4.4). README: "The whole laser line".
 ``closed_part.stl``
     Closed watertight solid, 200 × 150 × 50 mm: a block with a flat bottom at z = 0 and a
     curved freeform top (about 41 mm to 50 mm high), consistent outward normals. Being closed,
@@ -122,6 +127,12 @@ def high_curvature() -> tuple[np.ndarray, np.ndarray]:
     return wavy_sheet(amplitude=HIGH_AMPLITUDE, wavelength=100.0)
 
 
+def corrugated_sheet() -> tuple[np.ndarray, np.ndarray]:
+    """Corrugated sheet, 240 × 200 mm, 40 mm waves with 62° flanks."""
+    amplitude = math.tan(math.radians(62.0)) * 40.0 / (2.0 * math.pi)
+    return height_field(240.0, 200.0, 241, 101, lambda x, y: amplitude * np.sin(2.0 * math.pi * x / 40.0))
+
+
 def closed_part() -> tuple[np.ndarray, np.ndarray]:
     """Watertight block 200 × 150 × 50 mm: flat bottom, freeform top, outward normals."""
     nx, ny, nz = 81, 61, 10
@@ -159,6 +170,7 @@ PARTS: dict[str, Callable[[], tuple[np.ndarray, np.ndarray]]] = {
     "low_curvature": low_curvature,
     "high_curvature": high_curvature,
     "closed_part": closed_part,
+    "corrugated_sheet": corrugated_sheet,
 }
 
 

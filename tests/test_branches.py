@@ -194,7 +194,7 @@ def test_every_example_part_is_placed_for_the_default_robots():
     from postproc.pipeline import PlanSettings, plan_file, solve_reachable
 
     for part in ("test_surface", "ski_mask", "low_curvature", "high_curvature"):
-        plan = plan_file(REPO / "examples" / "parts" / f"{part}.stl", PlanSettings())
+        plan = plan_file(REPO / "examples" / "parts" / f"{part}.stl", PlanSettings(orientation="normal"))
         for robot in ("melfa", "kuka"):
             solved, _, rp = solve_reachable(plan, robot)
             assert rp.joints.q.shape == (len(solved.path.position), 6)

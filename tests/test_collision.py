@@ -189,7 +189,7 @@ def post_job(post, tmp_path_factory):
     folder = tmp_path_factory.mktemp("post_job")
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
-        code = main([str(part), "--robot", "melfa", "--view", "0,0,1", "--scanner", str(scanner),
+        code = main([str(part), "--robot", "melfa", "--view", "0,0,1", "--scanner", str(scanner), "--orientation", "normal",
                      "-o", str(folder / "P.prg"), "--report", str(folder / "r.json"),
                      "--trajectory", str(folder / "t.csv"), "--save-cell", str(folder / "cell.toml")])
     return code, err.getvalue(), folder
@@ -254,7 +254,7 @@ def test_saved_cell_reproduces_the_placement(post, post_job, tmp_path, cli):
     part, scanner = post
     code, err, folder = post_job
     again = cli(part, "--robot", "melfa", "--view", "0,0,1", "--scanner", scanner, "--cell", folder / "cell.toml",
-                "-o", tmp_path / "P.prg")
+                "--orientation", "normal", "-o", tmp_path / "P.prg")
     assert again.code == 0, again.err
     assert "placed as the cell file says" in again.err or "cell" in again.err
     a = [ln for ln in (folder / "P.prg").read_text().splitlines() if ln.startswith("P")]

@@ -286,7 +286,7 @@ def _fin(path, height, side, flip):
 @pytest.mark.parametrize("height, side, flip", [(20.0, "x-", True), (100.0, "y-", False)])
 def test_a_fin_on_the_outline_is_planned_or_refused(cli, tmp_path, height, side, flip):
     part = _fin(tmp_path / "fin.stl", height, side, flip)
-    run = cli(part, "--robot", "melfa", "-o", tmp_path / "P.prg")
+    run = cli(part, "--robot", "melfa", "-o", tmp_path / "P.prg", "--orientation", "normal")
     assert run.code in (0, 1), run.err
     assert "Traceback" not in run.err
     assert (tmp_path / "P.prg").exists() == (run.code == 0)

@@ -110,7 +110,7 @@ def test_zigzag_follows_the_surface_where_the_projection_folds(cli, tmp_path):
 def test_a_pass_interval_wider_than_the_part_gives_one_pass(cli, tmp_path):
     rep = tmp_path / "r.json"
     run = cli("plan", PARTS / "test_surface.stl", "--pass-interval", "250", "--report", rep,
-              "-o", tmp_path / "p.csv")
+              "-o", tmp_path / "p.csv", "--orientation", "normal")
     assert run.code == 0, run.err
     assert json.loads(rep.read_text())["passes"] == 1 and "gaps" in run.err
 

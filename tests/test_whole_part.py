@@ -155,8 +155,10 @@ def test_y_up_part_and_the_cell_up(block, cli, tmp_path):
 @pytest.mark.parametrize("model", ["rv-7frl", "rv-4fr", "kr6-r900-sixx", "kr16-2", "irb120"])
 def test_block_places_on_every_shipped_robot(block, model, tmp_path, cli):
     robot = {"rv-7frl": "melfa", "rv-4fr": "melfa"}.get(model, "kuka" if model.startswith("kr") else "robodk")
+    # the paper's orientation: this is about the placement (the whole-line orientation's
+    # fallback to it when the robot cannot reach the turned beams is tested on its own)
     run = cli("ik", block[0], "--robot", robot, "--robot-model", model, "-o", tmp_path / "j.csv",
-              "--report", tmp_path / "r.json")
+              "--report", tmp_path / "r.json", "--orientation", "normal")
     assert run.code == 0, run.err
     r = json.loads((tmp_path / "r.json").read_text())
     assert r["placement"].startswith("placed automatically") and min(r["joint_limit_margin_deg"]) >= 2.0
@@ -170,6 +172,7 @@ def test_paper_ski_mask_runs_end_to_end_on_the_rv7frl(strategy, tmp_path, cli):
 
     run = cli(PARTS / "ski_mask.stl", "--robot", "melfa",
               "--laser-width", "18", "--pass-interval", "14.5", "--strategy", strategy, "-q",
+              "--orientation", "normal",
               "-o", tmp_path / "SKI.prg", "--report", tmp_path / "r.json", "--trajectory", tmp_path / "t.csv")
     assert run.code == 0, run.err
     r = json.loads((tmp_path / "r.json").read_text())

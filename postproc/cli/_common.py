@@ -81,6 +81,11 @@ def add_planning(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--strategy", choices=STRATEGIES, default="isovscan",
                    help="isovscan (the paper's method, default), zigzag (constant orientation) or "
                         "adaptive (passes I3D apart in 3D on curved parts too)")
+    g.add_argument("--orientation", choices=("visibility", "normal"), default="visibility",
+                   help="visibility (default: the scanner turned to see the most of its whole laser "
+                        "line, passes run twice with two tilts where one cannot see both flanks) or "
+                        "normal (the paper's: the beam along the surface normal at the driven point); "
+                        "the zigzag keeps its constant orientation")
     g.add_argument("--laser-width", type=_number, metavar="MM", help="laser-line width Lopt at the standoff")
     g.add_argument("--overlap", type=_number, metavar="FRACTION",
                    help="overlap between adjacent passes as a fraction of the laser width")
@@ -118,6 +123,7 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
         scanner=scanner, strategy=args.strategy,
         pass_interval=None if args.pass_interval is None else args.pass_interval * 1e-3,
         view=args.view, max_angle=math.radians(args.max_angle), units=args.units,
+        orientation=args.orientation,
         bridge=None if args.bridge is None else args.bridge * 1e-3,
         tessellation=None if args.tessellation is None else args.tessellation * 1e-3,
         **{**extra, "up": args.up if args.up is not None else extra.get("up")})
@@ -175,6 +181,16 @@ def patch_lines(r: dict, shown: int = 8) -> list[str]:
         lines.append(f"    {len(idle)} without passes of their own ({covered} covered by others' passes, "
                      f"{sum(p['area_mm2'] for p in idle):.0f} mm² in all)")
     return lines
+
+
+def orientation_lines(r: dict) -> list[str]:
+    """Both orientations' coverage as planned, one line (none without the comparison)."""
+    o = r.get("orientations")
+    if not o:
+        return []
+    return ["  oriented  " + "; ".join(
+        f"{k}{' (used)' if k == r.get('orientation') else ''} {100 * v['coverage']:.2f} % digitized, "
+        f"{100 * v['quality_coverage']:.2f} % quality, {v['passes']} passes" for k, v in o.items()) + " (as planned)"]
 
 
 def uncovered_line(r: dict) -> list[str]:

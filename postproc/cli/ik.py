@@ -42,7 +42,7 @@ def joints_csv(joints) -> str:
 def run(args: argparse.Namespace) -> int:
     from ..export import report_json
     from ..fileio import check_targets, write_all
-    from ..pipeline import plan_file, plan_report, robot_report, solve_reachable
+    from ..pipeline import plan_file, plan_report, robot_report, solve_oriented
     from ..robot.cell import load_cell
 
     if args.output and os.path.splitext(args.output)[1].lower() != ".csv":
@@ -53,8 +53,8 @@ def run(args: argparse.Namespace) -> int:
     settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
                                   **({} if cell is None else {"clearance": cell.motion.collision}))
     plan = plan_file(args.part, settings)
-    plan, _, rp = solve_reachable(plan, args.robot_model or (cell.robot_model if cell and cell.robot_model else None)
-                                  or args.robot, cell)
+    plan, _, rp = solve_oriented(plan, args.robot_model or (cell.robot_model if cell and cell.robot_model else None)
+                                 or args.robot, cell)
     text = joints_csv(rp.joints)
     rep = robot_report(rp)
     files = {}

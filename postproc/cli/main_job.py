@@ -25,6 +25,7 @@ from ._common import (
     cad_lines,
     check_ranges,
     input_files,
+    orientation_lines,
     patch_lines,
     settings_from_args,
     uncovered_line,
@@ -151,7 +152,8 @@ def run(args: argparse.Namespace) -> int:
                              file=args.scanner, stage="settings")
     model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot
     _check_robot(args.robot, model, args.trigger_delay)
-    with _progress_bar(args.quiet > 0, len(STAGES) + bool(args.fmu)):
+    oriented = args.orientation == "visibility" and args.strategy != "zigzag"
+    with _progress_bar(args.quiet > 0, len(STAGES) - (not oriented) + bool(args.fmu)):
         return _run(args, settings, cell, model)
 
 
@@ -172,8 +174,8 @@ def _check_robot(controller: str, model: str, delay_ms: float) -> None:
                          "move starts)", stage="settings")
 
 
-STAGES = ("read", "select", "flatten", "passes", "conditioning", "robot", "ik", "timing",
-          "collision", "simulate", "program")
+STAGES = ("read", "select", "flatten", "passes", "orient", "conditioning", "robot", "ik", "timing",
+          "collision", "simulate", "compare", "program")
 
 
 @contextlib.contextmanager
@@ -212,6 +214,7 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     from ..motion.conditioning import Conditioning
     from ..pipeline import (
         collision_report,
+        orientation_report,
         plan_file,
         plan_report,
         plan_timed,
@@ -234,8 +237,11 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     with stage("simulate", plan.timings, args.part):
         _, coverage = simulation_report(plan, tp.toolpath.path, tp.toolpath.scanning,
                                         frame_spacing=pitch if pitch > plan.settings.scanner.line_pitch else None)
+    with stage("compare", plan.timings, args.part):  # the other orientation, planned and simulated
+        orientations = orientation_report(plan)
     report = report_with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp),
                                    **collision_report(tp)}, coverage)
+    report["orientations"] = orientations
     psettings = ProgramSettings(output=args.output_port, delay_on=args.trigger_delay * 1e-3,
                                 delay_off=args.trigger_delay * 1e-3,
                                 tolerance=args.program_tolerance * 1e-3,
@@ -316,7 +322,9 @@ def summary(r: dict, timings: dict[str, float]) -> str:
         f"{max(r['peak_acceleration_fraction']):.0%}, jerk {max(r['peak_jerk_fraction']):.0%} of the limits",
         f"  scanning  {'at scan speed throughout' if not slow else f'{len(slow)} stretch(es) slower than the scan speed (see the report)'}",
         f"  coverage  {100 * r['coverage']:.2f} % of the {'scannable ' if r['up'] is not None else ''}surface "
-        f"digitized (simulated), {100 * r['overlap_fraction']:.1f} % twice or more",
+        f"digitized (simulated), {100 * r['overlap_fraction']:.1f} % twice or more, "
+        f"{100 * r['quality_coverage']:.2f} % within the noise threshold",
+        *orientation_lines(r),
         *uncovered_line(r),
         *patch_lines(r),
         f"  clearance {r['min_clearance_mm']:.1f} mm at the closest ({' and '.join(r['min_clearance_at']['bodies'])}, "

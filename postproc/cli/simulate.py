@@ -14,6 +14,7 @@ from ._common import (
     cad_lines,
     check_ranges,
     input_files,
+    orientation_lines,
     patch_lines,
     settings_from_args,
     uncovered_line,
@@ -40,7 +41,15 @@ def run(args: argparse.Namespace) -> int:
 
     from ..export import coverage_ply, report_json
     from ..fileio import check_targets, write_all
-    from ..pipeline import plan_figure, plan_file, plan_report, report_with_coverage, simulation_report, stage
+    from ..pipeline import (
+        orientation_report,
+        plan_figure,
+        plan_file,
+        plan_report,
+        report_with_coverage,
+        simulation_report,
+        stage,
+    )
 
     for name, suffix in ((args.report, ".json"), (args.coverage_mesh, ".ply"), (args.figure, ".png")):
         if name and os.path.splitext(name)[1].lower() != suffix:
@@ -52,12 +61,14 @@ def run(args: argparse.Namespace) -> int:
     plan = plan_file(args.part, settings)
     with stage("simulate", plan.timings, args.part):
         cov, metrics = simulation_report(plan, max_view_angle=math.radians(args.max_view_angle))
-    report = report_with_coverage(plan_report(plan), metrics)
+    with stage("compare", plan.timings, args.part):  # the other orientation, planned and simulated
+        orientations = orientation_report(plan, max_view_angle=math.radians(args.max_view_angle))
+    report = {**report_with_coverage(plan_report(plan), metrics), "orientations": orientations}
     files: dict[str, str | bytes] = {}
     if args.report:
         files[args.report] = report_json(report)
     if args.coverage_mesh:
-        files[args.coverage_mesh] = coverage_ply(plan.mesh, plan.surface, cov.klass)
+        files[args.coverage_mesh] = coverage_ply(plan.mesh, plan.surface, cov.klass, cov.face_noise)
     if args.figure:
         files[args.figure] = plan_figure(plan, cov, f"{report['part']}: {report['strategy']}")
     write_all(files)
@@ -68,7 +79,10 @@ def run(args: argparse.Namespace) -> int:
             f"  passes    {report['passes']}, {report['path_length_mm']:.0f} mm, spacing "
             f"{report['pass_spacing_mean_mm']} mm (CV {100 * (report['pass_spacing_cv'] or 0):.2f} %)",
             f"  coverage  {100 * report['coverage']:.2f} % digitized, {100 * report['overlap_fraction']:.2f} % "
-            f"twice or more, {100 * report['missed_fraction']:.2f} % missed",
+            f"twice or more, {100 * report['missed_fraction']:.2f} % missed; "
+            f"{100 * report['quality_coverage']:.2f} % with the noise at most "
+            f"{plan.settings.scanner.noise_threshold * 1e3:g} mm",
+            *orientation_lines(report),
             f"  overlap   width {w if w is None else round(w, 2)} mm mean, "
             f"{report['overlap_width_std_mm'] if w is None else round(report['overlap_width_std_mm'], 2)} mm std",
             *uncovered_line(report), *patch_lines(report),

@@ -7,7 +7,7 @@ figures.
 """
 
 from .plan import plan_file, plan_mesh
-from .report import plan_figure, plan_report, report_with_coverage, simulation_report
+from .report import orientation_report, plan_figure, plan_report, report_with_coverage, simulation_report
 from .robot import (
     TILT_CAPS,
     RobotPlan,
@@ -18,6 +18,7 @@ from .robot import (
     plan_timed,
     robot_report,
     scan_speed_of,
+    solve_oriented,
     solve_reachable,
     timing_report,
 )
@@ -25,6 +26,6 @@ from .stages import STRATEGIES, Plan, PlanSettings, progress, stage
 from .whole import plan_part
 
 __all__ = ["STRATEGIES", "TILT_CAPS", "Plan", "PlanSettings", "RobotPlan", "TimedPlan", "collision_report",
-           "collision_scene", "plan_figure", "plan_file", "plan_mesh", "plan_part", "plan_report", "plan_robot",
-           "plan_timed", "progress", "report_with_coverage", "robot_report", "scan_speed_of", "simulation_report",
-           "solve_reachable", "stage", "timing_report"]
+           "collision_scene", "orientation_report", "plan_figure", "plan_file", "plan_mesh", "plan_part",
+           "plan_report", "plan_robot", "plan_timed", "progress", "report_with_coverage", "robot_report",
+           "scan_speed_of", "simulation_report", "solve_oriented", "solve_reachable", "stage", "timing_report"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 
@@ -25,8 +26,9 @@ def plan_report(plan: Plan) -> dict:
         "scanpost_version": __version__,
         "part": os.path.basename(plan.surface.source),
         "strategy": s.strategy,
+        "orientation": s.orientation,
         "scanner": s.scanner.name,
-        "surface_faces": int(len(plan.surface.faces)),
+        "surface_faces": len(plan.surface.faces),
         "surface_area_mm2": r(plan.surface.area * 1e6, 3),
         "boundary_loops": plan.surface.boundary_loops,
         "mean_normal": [r(float(x), 6) for x in plan.surface.mean_normal],
@@ -39,10 +41,17 @@ def plan_report(plan: Plan) -> dict:
         "pass_interval_mm": r(path.pass_interval * 1e3),
         "pass_interval_2d_mm": r(path.pass_interval / flat.k * 1e3) if flat and s.strategy == "isovscan" else None,
         "standoff_mm": r(s.scanner.standoff * 1e3),
+        "scanner_model": {
+            "fan_apex_mm": r(s.scanner.fan_apex * 1e3),
+            "distance_range_mm": [r(s.scanner.distance_min * 1e3), r(s.scanner.distance_max * 1e3)],
+            "cameras_mm": [[0.0, r(y * 1e3), r(z * 1e3)] for y, z in s.scanner.camera_offsets()],
+            "camera_max_angle_deg": r(math.degrees(s.scanner.camera_max_angle)),
+            "noise_threshold_mm": r(s.scanner.noise_threshold * 1e3, 9),
+        },
         "bridge_mm": r(s.max_bridge * 1e3),
         "passes": path.n_passes,
         "segments": len(path.runs()),
-        "points": int(len(path.position)),
+        "points": len(path.position),
         "path_length_mm": r(scan_length(path) * 1e3, 3),
         "link_length_mm": r(link_length(path) * 1e3, 3),
         "pass_spacing_mean_mm": r(spacing.mean * 1e3, 4),
@@ -53,7 +62,7 @@ def plan_report(plan: Plan) -> dict:
         "unreachable_passes": 0 if plan.dropped is None else plan.dropped.n_passes,
         "scannable_area_mm2": r(plan.surface.area * 1e6, 3),
         "cad": cad_report(plan),
-        "patches": [{"patch": i + 1, "faces": int(len(p.surface.faces)),
+        "patches": [{"patch": i + 1, "faces": len(p.surface.faces),
                      **({"cad_faces": _cad_faces(plan, p)} if cad_of(plan) is not None else {}),
                      "area_mm2": r(p.surface.area * 1e6, 3),
                      "view": [r(float(x), 6) for x in p.view], "passes": p.passes,
@@ -75,7 +84,7 @@ def cad_report(plan: Plan) -> dict | None:
     if cad is None:
         return None
     return {"format": cad.format, "solids": list(cad.solids), "sheets": cad.sheets, "cad_faces": cad.faces,
-            "triangles": int(len(plan.mesh.faces)), "tessellation_mm": rounded(cad.tessellation * 1e3),
+            "triangles": len(plan.mesh.faces), "tessellation_mm": rounded(cad.tessellation * 1e3),
             "max_edge_mm": rounded(cad.max_edge * 1e3, 3), "ignored": dict(cad.ignored),
             "read_s": rounded(cad.read_s, 2), "tessellate_s": rounded(cad.tessellate_s, 2)}
 
@@ -112,7 +121,7 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
     path = plan.path if path is None else path
     cov = simulate(plan.mesh, plan.surface, path, plan.settings.scanner,
                    SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing), scanning)
-    metrics = coverage_metrics(plan.surface, path, cov)
+    metrics = coverage_metrics(plan.surface, path, cov, noise_threshold=plan.settings.scanner.noise_threshold)
     # which patch each sample lies in (through the faces of the mesh as read)
     patch_of = np.full(len(plan.mesh.faces), -1, dtype=np.int64)
     for i, p in enumerate(plan.patches):
@@ -135,7 +144,7 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
                             SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing))
             why[missed & (lost.sample_passes > 0)] = reason
     uncovered = {k: 0.0 for k in ("not swept", "not in any patch", "unreachable", "collision", "occluded",
-                                  "out of range", "view angle")}
+                                  "out of range", "view angle", "camera")}
     for k in uncovered:
         uncovered[k] = round(float(w[missed & (why == k)].sum()) * 1e6, 3)
     patch_area = np.bincount(sample_patch + 1, weights=w, minlength=len(plan.patches) + 1)[1:]
@@ -147,6 +156,22 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
         raise CheckError("the passes digitize none of the surface (it is too small or too thin for the "
                          "laser line, or out of its range)")
     return cov, metrics
+
+
+def orientation_report(plan: Plan, max_view_angle: float = math.radians(60.0)) -> dict:
+    """Both orientations side by side: the part planned again with the other one
+    (``PlanSettings.orientation``), each plan's path simulated as planned (before the robot):
+    {"visibility": {"coverage", "quality_coverage", "passes"}, "normal": {…}}."""
+    from .plan import plan_mesh
+
+    other = "normal" if plan.settings.orientation == "visibility" else "visibility"
+    again = plan_mesh(plan.mesh, dataclasses.replace(plan.settings, orientation=other))
+    out = {}
+    for p in (plan, again):
+        _, m = simulation_report(p, max_view_angle=max_view_angle)
+        out[p.settings.orientation] = {"coverage": m["coverage"], "quality_coverage": m["quality_coverage"],
+                                       "passes": p.path.n_passes}
+    return {k: out[k] for k in ("visibility", "normal")}
 
 
 def plan_figure(plan: Plan, cov, title: str = "") -> bytes:

@@ -203,7 +203,7 @@ TILT_CAPS = (math.radians(60.0), math.radians(45.0), math.radians(30.0))
 
 
 def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None,
-                    timings: dict[str, float] | None = None):
+                    timings: dict[str, float] | None = None, warn: bool = True):
     """Place the part and solve the IK, remedying a path that no placement reaches: first the
     beam axes are turned to lean at most 60°, then 45°, then 30°, from straight down
     (:func:`~postproc.planning.passes.tilt_towards`) — from the first of these that keeps the
@@ -212,7 +212,8 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     are still out of reach are left out (``Plan.dropped``, reported as unreachable).
 
     to_path: plan → (the path to solve, anything to return with it), e.g. the conditioning
-    (default: the plan's own path). Returns (plan as solved, to_path's second value, RobotPlan).
+    (default: the plan's own path). warn: log the passes left out as a warning (else at info
+    level). Returns (plan as solved, to_path's second value, RobotPlan).
     """
     from ..planning.passes import tilt_towards
     from ..robot.placement import PlacementError
@@ -239,11 +240,64 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
         raise failure
     kept = _drop_passes(tried, left)
-    log.warning("%s: placement: %s; leaving %d of %d passes out (their area is reported as "
-                "unreachable)", os.path.basename(plan.surface.source), exc.problem, len(left),
-                tried.path.n_passes)
+    log.log(logging.WARNING if warn else logging.INFO, "%s: placement: %s; leaving %d of %d passes out (their "
+            "area is reported as unreachable)", os.path.basename(plan.surface.source), exc.problem, len(left),
+            tried.path.n_passes)
     path, extra = to_path(kept)
     return kept, extra, plan_robot(kept, robot_model, cell, timings, path=path)
+
+
+def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
+                   timings: dict[str, float] | None = None):
+    """:func:`solve_reachable`, and where a plan with the whole-line orientation loses passes
+    to the robot's reach, or no placement reaches it, the paper's orientation's plan solved
+    too: the one whose reachable path digitizes more of the surface (the turned beams and
+    the passes run twice ask more of the wrist). Returns as :func:`solve_reachable`."""
+    from .plan import plan_mesh
+    from .stages import best_of, digitized
+
+    s = plan.settings
+    if s.orientation != "visibility" or s.strategy == "zigzag" or plan.mesh is None:
+        return solve_reachable(plan, robot_model, cell, to_path, timings)
+    failure = None
+    try:
+        got = solve_reachable(plan, robot_model, cell, to_path, timings, warn=False)
+    except CheckError as exc:
+        got, failure = None, exc
+
+    def dropped(solved: Plan) -> bool:
+        return solved.dropped is not None and len(solved.dropped.position) > 0
+
+    def warned(solved):
+        if dropped(solved[0]):
+            log.warning("%s: placement: %d of %d passes are out of the robot's reach and left out (their area "
+                        "is reported as unreachable)", os.path.basename(plan.surface.source),
+                        solved[0].dropped.n_passes, solved[0].dropped.n_passes + solved[0].path.n_passes)
+        return solved
+
+    if got is not None and not dropped(got[0]):
+        return got
+    paper = plan_mesh(plan.mesh, dataclasses.replace(s, orientation="normal"), plan.timings)
+    if paper.path.n_passes == plan.path.n_passes and np.array_equal(paper.path.beam_axis, plan.path.beam_axis):
+        if got is None:
+            raise failure
+        return warned(got)
+    try:
+        other = solve_reachable(paper, robot_model, cell, to_path, timings, warn=False)
+    except CheckError:
+        if got is None:
+            raise failure from None
+        return warned(got)
+    if got is None:
+        log.info("the whole-line orientation's plan is out of the robot's reach (%s); the paper's "
+                 "orientation is used", failure.problem)
+        return warned(other)
+    area = digitized(plan.solid or plan.mesh, plan.surface, [other[0].path, got[0].path], s.scanner)
+    pick = best_of(area, [other[0].path.n_passes, got[0].path.n_passes], plan.surface.area)
+    log.info("the robot reaches %.1f %% of the surface with the whole-line orientation, %.1f %% with the "
+             "paper's: the %s is used", 100 * area[1] / plan.surface.area, 100 * area[0] / plan.surface.area,
+             "paper's" if pick == 0 else "whole-line orientation")
+    return warned(other if pick == 0 else got)
 
 
 def _housing_above_table(plan: Plan, path: ScanPath, up: np.ndarray, margin: float) -> bool:
@@ -290,6 +344,28 @@ def _drop_passes(plan: Plan, passes: list[int]) -> Plan:
 def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
                scan_speed: float | None = None, override: float = 1.0,
                rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
+    """:func:`timed_plan`; where a plan with the whole-line orientation fails a check on the
+    robot (a collision, the reach), the paper's orientation's plan is timed instead (its own
+    failure, if it fails too, is the one raised)."""
+    s = plan.settings
+    if s.orientation != "visibility" or s.strategy == "zigzag" or plan.mesh is None:
+        return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+    try:
+        return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+    except CheckError as exc:
+        from .plan import plan_mesh
+
+        paper = plan_mesh(plan.mesh, dataclasses.replace(s, orientation="normal"), plan.timings)
+        if paper.path.n_passes == plan.path.n_passes and np.array_equal(paper.path.beam_axis, plan.path.beam_axis):
+            raise
+        log.warning("%s: the whole-line orientation's plan fails on the robot (%s); the paper's orientation "
+                    "is used", os.path.basename(plan.surface.source), exc.problem)
+        return timed_plan(paper, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+
+
+def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
+               scan_speed: float | None = None, override: float = 1.0,
+               rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
     """Condition the path, solve the IK on it (:func:`solve_reachable`), time it (TOPP-RA +
     ruckig) and check it for collisions. Where only linking moves come too near, every
     crossing rises to the clearance height, then twice that (``rise``: how many times so
@@ -318,7 +394,7 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
             tp = condition(p.path, cond)
         return tp.path, tp
 
-    plan, toolpath, rp = solve_reachable(plan, robot_model, cell, conditioned, timings)
+    plan, toolpath, rp = solve_oriented(plan, robot_model, cell, conditioned, timings)
     placement = rp.placement
     for attempt in range(6):  # lengthen the run-in until every run is at speed when the laser starts
         with stage("timing", timings, plan.surface.source):
@@ -350,7 +426,7 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
         log.info("collision: %s; the linking moves rise higher (%.0f mm above the part)",
                  collision_message(clearance, traj, m.collision, rp), wider.motion.clearance * 1e3)
         wider = dataclasses.replace(wider, part=None if cell is None else cell.part)  # placed anew
-        return plan_timed(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1)
+        return timed_plan(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1)
     if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj):
         from .plan import plan_mesh
 
@@ -359,7 +435,7 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
         log.info("collision: %s; planning again with the housing %.0f mm farther from the part",
                  collision_message(clearance, traj, rp.cell.motion.collision, rp), (wider.margin - s.margin) * 1e3)
         again = plan_mesh(original.mesh, wider, original.timings)
-        return plan_timed(again, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan + 1)
+        return timed_plan(again, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan + 1)
     if clearance.below:
         raise CheckError(collision_message(clearance, traj, rp.cell.motion.collision, rp), stage="collision")
     return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings, clearance=clearance)

@@ -45,6 +45,10 @@ class PlanSettings:
     margin: how much farther than ``clearance`` the planner keeps the housing from the part,
     m (the smoothing turns the scanner a little; the main command widens it where the timed
     trajectory still comes too near).
+    orientation: "visibility" (the scanner turned to see the most of its whole laser line,
+    :mod:`~postproc.planning.orientation`; ISOvScan and adaptive) or "normal" (the paper's:
+    the beam along the surface normal at the driven point). The zigzag keeps its constant
+    orientation either way.
     """
 
     scanner: Scanner = Scanner()
@@ -59,6 +63,7 @@ class PlanSettings:
     clearance: float = 0.005
     tessellation: float | None = None
     margin: float = PLAN_MARGIN
+    orientation: str = "visibility"
 
     def validate(self) -> PlanSettings:
         from ..geometry.cad import TESSELLATION_RANGE
@@ -71,6 +76,11 @@ class PlanSettings:
         if self.tessellation is not None and not (math.isfinite(self.tessellation) and lo <= self.tessellation <= hi):
             raise InputError(f"--tessellation must be {lo * 1e3:g} to {hi * 1e3:g} mm, not "
                              f"{self.tessellation * 1e3:g} mm", stage="settings")
+        from ..planning.orientation import MODES
+
+        if self.orientation not in MODES:
+            raise InputError(f"unknown orientation {self.orientation!r}; choose one of {', '.join(MODES)}",
+                             stage="settings")
         if self.strategy not in STRATEGIES:
             raise InputError(f"unknown strategy {self.strategy!r}; choose one of "
                              f"{', '.join(STRATEGIES)}", stage="settings")
@@ -173,7 +183,11 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     (:func:`~postproc.planning.passes.lean_clear`); the points no lean clears are left out,
     the runs split there, and returned third (None where there are none). up: a whole part's
     up as it rests on the table, which the housing keeps clear of too; None (one surface, the
-    paper's case): the part only."""
+    paper's case): the part only. With ``settings.orientation`` "visibility" (ISOvScan and
+    adaptive; the zigzag keeps its constant orientation) the paper's plan, the same passes
+    turned to see their whole line (:func:`~postproc.planning.orientation.orient`) and both
+    again with the passes across the flattened outline's long side are simulated: the one that
+    digitizes the most is kept (:func:`best_of`), the paper's where it digitizes ``ENOUGH``."""
     from ..geometry.flatten import flatten
     from ..planning.passes import adaptive, bridge_gaps, clear_housing, isovscan, keep_clear, overscan, zigzag
     from ..robot.collision import housing_clear, with_table
@@ -184,22 +198,87 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
         with stage("flatten", timings, src):
             flat = flatten(surface)
     with stage("passes", timings, src):
-        if settings.strategy == "isovscan":
-            path = isovscan(surface, flat, settings.scanner, settings.interval)
-        elif settings.strategy == "adaptive":
-            path = adaptive(surface, flat, settings.scanner, settings.interval, settings.max_bridge)
-        else:
-            path = zigzag(surface, settings.scanner, settings.interval)
         clear = fov_clear(mesh, settings.scanner)
-        path = keep_clear(path, clear, step=2e-3)
-        path = bridge_gaps(path, settings.max_bridge, clear=clear)
-        if settings.strategy == "adaptive" or run_on:  # passes that meet the outline at a slant
-            path = overscan(path, surface, clear=clear)
         obstacles = (mesh.vertices, mesh.faces) if up is None else with_table(mesh.vertices, mesh.faces, up)
         housing = housing_clear(*obstacles, settings.scanner.body, settings.scanner.standoff,
                                 settings.clearance + settings.margin)
-        path, hit = clear_housing(path, housing)
-    return flat, path, hit
+
+    def passes(across: bool) -> ScanPath:
+        with stage("passes", timings, src):
+            if settings.strategy == "isovscan":
+                path = isovscan(surface, flat, settings.scanner, settings.interval, across=across)
+            elif settings.strategy == "adaptive":
+                path = adaptive(surface, flat, settings.scanner, settings.interval, settings.max_bridge, across=across)
+            else:
+                path = zigzag(surface, settings.scanner, settings.interval)
+            path = keep_clear(path, clear, step=2e-3)
+            path = bridge_gaps(path, settings.max_bridge, clear=clear)
+            if settings.strategy == "adaptive" or run_on:  # passes that meet the outline at a slant
+                path = overscan(path, surface, clear=clear)
+            return path
+
+    def housed(path: ScanPath) -> tuple[ScanPath, ScanPath | None]:
+        with stage("passes", timings, src):
+            return clear_housing(path, housing)
+
+    plain = passes(False)
+    paper = housed(plain)
+    if settings.orientation != "visibility" or settings.strategy == "zigzag":  # the zigzag's is constant
+        return (flat, *paper)
+    from ..planning.orientation import orient
+
+    with stage("orient", timings, src):
+        done = digitized(mesh, surface, [paper[0]], settings.scanner)[0]
+    if done >= ENOUGH * surface.area:  # the paper's plan leaves (almost) nothing to see
+        return (flat, *paper)
+    # the whole-line orientation's, with the passes along and across the flattened outline's
+    # long side: the one that digitizes the most (by ORIENT_GAIN), the paper's before
+    tries = [plain, passes(True)]
+    options = [paper]
+    for k, path in enumerate(tries):
+        with stage("orient", timings, src):
+            turned = orient(path, mesh, settings.scanner, clear=clear, housing=housing).path
+        options += [housed(turned)] if k == 0 else [housed(path), housed(turned)]
+    with stage("orient", timings, src):
+        area = np.r_[done, digitized(mesh, surface, [p for p, _ in options[1:]], settings.scanner)]
+    return (flat, *options[best_of(area, [p.n_passes for p, _ in options], surface.area)])
+
+
+#: the whole-line orientation is kept where it digitizes at least this share more, and this
+#: share where it has more passes
+ORIENT_GAIN, MORE_PASSES_GAIN = 0.001, 0.01
+#: the paper's plan is kept without trying others where it digitizes this share or more
+ENOUGH = 0.995
+#: the simulations that choose among the plans: samples and laser lines this far apart, m
+CHOICE_SPACING = 0.0025
+
+
+def digitized(mesh: Mesh, surface: Surface, paths: list[ScanPath], scanner: Scanner) -> np.ndarray:
+    """The area of ``surface`` each of ``paths`` digitizes in the simulator, m² (samples and
+    laser lines ``CHOICE_SPACING`` apart: to compare plans)."""
+    from ..scanner.simulate import SimSettings, sample_spacing, simulate
+
+    spacing = max(CHOICE_SPACING, sample_spacing(surface, SimSettings(max_samples=100_000)))
+    area = np.zeros(len(paths))
+    for i, p in enumerate(paths):
+        if len(p.position):
+            cov = simulate(mesh, surface, p, scanner, SimSettings(sample_spacing=spacing, frame_spacing=CHOICE_SPACING))
+            area[i] = float(cov.samples.weight[cov.sample_passes > 0].sum())
+    return area
+
+
+def best_of(area: np.ndarray, passes: list[int], total: float) -> int:
+    """Which plan to keep: the first (the paper's) unless another digitizes ``ORIENT_GAIN``
+    of the ``total`` area more — ``MORE_PASSES_GAIN`` more where it has more passes (a pass
+    run twice costs its cycle time); among those within ``ORIENT_GAIN`` of the best of them,
+    the one with the fewest passes (``area``: what each digitizes, m²). The orientation is
+    judged by what it digitizes, not by its own footprints."""
+    need = np.array([(MORE_PASSES_GAIN if n > passes[0] else ORIENT_GAIN) * total for n in passes])
+    ok = np.flatnonzero(area >= area[0] + need)
+    if not len(ok):
+        return 0
+    near = ok[area[ok] >= area[ok].max() - ORIENT_GAIN * total]
+    return int(min(near, key=lambda i: (passes[i], -area[i], i)))
 
 
 def mean_beam(path: ScanPath | None, surface: Surface) -> np.ndarray:

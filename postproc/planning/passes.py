@@ -220,14 +220,17 @@ def _normalize(v: np.ndarray) -> np.ndarray:
 
 # --------------------------------------------------------------------------- strategies
 
-def isovscan(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float) -> ScanPath:
+def isovscan(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float, across: bool = False) -> ScanPath:
     """ISOvScan passes (paper §3.2–3.4) on the LSCM flattening ``flat`` of ``surface``.
 
-    i3d: the pass interval I3D, m.
+    i3d: the pass interval I3D, m. across: the passes across the long side of the flattened
+    outline's minimum-area rectangle, not along it (the paper's).
     """
     lopt3d = scanner.laser_width
     i2d, lopt = i3d / flat.k, lopt3d / flat.k
     rot = long_axis_frame(flat.uv)
+    if across:
+        rot = np.array([[0.0, 1.0], [-1.0, 0.0]]) @ rot
     xy = flat.uv @ rot.T
     levels = line_levels(xy[:, 1], i2d, lopt)
     pts = _driven_points(surface, xy, levels)
@@ -236,7 +239,7 @@ def isovscan(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float) -
 
 
 def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
-             bridge: float | None = None) -> ScanPath:
+             bridge: float | None = None, across: bool = False) -> ScanPath:
     """Passes I3D apart in 3D everywhere, on non-developable surfaces too (beyond the paper).
 
     ISOvScan spaces straight 2D lines by one mean scale k, so the 3D spacing drifts where the
@@ -253,10 +256,13 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
     Orientation as in ISOvScan. The planner then scans past slanted pass ends
     (:func:`overscan`). bridge: the gaps (m) the planner will scan across
     (:func:`bridge_gaps`; default twice the laser width), which the next pass follows straight.
+    across: the passes across the long side of the flattened outline (as :func:`isovscan`).
     """
     lopt3d = scanner.laser_width
     bridge = 2.0 * lopt3d if bridge is None else bridge
     rot = long_axis_frame(flat.uv)
+    if across:
+        rot = np.array([[0.0, 1.0], [-1.0, 0.0]]) @ rot
     surface, uv = refine(surface, flat.uv, i3d / 4.0)  # the offset field is linear per face
     xy = uv @ rot.T
     height = flat.k * xy[:, 1]  # across the passes, in 3D units on average

@@ -1,0 +1,307 @@
+"""Whole-line orientation: the scanner turned at each driven point to digitize the most of
+its laser line's footprint, not only to face the surface at the driven point.
+
+The paper keeps the beam along the surface normal at the driven point (§3.4) and notes its
+limit (§4.4): the rest of the laser line is not looked at, and where the wavelength of the
+shape is shorter than the line the flanks are missed. Here, at stations every
+``STATION_STEP`` along each run, the scanner frame of the paper's orientation is turned about
+the driven point by a grid of tilts: ``IN_PLANE`` about the scanner's y (the laser plane
+stays, the fan turns in it: one flank or the other) and ``PITCH`` about the laser line (the
+plane leans along the pass). For each tilt the fan is cast (``RAYS`` rays from its apex) and a
+ray counts where the laser reaches the part first, inside the distance range, within the view
+angle, and a camera sees the lit point (the simulator's rules,
+:mod:`postproc.scanner.simulate`). What counts is the footprint of the paper's line: the
+section of the surface within ±Lopt/2 of the driven point along the paper's laser line, in
+bins weighted by their surface length. Tilts that put the part nearer than the field of view
+or the scanner inside the part are not tried.
+
+Along a run the tilts are chosen together (Viterbi): each tilt moves at most one grid step
+between stations, that is at most ``TILT_STEP`` per ``STATION_STEP`` (1.5°/mm), so that the
+laser plane never sweeps backwards over the surface, with a cost per step and per step away
+from the paper's orientation (a tilt is taken only where it sees more than a bin more). Where the best tilt still leaves a share ``SECOND_GAIN`` or more of a
+pass's footprint that another tilt would see (two flanks of a short wave), the pass is run a
+second time, back the other way, with the tilts that see what the first leaves.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ..model import Mesh, Scanner, ScanPath
+
+TILT_STEP = math.radians(7.5)
+IN_PLANE = TILT_STEP * np.arange(-4, 5)  # about the scanner's y: ±30°
+PITCH = TILT_STEP * np.arange(-3, 4)  # about the laser line: ±22.5°
+#: stations along the runs, m: one tilt step per station keeps the turn at 1.5°/mm
+STATION_STEP = 0.005
+RAYS = 49
+BIN = 0.0025
+#: a second, tilted pass where another tilt sees at least this share of the footprint more
+SECOND_GAIN = 0.05
+#: costs, in the footprint's length (m): a grid step between stations, a step off the paper's
+#: orientation
+_TURN_COST, _TILT_COST = 0.2 * BIN, 0.4 * BIN
+MODES = ("visibility", "normal")
+
+
+@dataclasses.dataclass(frozen=True)
+class Oriented:
+    """The oriented path and what the orientation did: tilted_passes (passes run twice),
+    seen_normal / seen (share of the footprint seen, by length, at the stations, with the
+    paper's orientation and with the chosen ones, the second passes included), tilt_mean
+    (mean angle between the chosen and the paper's beam, rad), stations."""
+
+    path: ScanPath
+    tilted_passes: int
+    seen_normal: float
+    seen: float
+    tilt_mean: float
+    stations: int
+
+
+def _rot(axis: np.ndarray, angle, v: np.ndarray) -> np.ndarray:
+    """Rodrigues: (n, 3) vectors v turned by ``angle`` (rad, one or (n,)) about the unit axes
+    (n, 3)."""
+    c, s = np.cos(angle), np.sin(angle)
+    c, s = (np.asarray(c)[..., None], np.asarray(s)[..., None])
+    return c * v + s * np.cross(axis, v) + (1 - c) * np.einsum("ij,ij->i", axis, v)[:, None] * axis
+
+
+def _tilted(vc: np.ndarray, vl: np.ndarray, a, b) -> tuple[np.ndarray, np.ndarray]:
+    """(beam, line), unit, of frames (vc, vl) turned by ``a`` about their y (= vc × vl), then
+    ``b`` about the turned line (rad, one or (n,) each)."""
+    y = np.cross(vc, vl)
+    y /= np.linalg.norm(y, axis=1, keepdims=True)
+    vc1, vl1 = _rot(y, a, vc), _rot(y, a, vl)
+    z = _rot(vl1, b, vc1)
+    return z / np.linalg.norm(z, axis=1, keepdims=True), vl1 / np.linalg.norm(vl1, axis=1, keepdims=True)
+
+
+def _stations(path: ScanPath, step: float):
+    """Per run: (rows, arc length of the rows, station arc lengths (``step`` apart or more;
+    one on a run shorter than that), CE, VC, VL there)."""
+    out = []
+    for rows in path.runs():
+        pos = path.position[rows]
+        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))]
+        inset = min(1e-3, 0.25 * s[-1])  # the line just inside the run's ends, not on the outline
+        n = int((s[-1] - 2 * inset) / step + 1e-9) + 1  # stations at least ``step`` apart
+        si = np.linspace(inset, s[-1] - inset, n) if n > 1 else np.array([0.5 * s[-1]])
+
+        def at(a: np.ndarray) -> np.ndarray:
+            return np.stack([np.interp(si, s, a[:, k]) for k in range(3)], 1)
+
+        vc = at(path.beam_axis[rows])
+        vc /= np.linalg.norm(vc, axis=1, keepdims=True)
+        vl = at(path.laser_dir[rows])
+        vl -= np.einsum("ij,ij->i", vl, vc)[:, None] * vc
+        vl /= np.linalg.norm(vl, axis=1, keepdims=True)
+        out.append((rows, s, si, at(pos), vc, vl))
+    return out
+
+
+def _footprints(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.ndarray,
+                max_view: float, clear=None, housing=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For E stations (CE, VC, VL: (E, 3)) and the C tilts of the grid: seen (E, C, B) bool,
+    half of bin b of the footprint or more digitized; weight (E, B), each bin's surface
+    length, m (0 where the surface ends in it); valid
+    (E, C) bool, the scanner may be there (``clear``, and no part nearer than the field of
+    view); an invalid tilt sees nothing."""
+    from ..geometry.rays import first_hit_faces
+
+    e_n = len(ce)
+    d, apex = scanner.standoff, scanner.fan_apex
+    lat = np.linspace(-0.5, 0.5, RAYS) * scanner.laser_width
+    n_bin = int(math.ceil(scanner.laser_width / BIN))
+    v, f = mesh.vertices, mesh.faces
+    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
+    cos_view, cos_cam = math.cos(max_view), math.cos(scanner.camera_max_angle)
+    grid = [(a, b) for a in IN_PLANE for b in PITCH]
+    seen = np.zeros((e_n, len(grid), n_bin))  # the length digitized, m
+    length = np.zeros((e_n, len(grid), n_bin))
+    along = np.zeros((e_n, len(grid), n_bin))
+    valid = np.ones((e_n, len(grid)), dtype=bool)
+    cap = 3.0 * scanner.line_width(scanner.distance_max) / (RAYS - 1)
+    for c, (a, b) in enumerate(grid):
+        z, x = _tilted(vc, vl, a, b)
+        y = np.cross(z, x)
+        c0 = ce - d * z
+        if clear is not None:
+            valid[:, c] = clear(ce, z)
+        if housing is not None:
+            rows = np.flatnonzero(valid[:, c])
+            valid[rows, c] = housing(ce[rows], z[rows], x[rows])
+        src = c0 - apex * z
+        dirs = (d + apex) * z[:, None, :] + lat[None, :, None] * x[:, None, :]  # (E, K, 3)
+        dirs /= np.linalg.norm(dirs, axis=2, keepdims=True)
+        o = np.repeat(src, RAYS, axis=0)
+        dd = dirs.reshape(-1, 3)
+        t, face = first_hit_faces(mesh, o, dd)
+        hit = (face >= 0).reshape(e_n, RAYS)
+        p = (o + np.where(np.isfinite(t), t, 0.0)[:, None] * dd).reshape(e_n, RAYS, 3)
+        depth = np.einsum("ekx,ex->ek", p - c0[:, None, :], z)
+        valid[:, c] &= ~(hit & (depth < scanner.distance_min)).any(axis=1)
+        cos_v = -np.einsum("ex,ex->e", dd, fn[np.maximum(face, 0)]).reshape(e_n, RAYS)
+        good = hit & (depth >= scanner.distance_min) & (depth <= scanner.distance_max) & (cos_v >= cos_view)
+        # the camera
+        idx = np.flatnonzero(good.ravel())
+        ok = np.zeros(len(idx), dtype=bool)
+        pe = idx // RAYS
+        pts = p.reshape(-1, 3)[idx]
+        normal = fn[face[idx]]
+        for y_off, z_off in scanner.camera_offsets():
+            cam = c0[pe] + y_off * y[pe] + z_off * z[pe]
+            sight = pts - cam
+            dist = np.linalg.norm(sight, axis=1)
+            sight /= np.maximum(dist, 1e-12)[:, None]
+            rest = np.flatnonzero(~ok & (-np.einsum("ij,ij->i", sight, normal) >= cos_cam))
+            tc = first_hit_faces(mesh, cam[rest], sight[rest])[0]
+            ok[rest[tc >= dist[rest] - (1e-4 + 1e-4 * dist[rest])]] = True
+        good.ravel()[idx[~ok]] = False
+        # the footprint of the paper's line: bins along its laser line, ±Lopt/2 about CE
+        u = np.einsum("ekx,ex->ek", p - ce[:, None, :], vl)
+        k_bin = np.floor((u + 0.5 * scanner.laser_width) / BIN).astype(np.int64)
+        inside = hit & (k_bin >= 0) & (k_bin < n_bin)
+        seg = np.linalg.norm(np.diff(p, axis=1), axis=2)  # (E, K-1)
+        seg_ok = hit[:, 1:] & hit[:, :-1] & (seg <= cap)
+        # each ray stands for half the surface to each neighbour: its length, and its length
+        # along the paper's line, whose ratio gives each bin's surface length
+        ell, du = (0.5 * (np.pad(a, ((0, 0), (1, 0))) + np.pad(a, ((0, 0), (0, 1))))
+                   for a in (np.where(seg_ok, seg, 0.0), np.where(seg_ok, np.abs(np.diff(u, axis=1)), 0.0)))
+        rows, ks = np.nonzero(inside)
+        np.add.at(length[:, c], (rows, k_bin[rows, ks]), ell[rows, ks])
+        np.add.at(along[:, c], (rows, k_bin[rows, ks]), du[rows, ks])
+        rows, ks = np.nonzero(inside & good)
+        np.add.at(seen[:, c], (rows, k_bin[rows, ks]), ell[rows, ks])
+    seen *= valid[:, :, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(along > 1e-9, length / along, 0.0)
+    weight = BIN * np.minimum(ratio, 10.0).max(axis=1)
+    # the bins where the surface ends (the outline, a hole) are partly surface: any tilt sees
+    # a different part of them, so they do not count
+    some = np.pad(weight > 0, ((0, 0), (1, 1)), constant_values=True)
+    weight[~(some[:, :-2] & some[:, 2:])] = 0.0
+    return (seen >= 0.5 * weight[:, None, :]) & (weight[:, None, :] > 0), weight, valid
+
+
+def _viterbi(score: np.ndarray) -> np.ndarray:
+    """(E,) grid index per station maximising Σ score (E, C) − costs, one grid step at most
+    between stations (the grid is IN_PLANE × PITCH, row-major)."""
+    na, nb = len(IN_PLANE), len(PITCH)
+    ia, ib = np.divmod(np.arange(na * nb), nb)
+    da = np.abs(ia[:, None] - ia[None, :])
+    db = np.abs(ib[:, None] - ib[None, :])
+    step = np.where((da <= 1) & (db <= 1), -_TURN_COST * (da + db), -np.inf)  # (from, to)
+    total = score[0].copy()
+    back = np.zeros(score.shape, dtype=np.int64)
+    for e in range(1, len(score)):
+        cand = total[:, None] + step
+        back[e] = np.argmax(cand, axis=0)
+        total = cand[back[e], np.arange(len(total))] + score[e]
+    out = np.empty(len(score), dtype=np.int64)
+    out[-1] = int(np.argmax(total))
+    for e in range(len(score) - 1, 0, -1):
+        out[e - 1] = back[e, out[e]]
+    return out
+
+
+def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=None,
+           max_view: float = math.radians(60.0)) -> Oriented:
+    """The whole-line orientation of ``path`` (see the module docstring) against ``mesh``
+    (the part, faces wound outwards). clear: (points, beam axes) → bool, where the scanner may
+    be (:func:`~postproc.pipeline.stages.fov_clear`); housing: (points, beam axes, laser lines)
+    → bool, where its housing keeps clear of the part
+    (:func:`~postproc.robot.collision.housing_clear`); a run goes through the tilts they refuse
+    only where it cannot go round them (the later checks then lean the scanner or leave the
+    points out)."""
+    scanner = dataclasses.replace(scanner, standoff=path.standoff, laser_width=path.laser_width)
+    runs = _stations(path, STATION_STEP)
+    if not runs:
+        return Oriented(path, 0, 1.0, 1.0, 0.0, 0)
+    ce, vc, vl = (np.vstack([r[k] for r in runs]) for k in (3, 4, 5))
+    seen, weight, valid = _footprints(mesh, scanner, ce, vc, vl, max_view, clear, housing)
+    grid = np.array([(a, b) for a in IN_PLANE for b in PITCH])
+    off = np.abs(grid / TILT_STEP).sum(axis=1)
+    zero = int(np.flatnonzero(off == 0)[0])
+    got = np.einsum("ecb,eb->ec", seen, weight)
+    # a tilt where the scanner may not be costs two footprints: the runs go round such tilts
+    # where they can, and through them only where nothing else is there (then the later
+    # checks lean the scanner or leave the points out)
+    bad = 2.0 * scanner.laser_width
+    score = np.where(valid, got, -bad) - _TILT_COST * off[None, :]
+
+    beam, line = path.beam_axis.copy(), path.laser_dir.copy()
+    rows_of_pass: dict[int, list[np.ndarray]] = {}
+    second: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
+    gain: dict[int, float] = {}  # per pass: what its second run would add, m·stations
+    length: dict[int, float] = {}  # and its footprints' length
+    chosen = np.zeros(len(ce), dtype=np.int64)
+    e0 = 0
+    for rows, s, si, *_ in runs:
+        e = slice(e0, e0 + len(si))
+        e0 += len(si)
+        pick = _viterbi(score[e])
+        chosen[e] = pick
+        beam[rows], line[rows] = _apply(path, rows, s, si, grid[pick])
+        p = int(path.pass_index[rows[0]])
+        rows_of_pass.setdefault(p, []).append(rows)
+        # what another tilt would see that this one leaves
+        left = seen[e] & ~seen[e][np.arange(len(pick)), pick][:, None, :]
+        extra = np.einsum("ecb,eb->ec", left, weight[e])
+        pick2 = _viterbi(np.where(valid[e], extra, -bad) - _TILT_COST * off[None, :])
+        second.setdefault(p, []).append((rows, *_apply(path, rows, s, si, grid[pick2])))
+        gain[p] = gain.get(p, 0.0) + float(extra[np.arange(len(pick2)), pick2].sum())
+        length[p] = length.get(p, 0.0) + float(weight[e].sum())
+    twice = sorted(p for p in gain if gain[p] >= SECOND_GAIN * max(length[p], 1e-12))
+    total = float(weight.sum()) or 1.0
+    base = float(np.einsum("eb,eb->", seen[:, zero], weight)) / total
+    best = float(got[np.arange(len(ce)), chosen].sum()) + sum(gain[p] for p in twice)
+    tilt = np.arccos(np.clip(np.einsum("ij,ij->i", beam, path.beam_axis), -1.0, 1.0))
+    out = dataclasses.replace(path, beam_axis=beam, laser_dir=line)
+    if twice:
+        out = _with_second_passes(out, twice, rows_of_pass, second)
+    return Oriented(out, len(twice), base, min(1.0, best / total), float(tilt.mean()) if len(tilt) else 0.0,
+                    len(ce))
+
+
+def _apply(path: ScanPath, rows: np.ndarray, s: np.ndarray, si: np.ndarray, tilts: np.ndarray):
+    """(beam, line) of the run ``rows`` turned by the station tilts (E, 2), linear between."""
+    if len(si) == 1:
+        a = np.full(len(rows), tilts[0, 0])
+        b = np.full(len(rows), tilts[0, 1])
+    else:
+        a, b = np.interp(s, si, tilts[:, 0]), np.interp(s, si, tilts[:, 1])
+    return _tilted(path.beam_axis[rows], path.laser_dir[rows], a, b)
+
+
+def _with_second_passes(path: ScanPath, twice: list[int], rows_of_pass: dict, second: dict) -> ScanPath:
+    """The path with each pass in ``twice`` followed by its second run, back the other way."""
+    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]] = []  # rows, beam, line, seg, pass
+    new_pass = 0
+    for p in range(path.n_passes):
+        if p not in rows_of_pass:
+            continue
+        rows = np.concatenate(rows_of_pass[p])
+        parts.append((rows, path.beam_axis[rows], path.laser_dir[rows], path.segment_index[rows], new_pass))
+        new_pass += 1
+        if p in twice:
+            back = second[p][::-1]
+            rows2 = np.concatenate([r[::-1] for r, _, _ in back])
+            beam2 = np.vstack([b[::-1] for _, b, _ in back])
+            line2 = np.vstack([x[::-1] for _, _, x in back])
+            seg = path.segment_index[rows2]
+            parts.append((rows2, beam2, line2, seg.max() - seg, new_pass))
+            new_pass += 1
+    rows = np.concatenate([q[0] for q in parts])
+
+    def take(a):
+        return None if a is None else a[rows]
+    return dataclasses.replace(
+        path, position=path.position[rows], beam_axis=np.vstack([q[1] for q in parts]),
+        laser_dir=np.vstack([q[2] for q in parts]), segment_index=np.concatenate([q[3] for q in parts]),
+        pass_index=np.concatenate([np.full(len(q[0]), q[4], dtype=np.int64) for q in parts]),
+        on_part=take(path.on_part), patch_index=take(path.patch_index))
