@@ -13,7 +13,6 @@ corrugated sheet's coverage maps, paper's orientation above, whole-line below.
 from __future__ import annotations
 
 import dataclasses
-import io
 import sys
 import time
 from pathlib import Path
@@ -24,10 +23,7 @@ NAMES = ("test_surface", "low_curvature", "high_curvature", "ski_mask", "closed_
 
 
 def main(argv: list[str] | None = None) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from reproduce_paper import stack
 
     from postproc.pipeline import PlanSettings, plan_figure, plan_file, simulation_report
 
@@ -50,13 +46,8 @@ def main(argv: list[str] | None = None) -> int:
             if name == "corrugated_sheet":
                 label = "paper's orientation" if orientation == "normal" else "whole-line orientation"
                 images.append(plan_figure(plan, cov, f"corrugated sheet, {label}"))
-    fig, axes = plt.subplots(len(images), 1, figsize=(12, 5.2 * len(images)), dpi=80)
-    for ax, png in zip(axes, images):
-        ax.imshow(plt.imread(io.BytesIO(png)))
-        ax.axis("off")
-    fig.tight_layout()
     target = out_dir / "corrugated_orientation.png"
-    fig.savefig(target, metadata={"Software": None})
+    stack(images, target)
     print(f"\nfigure: {target}", file=sys.stderr)
     return 0
 

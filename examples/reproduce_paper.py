@@ -28,7 +28,6 @@ def main(argv: list[str] | None = None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     from postproc.export import coverage_figure
     from postproc.model import Scanner
@@ -65,18 +64,30 @@ def main(argv: list[str] | None = None) -> int:
     for part, paper in (("low_curvature", 1.04), ("high_curvature", 3.14)):
         r = plan_report(plan_file(PARTS / f"{part}.stl"))
         print(f"{part}: e_LSCM {100 * r['e_lscm']:.2f} % (paper {paper:.2f} %)")
-    # one figure: the three coverage maps side by side
+    # one figure: the three coverage maps one above the other
+    target = out_dir / "ski_mask_coverage.png"
+    stack(images, target)
+    print(f"\nfigure: {target}", file=sys.stderr)
+    return 0
+
+
+def stack(images: list[bytes], target: Path) -> None:
+    """Write the PNG figures ``images`` one above the other into ``target`` (no timestamp:
+    the same figures give the same bytes)."""
     import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(len(images), 1, figsize=(12, 5.2 * len(images)), dpi=80)
     for ax, png in zip(axes, images):
         ax.imshow(plt.imread(io.BytesIO(png)))
         ax.axis("off")
     fig.tight_layout()
-    target = out_dir / "ski_mask_coverage.png"
     fig.savefig(target, metadata={"Software": None})
-    print(f"\nfigure: {target}", file=sys.stderr)
-    return 0
+    plt.close(fig)
 
 
 if __name__ == "__main__":
