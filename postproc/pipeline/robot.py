@@ -247,13 +247,22 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     return kept, extra, plan_robot(kept, robot_model, cell, timings, path=path)
 
 
+def paper_plan(plan: Plan) -> Plan | None:
+    """The part planned again with the paper's orientation (``orientation="normal"``), or
+    None where that is the plan itself (its passes kept the paper's beam axes)."""
+    from .plan import plan_mesh
+
+    paper = plan_mesh(plan.mesh, dataclasses.replace(plan.settings, orientation="normal"), plan.timings)
+    same = paper.path.n_passes == plan.path.n_passes and np.array_equal(paper.path.beam_axis, plan.path.beam_axis)
+    return None if same else paper
+
+
 def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
                    timings: dict[str, float] | None = None):
     """:func:`solve_reachable`, and where a plan with the whole-line orientation loses passes
     to the robot's reach, or no placement reaches it, the paper's orientation's plan solved
     too: the one whose reachable path digitizes more of the surface (the turned beams and
     the passes run twice ask more of the wrist). Returns as :func:`solve_reachable`."""
-    from .plan import plan_mesh
     from .stages import best_of, digitized
 
     s = plan.settings
@@ -277,8 +286,8 @@ def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
 
     if got is not None and not dropped(got[0]):
         return got
-    paper = plan_mesh(plan.mesh, dataclasses.replace(s, orientation="normal"), plan.timings)
-    if paper.path.n_passes == plan.path.n_passes and np.array_equal(paper.path.beam_axis, plan.path.beam_axis):
+    paper = paper_plan(plan)
+    if paper is None:
         if got is None:
             raise failure
         return warned(got)
@@ -353,10 +362,8 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
     try:
         return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
     except CheckError as exc:
-        from .plan import plan_mesh
-
-        paper = plan_mesh(plan.mesh, dataclasses.replace(s, orientation="normal"), plan.timings)
-        if paper.path.n_passes == plan.path.n_passes and np.array_equal(paper.path.beam_axis, plan.path.beam_axis):
+        paper = paper_plan(plan)
+        if paper is None:
             raise
         log.warning("%s: the whole-line orientation's plan fails on the robot (%s); the paper's orientation "
                     "is used", os.path.basename(plan.surface.source), exc.problem)
