@@ -133,6 +133,13 @@ def corrugated_sheet() -> tuple[np.ndarray, np.ndarray]:
     return height_field(240.0, 200.0, 241, 101, lambda x, y: amplitude * np.sin(2.0 * math.pi * x / 40.0))
 
 
+def half_tube(radius: float = 40.0, length: float = 200.0) -> tuple[np.ndarray, np.ndarray]:
+    """The outside of a half tube, R 40 mm, 200 mm long along y, convex side up."""
+    a, y = np.meshgrid(np.linspace(-0.5 * math.pi, 0.5 * math.pi, 81), np.linspace(-0.5 * length, 0.5 * length, 101))
+    vertices = np.stack([(radius * np.sin(a)).ravel(), y.ravel(), (radius * np.cos(a)).ravel()], 1)
+    return vertices, grid_faces(81, 101)
+
+
 def closed_part() -> tuple[np.ndarray, np.ndarray]:
     """Watertight block 200 × 150 × 50 mm: flat bottom, freeform top, outward normals."""
     nx, ny, nz = 81, 61, 10
@@ -171,6 +178,7 @@ PARTS: dict[str, Callable[[], tuple[np.ndarray, np.ndarray]]] = {
     "high_curvature": high_curvature,
     "closed_part": closed_part,
     "corrugated_sheet": corrugated_sheet,
+    "half_tube": half_tube,
 }
 
 

@@ -5,7 +5,8 @@
 Each example part is planned twice (``--orientation normal``, the paper's beam along the
 surface normal at the driven point, and ``--orientation visibility``, the default) and each
 plan's path simulated with the scanner model (fan, camera, noise): coverage, quality coverage
-(predicted noise at most 0.015 mm), passes, planning and simulation time. Prints a Markdown
+(predicted noise at most 0.015 mm), passes, the pass interval and the overlap obtained (asked
+for: 15 % of the strips' effective width), planning and simulation time. Prints a Markdown
 table and writes OUT_DIR/corrugated_orientation.png (default examples/figures): the
 corrugated sheet's coverage maps, paper's orientation above, whole-line below.
 """
@@ -19,7 +20,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 PARTS = HERE / "parts"
-NAMES = ("test_surface", "low_curvature", "high_curvature", "ski_mask", "closed_part", "corrugated_sheet")
+NAMES = ("test_surface", "low_curvature", "high_curvature", "ski_mask", "closed_part", "corrugated_sheet", "half_tube")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,8 +31,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     out_dir = Path(argv[0]) if argv else HERE / "figures"
     out_dir.mkdir(parents=True, exist_ok=True)
-    print("| part | orientation | passes | coverage | quality coverage | plan s | simulate s |")
-    print("| --- | --- | ---: | ---: | ---: | ---: | ---: |")
+    print("| part | orientation | passes | interval mm | coverage | quality coverage | overlap obtained | "
+          "plan s | simulate s |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     images = []
     for name in NAMES:
         for orientation in ("normal", "visibility"):
@@ -41,8 +43,10 @@ def main(argv: list[str] | None = None) -> int:
             t1 = time.perf_counter()
             cov, m = simulation_report(plan)
             t2 = time.perf_counter()
-            print(f"| {name} | {orientation} | {plan.path.n_passes} | {100 * m['coverage']:.2f} % | "
-                  f"{100 * m['quality_coverage']:.2f} % | {t1 - t0:.1f} | {t2 - t1:.1f} |")
+            got = "–" if m["overlap_obtained"] is None else f"{100 * m['overlap_obtained']:.1f} %"
+            print(f"| {name} | {orientation} | {plan.path.n_passes} | {1e3 * plan.path.pass_interval:.2f} | "
+                  f"{100 * m['coverage']:.2f} % | {100 * m['quality_coverage']:.2f} % | {got} | {t1 - t0:.1f} | "
+                  f"{t2 - t1:.1f} |")
             if name == "corrugated_sheet":
                 label = "paper's orientation" if orientation == "normal" else "whole-line orientation"
                 images.append(plan_figure(plan, cov, f"corrugated sheet, {label}"))

@@ -136,14 +136,44 @@ def coverage_ply(mesh, surface, klass: np.ndarray, noise: np.ndarray | None = No
     return "\n".join(head + verts + faces) + "\n"
 
 
+def _noise_panel(fig, ax, tri: np.ndarray, noise: np.ndarray, area: np.ndarray, threshold: float | None) -> None:
+    """The predicted-noise map of the figure: faces coloured by noise (µm), grey where not
+    digitized, hatched above ``threshold`` (m)."""
+    from matplotlib.collections import PolyCollection
+
+    um = noise * 1e6
+    got = np.isfinite(um)
+    top = 2e6 * threshold if threshold else (float(np.nanmax(um)) if got.any() else 1.0)
+    ax.add_collection(PolyCollection(tri[~got], facecolors=(0.85, 0.85, 0.85), edgecolors="none"))
+    faces = PolyCollection(tri[got], array=um[got], cmap="viridis", edgecolors="face", linewidths=0.2)
+    faces.set_clim(0.0, top)
+    ax.add_collection(faces)
+    fig.colorbar(faces, ax=ax, label="predicted noise, µm", shrink=0.8)
+    if threshold:
+        above = got & (um > 1e6 * threshold * (1 + 1e-9))
+        if above.any():
+            ax.add_collection(PolyCollection(tri[above], facecolors="none", edgecolors="red", hatch="////",
+                                             linewidths=0.0))
+        share = 100 * area[got & ~above].sum() / area.sum()
+        ax.set_title(f"noise ≤ {1e6 * threshold:g} µm on {share:.1f} % (grey: missed)")
+    else:
+        ax.set_title("predicted noise (grey: missed)")
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel("mm")
+
+
 def coverage_figure(surface, path, klass: np.ndarray, title: str = "", view: np.ndarray | None = None,
-                    patch_of_face: np.ndarray | None = None, fill: np.ndarray | None = None) -> bytes:
+                    patch_of_face: np.ndarray | None = None, fill: np.ndarray | None = None,
+                    noise: np.ndarray | None = None, noise_threshold: float | None = None) -> bytes:
     """PNG: the passes over the part (left; faces coloured by patch when ``patch_of_face``
     (F,) is given, −1 for none; the runs of passes listed in ``fill`` (pass numbers, 0-based)
-    dashed) and the coverage map (right), both seen from above — along ``view`` (the
-    direction from the scanner to the part; default the reversed mean normal), the faces
-    drawn lowest first so that what is seen from above covers what lies under it.
-    matplotlib, headless."""
+    dashed), the coverage map (middle) and, where ``noise`` (F,) is given (each face's
+    predicted noise, m, NaN where not digitized), the noise map (right: µm, the scale up to
+    twice ``noise_threshold`` (m), faces above the threshold hatched) — all seen from above,
+    along ``view`` (the direction from the scanner to the part; default the reversed mean
+    normal), the faces drawn lowest first so that what is seen from above covers what lies
+    under it. matplotlib, headless."""
     import io
 
     import matplotlib
@@ -161,7 +191,8 @@ def coverage_figure(surface, path, klass: np.ndarray, title: str = "", view: np.
     basis = np.stack([e1, e2]).T * 1e3
     tri = (surface.vertices @ basis)[surface.faces]
     order = np.argsort(-(surface.vertices[surface.faces].mean(axis=1) @ view), kind="stable")  # farthest first
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5.2), dpi=110)
+    panels = 2 if noise is None else 3
+    fig, axes = plt.subplots(1, panels, figsize=(6 * panels, 5.2), dpi=110)
     colours = np.array([CLASS_COLOURS[int(k)] for k in klass]) / 255.0
     if patch_of_face is None:
         left = np.tile((0.85, 0.85, 0.85), (len(tri), 1))
@@ -183,6 +214,8 @@ def coverage_figure(surface, path, klass: np.ndarray, title: str = "", view: np.
     area = surface.areas
     shares = [100 * area[klass == k].sum() / area.sum() for k in (1, 2, 0)]
     axes[1].set_title(f"once {shares[0]:.1f} %, overlap {shares[1]:.1f} %, missed {shares[2]:.1f} %")
+    if noise is not None:
+        _noise_panel(fig, axes[2], tri[order], np.asarray(noise, float)[order], area[order], noise_threshold)
     if title:
         fig.suptitle(title)
     fig.tight_layout()

@@ -267,7 +267,10 @@ class Scanner:
 class ScanPath:
     """The planned scan path, one row per driven point, in the part frame (mesh coordinates).
 
-    position: (N, 3) CE, the driven point on the surface, m.
+    position: (N, 3) CE, the driven point, m: on the surface, the scanner origin d* behind it
+    along the beam — or, where the whole-line orientation moved the scanner nearer or farther
+    within its range (:mod:`~postproc.planning.orientation`), that far off the surface along
+    the paper's beam.
     laser_dir: (N, 3) VL, unit laser-line direction, perpendicular to ``beam_axis``.
     beam_axis: (N, 3) VC, unit beam axis pointing from the scanner to the part.
     pass_index: (N,) int64, 0-based pass number in travel order.

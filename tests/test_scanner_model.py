@@ -14,7 +14,7 @@ from postproc.errors import InputError
 from postproc.model import Mesh, Scanner, ScanPath, Surface
 from postproc.scanner.simulate import CAMERA, coverage_metrics, simulate
 
-from conftest import grid_faces, plane
+from conftest import REPO, grid_faces, plane
 
 
 def _write(tmp_path, body: str):
@@ -166,11 +166,14 @@ def test_whole_line_orientation_sees_more_of_the_line():
     assert o.tilted_passes == 0 and len(o.path.position) == len(plan.path.position)
     tilt = np.arccos(np.clip(np.einsum("ij,ij->i", o.path.beam_axis, plan.path.beam_axis), -1, 1))
     assert tilt.max() > math.radians(7)
-    # each tilt changes by at most 1.5°/mm along a run
-    step = np.linalg.norm(np.diff(o.path.position, axis=0), axis=1)
+    # each tilt changes by at most 1.5°/mm along a run, the standoff by 0.5 mm/mm
+    step = np.linalg.norm(np.diff(plan.path.position, axis=0), axis=1)
     key = o.path.pass_index * 1000 + o.path.segment_index
     same = key[1:] == key[:-1]
     assert (np.abs(np.diff(tilt))[same] <= math.sqrt(2) * math.radians(1.5) * step[same] * 1e3 + 1e-6).all()
+    moved = np.einsum("ij,ij->i", plan.path.position - o.path.position, plan.path.beam_axis)
+    assert np.allclose(plan.path.position - o.path.position, moved[:, None] * plan.path.beam_axis)
+    assert (np.abs(np.diff(moved))[same] <= 0.5 * step[same] + 1e-9).all() and np.abs(moved).max() <= 0.01 + 1e-9
     # passes along the crests (across the flattened outline's long side): one flank each way,
     # so each pass is run twice, tilted one way and the other, and both flanks are seen
     from postproc.planning.passes import isovscan
@@ -179,6 +182,86 @@ def test_whole_line_orientation_sees_more_of_the_line():
     o = orient(along, plan.solid, Scanner(), clear=fov_clear(plan.solid, Scanner()))
     assert o.tilted_passes == along.n_passes and o.path.n_passes == 2 * along.n_passes
     assert o.seen > 0.9 > 0.7 > o.seen_normal
+
+
+def _step(drop: float = 0.025) -> Mesh:
+    """A plateau (z = 0, y < 0) and a floor ``drop`` (m) lower (y > 0), a wall between,
+    200 mm along x, faces up."""
+    prof = np.array([[-0.1, 0.0], [-0.05, 0.0], [-0.02, 0.0], [0.0, 0.0], [0.0, -drop], [0.02, -drop],
+                     [0.05, -drop], [0.1, -drop]])
+    x = np.linspace(-0.1, 0.1, 41)
+    v = np.array([[xi, y, z] for xi in x for y, z in prof])
+    m = len(prof)
+    faces = []
+    for i in range(len(x) - 1):
+        for j in range(m - 1):
+            a, b, c, d = i * m + j, (i + 1) * m + j, (i + 1) * m + j + 1, i * m + j + 1
+            faces += [(a, d, b), (b, d, c)]
+    faces = np.array(faces)
+    n = np.cross(v[faces[:, 1]] - v[faces[:, 0]], v[faces[:, 2]] - v[faces[:, 0]])
+    if n[:, 2].sum() < 0:
+        faces = faces[:, ::-1]
+    return Mesh(v, faces)
+
+
+def test_whole_line_orientation_moves_the_scanner_within_the_range(monkeypatch):
+    """Over a 25 mm step the line at the standoff (60 mm) reaches the floor at 85 mm, beyond
+    the range (79 mm): the scanner comes nearer, and sees more of its line (the tilts held at
+    the paper's orientation, to see the standoff alone)."""
+    import postproc.planning.orientation as orientation
+    from postproc.pipeline.stages import fov_clear
+
+    monkeypatch.setattr(orientation, "IN_PLANE", np.zeros(1))
+    monkeypatch.setattr(orientation, "PITCH", np.zeros(1))
+    mesh = _step()
+    n = 61
+    x = np.linspace(-0.06, 0.06, n)
+    path = ScanPath(position=np.stack([x, np.full(n, -0.004), np.zeros(n)], 1),
+                    laser_dir=np.tile([0.0, 1.0, 0.0], (n, 1)), beam_axis=np.tile([0.0, 0.0, -1.0], (n, 1)),
+                    pass_index=np.zeros(n, np.int64), segment_index=np.zeros(n, np.int64), strategy="isovscan",
+                    pass_interval=0.065, laser_width=0.077, standoff=0.060)
+    sc = Scanner()
+    o = orientation.orient(path, mesh, sc, clear=fov_clear(mesh, sc))
+    moved = np.einsum("ij,ij->i", path.position - o.path.position, path.beam_axis)
+    assert moved.min() < -0.004 and o.depth_max >= 0.004  # nearer the part
+    monkeypatch.setattr(orientation, "DEPTHS", np.zeros(1))
+    fixed = orientation.orient(path, mesh, sc, clear=fov_clear(mesh, sc))
+    assert fixed.depth_max == 0.0 and np.allclose(fixed.path.position, path.position)
+    assert o.seen > fixed.seen + 0.05
+    # the simulator agrees
+    surface = _surface(mesh, np.ones(len(mesh.faces), dtype=bool))
+    got = [float(c.samples.weight[c.sample_passes > 0].sum())
+           for c in (simulate(mesh, surface, p, sc) for p in (o.path, fixed.path))]
+    assert got[0] > got[1] + 0.05 * 0.02 * 0.077
+
+
+def test_the_interval_follows_the_width_the_strips_digitize():
+    """A half tube R 40 mm: its two passes at the paper's interval overlap 9 %, not the 15 %
+    asked for (the line falls off the convex surface); narrowed, two passes would leave its
+    flanks: three passes, overlapping 15 % or more. The paper's orientation keeps the paper's
+    interval; an interval given is kept."""
+    from postproc.pipeline import PlanSettings, plan_file, plan_mesh, simulation_report
+    from postproc.pipeline.stages import corrected_intervals
+
+    paper = plan_file(REPO / "examples" / "parts" / "half_tube.stl", PlanSettings(orientation="normal"))
+    mesh = paper.mesh
+    plan = plan_mesh(mesh, PlanSettings())
+    m0, m = simulation_report(paper)[1], simulation_report(plan)[1]
+    assert paper.path.n_passes == 2 and paper.path.pass_interval == pytest.approx(0.06545)
+    assert m0["overlap_obtained"] < 0.12
+    assert plan.path.n_passes == 3 and plan.path.pass_interval < 0.06545 * 0.95
+    assert m["overlap_obtained"] >= 0.15 and m["coverage"] >= m0["coverage"] - 1e-3
+    given = plan_mesh(mesh, PlanSettings(pass_interval=0.06545))
+    assert given.path.n_passes == 2 and given.path.pass_interval == 0.06545
+    # the rule alone: narrower only, by 3 % at least, to half at most; then a pass more, then halfway
+    assert corrected_intervals(0.06545, 0.15, 0.15) == []
+    assert corrected_intervals(0.06545, 0.15, 0.3) == []  # never wider
+    w = 0.06545 / (1 - 0.09)
+    np.testing.assert_allclose(corrected_intervals(0.06545, 0.15, 0.09),
+                               [(0.85 * w, w), (0.85 * w, 0.15 * w), (0.5 * (0.06545 + 0.85 * w), w)])
+    assert corrected_intervals(0.06545, 0.15, 0.0)[0][0] == pytest.approx(0.85 * 0.06545)
+    assert corrected_intervals(0.06545, 0.9, 0.0)[0][0] == pytest.approx(0.5 * 0.06545)
+    assert corrected_intervals(0.06545, 0.15, None) == corrected_intervals(0.06545, 0.15, 1.0) == []
 
 
 def test_orientation_setting_is_checked():

@@ -28,6 +28,10 @@ def test_plate_is_fully_covered_with_the_planned_overlap():
     assert set(np.unique(cov.klass)) <= {ONCE, OVERLAP}
     assert np.nanmax(cov.distance) == pytest.approx(0.060, abs=1e-6)  # at the standoff
     assert (cov.view_angle[cov.passes > 0] < math.radians(35)).all()
+    # the plate's strips are Lopt wide: the overlap obtained is the one asked for
+    assert m["effective_width_mm"] == pytest.approx(77.0, abs=1.5)
+    assert m["overlap_obtained"] == pytest.approx(0.15, abs=0.02)
+    assert plan.path.pass_interval == pytest.approx(0.077 * 0.85)  # the paper's interval kept
 
 
 def test_view_angle_and_depth_limits_cut_the_laser_line():
@@ -174,5 +178,6 @@ def test_simulate_command_outputs(cli, tmp_path):
     assert len(mesh.faces) == 24800
     assert {tuple(c) for c in colours} >= {(40, 170, 60), (170, 170, 170)}
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert int.from_bytes(png.read_bytes()[16:20], "big") == 3 * 6 * 110  # three panels: the noise map too
     run = cli("simulate", PARTS / "closed_part.stl", "--view", "0,0,1", "--figure", tmp_path / "f.jpg")
     assert run.code == 2 and ".png" in run.err

@@ -193,6 +193,14 @@ def orientation_lines(r: dict) -> list[str]:
         f"{100 * v['quality_coverage']:.2f} % quality, {v['passes']} passes" for k, v in o.items()) + " (as planned)"]
 
 
+def overlap_line(r: dict) -> list[str]:
+    """The overlap obtained against the one asked for, one line (none with one strip)."""
+    if r.get("overlap_obtained") is None:
+        return []
+    return [f"  overlap   {100 * r['overlap_obtained']:.1f} % obtained (asked {100 * r['overlap']:g} %) of the "
+            f"{r['effective_width_mm']:.1f} mm the strips digitize, passes {r['pass_interval_mm']:.2f} mm apart"]
+
+
 def uncovered_line(r: dict) -> list[str]:
     """The area left undigitized by reason, one line (none when nothing is left)."""
     parts = [f"{v:.0f} mm² {k}" for k, v in r.get("uncovered_area_mm2", {}).items() if v >= 0.5]

@@ -26,6 +26,7 @@ from ._common import (
     check_ranges,
     input_files,
     orientation_lines,
+    overlap_line,
     patch_lines,
     settings_from_args,
     uncovered_line,
@@ -324,6 +325,7 @@ def summary(r: dict, timings: dict[str, float]) -> str:
         f"  coverage  {100 * r['coverage']:.2f} % of the {'scannable ' if r['up'] is not None else ''}surface "
         f"digitized (simulated), {100 * r['overlap_fraction']:.1f} % twice or more, "
         f"{100 * r['quality_coverage']:.2f} % within the noise threshold",
+        *overlap_line(r),
         *orientation_lines(r),
         *uncovered_line(r),
         *patch_lines(r),

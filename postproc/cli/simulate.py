@@ -15,6 +15,7 @@ from ._common import (
     check_ranges,
     input_files,
     orientation_lines,
+    overlap_line,
     patch_lines,
     settings_from_args,
     uncovered_line,
@@ -85,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
             *orientation_lines(report),
             f"  overlap   width {w if w is None else round(w, 2)} mm mean, "
             f"{report['overlap_width_std_mm'] if w is None else round(report['overlap_width_std_mm'], 2)} mm std",
+            *overlap_line(report),
             *uncovered_line(report), *patch_lines(report),
             f"  simulated {report['laser_frames']} laser frames, {report['coverage_samples']} area samples, "
             f"{report['rays']} rays in {plan.timings['simulate']:.2f} s"]), file=sys.stderr)

@@ -41,6 +41,7 @@ def plan_report(plan: Plan) -> dict:
         "pass_interval_mm": r(path.pass_interval * 1e3),
         "pass_interval_2d_mm": r(path.pass_interval / flat.k * 1e3) if flat and s.strategy == "isovscan" else None,
         "standoff_mm": r(s.scanner.standoff * 1e3),
+        "standoff_range_mm": standoff_range(plan),
         "scanner_model": {
             "fan_apex_mm": r(s.scanner.fan_apex * 1e3),
             "distance_range_mm": [r(s.scanner.distance_min * 1e3), r(s.scanner.distance_max * 1e3)],
@@ -70,6 +71,21 @@ def plan_report(plan: Plan) -> dict:
                      **({"fill": True} if p.fill else {}),
                      **({"note": p.note} if p.note else {})} for i, p in enumerate(plan.patches)],
     }
+
+
+def standoff_range(plan: Plan) -> list[float] | None:
+    """[least, largest] distance from the scanner origin to the part along the beam at the
+    driven points on the part, mm (the standoff d* everywhere but where the whole-line
+    orientation moved the scanner within its range); None without such points."""
+    from ..geometry.rays import first_hit_faces
+
+    path = plan.path
+    rows = np.arange(len(path.position)) if path.on_part is None else np.flatnonzero(path.on_part)
+    if not len(rows) or plan.mesh is None:
+        return None
+    t = first_hit_faces(plan.solid or plan.mesh, path.scanner_origin[rows], path.beam_axis[rows])[0]
+    t = t[np.isfinite(t)]
+    return [rounded(float(t.min()) * 1e3, 3), rounded(float(t.max()) * 1e3, 3)] if len(t) else None
 
 
 def cad_of(plan: Plan):
@@ -176,7 +192,8 @@ def orientation_report(plan: Plan, max_view_angle: float = math.radians(60.0)) -
 
 def plan_figure(plan: Plan, cov, title: str = "") -> bytes:
     """The plan's figure (:func:`~postproc.export.coverage_figure`): seen along the part's up
-    for whole-part plans, faces coloured by patch, fill passes dashed."""
+    for whole-part plans, faces coloured by patch, fill passes dashed; the predicted noise
+    beside the coverage."""
     from ..export import coverage_figure
 
     patch_of = np.full(len(plan.mesh.faces), -1, dtype=np.int64)
@@ -189,7 +206,7 @@ def plan_figure(plan: Plan, cov, title: str = "") -> bytes:
     view = None if plan.up is None else -plan.up
     return coverage_figure(plan.surface, plan.path, cov.klass, title, view=view,
                            patch_of_face=patch_of[plan.surface.face_ids] if plan.up is not None else None,
-                           fill=fills)
+                           fill=fills, noise=cov.face_noise, noise_threshold=plan.settings.scanner.noise_threshold)
 
 
 def report_with_coverage(report: dict, metrics: dict) -> dict:

@@ -301,7 +301,7 @@ def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
         log.info("the whole-line orientation's plan is out of the robot's reach (%s); the paper's "
                  "orientation is used", failure.problem)
         return warned(other)
-    area = digitized(plan.solid or plan.mesh, plan.surface, [other[0].path, got[0].path], s.scanner)
+    area = digitized(plan.solid or plan.mesh, plan.surface, [other[0].path, got[0].path], s.scanner)[0]
     pick = best_of(area, [other[0].path.n_passes, got[0].path.n_passes], plan.surface.area)
     log.info("the robot reaches %.1f %% of the surface with the whole-line orientation, %.1f %% with the "
              "paper's: the %s is used", 100 * area[1] / plan.surface.area, 100 * area[0] / plan.surface.area,

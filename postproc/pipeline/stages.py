@@ -29,7 +29,9 @@ class PlanSettings:
     """Everything the planner needs besides the part.
 
     scanner: the scanner (SI units). strategy: one of ``STRATEGIES``.
-    pass_interval: I3D in m, or None for Lopt·(1 − overlap).
+    pass_interval: I3D in m, or None for Lopt·(1 − overlap) — narrowed, with the
+    "visibility" orientation, where the strips the passes digitize overlap less than asked
+    for (:func:`corrected_intervals`).
     view: direction from the part towards the scanner, for selecting a face of a closed part.
     max_angle: radians, the selection cone around ``view``.
     units: length unit of a mesh file (None: mm; a STEP or IGES file declares its own).
@@ -187,7 +189,11 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     adaptive; the zigzag keeps its constant orientation) the paper's plan, the same passes
     turned to see their whole line (:func:`~postproc.planning.orientation.orient`) and both
     again with the passes across the flattened outline's long side are simulated: the one that
-    digitizes the most is kept (:func:`best_of`), the paper's where it digitizes ``ENOUGH``."""
+    digitizes the most is kept (:func:`best_of`), the paper's where it digitizes ``ENOUGH``.
+    Then, without ``settings.pass_interval``, where the strips that plan's passes digitize
+    overlap less than ``Scanner.overlap``
+    (:func:`~postproc.scanner.simulate.overlap_obtained`), the same plan with the interval
+    narrowed to give it (:func:`corrected_intervals`), where that digitizes as much."""
     from ..geometry.flatten import flatten
     from ..planning.passes import adaptive, bridge_gaps, clear_housing, isovscan, keep_clear, overscan, zigzag
     from ..robot.collision import housing_clear, with_table
@@ -203,45 +209,97 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
         housing = housing_clear(*obstacles, settings.scanner.body, settings.scanner.standoff,
                                 settings.clearance + settings.margin)
 
-    def passes(across: bool) -> ScanPath:
+    made: dict[tuple[bool, float, float | None], ScanPath] = {}
+
+    def passes(across: bool, interval: float, band: float | None = None) -> ScanPath:
+        if (across, interval, band) in made:
+            return made[across, interval, band]
         with stage("passes", timings, src):
             if settings.strategy == "isovscan":
-                path = isovscan(surface, flat, settings.scanner, settings.interval, across=across)
+                path = isovscan(surface, flat, settings.scanner, interval, across=across, band=band)
             elif settings.strategy == "adaptive":
-                path = adaptive(surface, flat, settings.scanner, settings.interval, settings.max_bridge, across=across)
+                path = adaptive(surface, flat, settings.scanner, interval, settings.max_bridge, across=across,
+                                band=band)
             else:
-                path = zigzag(surface, settings.scanner, settings.interval)
+                path = zigzag(surface, settings.scanner, interval)
             path = keep_clear(path, clear, step=2e-3)
             path = bridge_gaps(path, settings.max_bridge, clear=clear)
             if settings.strategy == "adaptive" or run_on:  # passes that meet the outline at a slant
                 path = overscan(path, surface, clear=clear)
+            made[across, interval, band] = path
             return path
 
     def housed(path: ScanPath) -> tuple[ScanPath, ScanPath | None]:
         with stage("passes", timings, src):
             return clear_housing(path, housing)
 
-    plain = passes(False)
-    paper = housed(plain)
+    def option(across: bool, turned: bool, interval: float, band: float | None = None
+               ) -> tuple[ScanPath, ScanPath | None]:
+        """The passes along (or across) the outline's long side, turned or not."""
+        path = passes(across, interval, band)
+        if turned:
+            from ..planning.orientation import orient
+
+            with stage("orient", timings, src):
+                path = orient(path, mesh, settings.scanner, clear=clear, housing=housing).path
+        return housed(path)
+
+    paper = option(False, False, settings.interval)
     if settings.orientation != "visibility" or settings.strategy == "zigzag":  # the zigzag's is constant
         return (flat, *paper)
-    from ..planning.orientation import orient
-
     with stage("orient", timings, src):
-        done = digitized(mesh, surface, [paper[0]], settings.scanner)[0]
-    if done >= ENOUGH * surface.area:  # the paper's plan leaves (almost) nothing to see
-        return (flat, *paper)
-    # the whole-line orientation's, with the passes along and across the flattened outline's
-    # long side: the one that digitizes the most (by ORIENT_GAIN), the paper's before
-    tries = [plain, passes(True)]
+        done, cov = digitized(mesh, surface, [paper[0]], settings.scanner)
+    kinds = [(False, False)]
     options = [paper]
-    for k, path in enumerate(tries):
+    if done[0] < ENOUGH * surface.area:  # else the paper's plan leaves (almost) nothing to see
+        # the whole-line orientation's, with the passes along and across the flattened
+        # outline's long side: the one that digitizes the most (by ORIENT_GAIN), the paper's before
+        kinds += [(False, True), (True, False), (True, True)]
+        options += [option(a, t, settings.interval) for a, t in kinds[1:]]
         with stage("orient", timings, src):
-            turned = orient(path, mesh, settings.scanner, clear=clear, housing=housing).path
-        options += [housed(turned)] if k == 0 else [housed(path), housed(turned)]
-    with stage("orient", timings, src):
-        area = np.r_[done, digitized(mesh, surface, [p for p, _ in options[1:]], settings.scanner)]
-    return (flat, *options[best_of(area, [p.n_passes for p, _ in options], surface.area)])
+            more, more_cov = digitized(mesh, surface, [p for p, _ in options[1:]], settings.scanner)
+        done, cov = np.r_[done, more], cov + more_cov
+    best = best_of(done, [p.n_passes for p, _ in options], surface.area)
+    if settings.pass_interval is not None or cov[best] is None:  # the user's interval is kept
+        return (flat, *options[best])
+    # where the strips overlap less than asked for, a narrower interval (with a pass more, or
+    # halfway, where that digitizes less); else the interval stays
+    from ..scanner.simulate import overlap_obtained
+
+    got = overlap_obtained(options[best][0], cov[best])
+    for interval, band in corrected_intervals(settings.interval, settings.scanner.overlap, got):
+        again = option(*kinds[best], interval, band=band)
+        with stage("orient", timings, src):
+            area = digitized(mesh, surface, [again[0]], settings.scanner)[0][0]
+        if area >= done[best] - ORIENT_GAIN * surface.area:  # never at the cost of coverage
+            return (flat, *again)
+    return (flat, *options[best])
+
+
+#: the pass interval is set again from the effective width where that gives one at least
+#: this share narrower, by at most the factor INTERVAL_MIN
+INTERVAL_TOLERANCE, INTERVAL_MIN = 0.03, 0.5
+
+
+def corrected_intervals(interval: float, overlap: float, obtained: float | None
+                        ) -> list[tuple[float, float]]:
+    """(interval, band) to try instead of ``interval`` (m) where the strips overlap
+    ``obtained`` (:func:`~postproc.scanner.simulate.overlap_obtained`; None: not known), less
+    than the ``overlap`` asked for: their width is w = interval / (1 − obtained), and
+    w · (1 − overlap) (at least ``INTERVAL_MIN`` times ``interval``) gives the overlap asked
+    for, with the band w setting how many passes cover the part; then the same interval with
+    one pass more (the band w · overlap: where the outer passes, nearer, would leave the
+    outline's flanks); then halfway to it. None where the interval would narrow by less than
+    ``INTERVAL_TOLERANCE``. The passes are never spread wider than ``interval`` (the paper's
+    Lopt · (1 − overlap)): where the strips digitize more than Lopt, the overlap obtained is
+    more than the one asked for."""
+    if obtained is None or not (math.isfinite(obtained) and 0.0 <= obtained < 1.0):
+        return []
+    width = interval / (1.0 - obtained)
+    want = interval * max(width * (1.0 - overlap) / interval, INTERVAL_MIN)
+    if want > interval * (1.0 - INTERVAL_TOLERANCE):
+        return []
+    return [(want, width), (want, width * overlap), (0.5 * (interval + want), width)]
 
 
 #: the whole-line orientation is kept where it digitizes at least this share more, and this
@@ -253,18 +311,22 @@ ENOUGH = 0.995
 CHOICE_SPACING = 0.0025
 
 
-def digitized(mesh: Mesh, surface: Surface, paths: list[ScanPath], scanner: Scanner) -> np.ndarray:
+def digitized(mesh: Mesh, surface: Surface, paths: list[ScanPath], scanner: Scanner):
     """The area of ``surface`` each of ``paths`` digitizes in the simulator, m² (samples and
-    laser lines ``CHOICE_SPACING`` apart: to compare plans)."""
+    laser lines ``CHOICE_SPACING`` apart: to compare plans), and each one's
+    :class:`~postproc.scanner.simulate.Coverage` (None for an empty path)."""
     from ..scanner.simulate import SimSettings, sample_spacing, simulate
 
     spacing = max(CHOICE_SPACING, sample_spacing(surface, SimSettings(max_samples=100_000)))
     area = np.zeros(len(paths))
+    covs = []
     for i, p in enumerate(paths):
+        cov = None
         if len(p.position):
             cov = simulate(mesh, surface, p, scanner, SimSettings(sample_spacing=spacing, frame_spacing=CHOICE_SPACING))
             area[i] = float(cov.samples.weight[cov.sample_passes > 0].sum())
-    return area
+        covs.append(cov)
+    return area, covs
 
 
 def best_of(area: np.ndarray, passes: list[int], total: float) -> int:

@@ -21,6 +21,13 @@ laser plane never sweeps backwards over the surface, with a cost per step and pe
 from the paper's orientation (a tilt is taken only where it sees more than a bin more). Where the best tilt still leaves a share ``SECOND_GAIN`` or more of a
 pass's footprint that another tilt would see (two flanks of a short wave), the pass is run a
 second time, back the other way, with the tilts that see what the first leaves.
+
+Then, the tilts chosen, the standoff: at each station the scanner may come ``DEPTHS`` nearer
+or go farther along the paper's beam (±10 mm in 2.5 mm steps, the driven point moved off the
+surface by as much), where the fan at the chosen tilts (both runs' where a pass runs twice:
+they drive the same points) sees more of the footprint — a step of a ridge or a trough
+beyond the range at d*. Chosen along the run the same way, at most one step per station
+(0.5 mm per mm), with a cost per step off d* (where the noise is least).
 """
 
 from __future__ import annotations
@@ -39,6 +46,10 @@ PITCH = TILT_STEP * np.arange(-3, 4)  # about the laser line: ±22.5°
 STATION_STEP = 0.005
 RAYS = 49
 BIN = 0.0025
+#: the standoff: the scanner this much farther from the part (negative: nearer) along the
+#: paper's beam, m, by one step at most per station (0.5 mm per mm along the pass)
+DEPTH_STEP = 0.0025
+DEPTHS = DEPTH_STEP * np.arange(-4, 5)
 #: a second, tilted pass where another tilt sees at least this share of the footprint more
 SECOND_GAIN = 0.05
 #: costs, in the footprint's length (m): a grid step between stations, a step off the paper's
@@ -52,7 +63,8 @@ class Oriented:
     """The oriented path and what the orientation did: tilted_passes (passes run twice),
     seen_normal / seen (share of the footprint seen, by length, at the stations, with the
     paper's orientation and with the chosen ones, the second passes included), tilt_mean
-    (mean angle between the chosen and the paper's beam, rad), stations."""
+    (mean angle between the chosen and the paper's beam, rad), stations, depth_max (the
+    largest move of the scanner off the standoff, m)."""
 
     path: ScanPath
     tilted_passes: int
@@ -60,6 +72,7 @@ class Oriented:
     seen: float
     tilt_mean: float
     stations: int
+    depth_max: float = 0.0
 
 
 def _rot(axis: np.ndarray, angle, v: np.ndarray) -> np.ndarray:
@@ -103,13 +116,15 @@ def _stations(path: ScanPath, step: float):
     return out
 
 
-def _footprints(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.ndarray,
-                max_view: float, clear=None, housing=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For E stations (CE, VC, VL: (E, 3)) and the C tilts of the grid: seen (E, C, B) bool,
-    half of bin b of the footprint or more digitized; weight (E, B), each bin's surface
-    length, m (0 where the surface ends in it); valid
-    (E, C) bool, the scanner may be there (``clear``, and no part nearer than the field of
-    view); an invalid tilt sees nothing."""
+def _cast(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.ndarray,
+          tilts: list[tuple], max_view: float, clear=None, housing=None):
+    """Cast the fan at E stations (CE, VC, VL: (E, 3), the paper's frames) for C candidates
+    ``tilts``: (a, b, depth) each (rad, rad, m; floats or (E,) arrays): the frame turned by a
+    about its y and b about the turned line, the scanner ``depth`` farther from the part along
+    the paper's beam. Per bin of the paper's line: seen (E, C, B) the length digitized, m,
+    length (E, C, B) the surface length met and along (E, C, B) its length along the paper's
+    line; valid (E, C) bool, the scanner may be there (``clear``, ``housing``, and no part
+    nearer than the field of view)."""
     from ..geometry.rays import first_hit_faces
 
     e_n = len(ce)
@@ -120,21 +135,21 @@ def _footprints(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl
     fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
     fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
     cos_view, cos_cam = math.cos(max_view), math.cos(scanner.camera_max_angle)
-    grid = [(a, b) for a in IN_PLANE for b in PITCH]
-    seen = np.zeros((e_n, len(grid), n_bin))  # the length digitized, m
-    length = np.zeros((e_n, len(grid), n_bin))
-    along = np.zeros((e_n, len(grid), n_bin))
-    valid = np.ones((e_n, len(grid)), dtype=bool)
+    seen = np.zeros((e_n, len(tilts), n_bin))
+    length = np.zeros((e_n, len(tilts), n_bin))
+    along = np.zeros((e_n, len(tilts), n_bin))
+    valid = np.ones((e_n, len(tilts)), dtype=bool)
     cap = 3.0 * scanner.line_width(scanner.distance_max) / (RAYS - 1)
-    for c, (a, b) in enumerate(grid):
+    for c, (a, b, depth_off) in enumerate(tilts):
         z, x = _tilted(vc, vl, a, b)
         y = np.cross(z, x)
-        c0 = ce - d * z
+        at = ce - np.asarray(depth_off, float).reshape(-1, 1) * vc  # the driven point moved
+        c0 = at - d * z
         if clear is not None:
-            valid[:, c] = clear(ce, z)
+            valid[:, c] = clear(at, z)
         if housing is not None:
             rows = np.flatnonzero(valid[:, c])
-            valid[rows, c] = housing(ce[rows], z[rows], x[rows])
+            valid[rows, c] = housing(at[rows], z[rows], x[rows])
         src = c0 - apex * z
         dirs = (d + apex) * z[:, None, :] + lat[None, :, None] * x[:, None, :]  # (E, K, 3)
         dirs /= np.linalg.norm(dirs, axis=2, keepdims=True)
@@ -170,14 +185,24 @@ def _footprints(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl
         seg_ok = hit[:, 1:] & hit[:, :-1] & (seg <= cap)
         # each ray stands for half the surface to each neighbour: its length, and its length
         # along the paper's line, whose ratio gives each bin's surface length
-        ell, du = (0.5 * (np.pad(a, ((0, 0), (1, 0))) + np.pad(a, ((0, 0), (0, 1))))
-                   for a in (np.where(seg_ok, seg, 0.0), np.where(seg_ok, np.abs(np.diff(u, axis=1)), 0.0)))
+        ell, du = (0.5 * (np.pad(q, ((0, 0), (1, 0))) + np.pad(q, ((0, 0), (0, 1))))
+                   for q in (np.where(seg_ok, seg, 0.0), np.where(seg_ok, np.abs(np.diff(u, axis=1)), 0.0)))
         rows, ks = np.nonzero(inside)
         np.add.at(length[:, c], (rows, k_bin[rows, ks]), ell[rows, ks])
         np.add.at(along[:, c], (rows, k_bin[rows, ks]), du[rows, ks])
         rows, ks = np.nonzero(inside & good)
         np.add.at(seen[:, c], (rows, k_bin[rows, ks]), ell[rows, ks])
-    seen *= valid[:, :, None]
+    return seen * valid[:, :, None], length, along, valid
+
+
+def _footprints(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.ndarray,
+                max_view: float, clear=None, housing=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For E stations (CE, VC, VL: (E, 3)) and the C tilts of the grid (at the standoff):
+    seen (E, C, B) bool, half of bin b of the footprint or more digitized; weight (E, B), each
+    bin's surface length, m (0 where the surface ends in it); valid (E, C) bool (see
+    :func:`_cast`); an invalid tilt sees nothing."""
+    grid = [(a, b, 0.0) for a in IN_PLANE for b in PITCH]
+    seen, length, along, valid = _cast(mesh, scanner, ce, vc, vl, grid, max_view, clear, housing)
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.where(along > 1e-9, length / along, 0.0)
     weight = BIN * np.minimum(ratio, 10.0).max(axis=1)
@@ -185,17 +210,24 @@ def _footprints(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl
     # a different part of them, so they do not count
     some = np.pad(weight > 0, ((0, 0), (1, 1)), constant_values=True)
     weight[~(some[:, :-2] & some[:, 2:])] = 0.0
-    return (seen >= 0.5 * weight[:, None, :]) & (weight[:, None, :] > 0), weight, valid
+    return _seen(seen, weight), weight, valid
 
 
-def _viterbi(score: np.ndarray) -> np.ndarray:
-    """(E,) grid index per station maximising Σ score (E, C) − costs, one grid step at most
-    between stations (the grid is IN_PLANE × PITCH, row-major)."""
-    na, nb = len(IN_PLANE), len(PITCH)
-    ia, ib = np.divmod(np.arange(na * nb), nb)
-    da = np.abs(ia[:, None] - ia[None, :])
-    db = np.abs(ib[:, None] - ib[None, :])
-    step = np.where((da <= 1) & (db <= 1), -_TURN_COST * (da + db), -np.inf)  # (from, to)
+def _seen(seen: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """(E, C, B) bool: half of each bin's surface length (``weight`` (E, B)) or more seen."""
+    return (seen >= 0.5 * weight[:, None, :]) & (weight[:, None, :] > 0)
+
+
+def _viterbi(score: np.ndarray, step: np.ndarray | None = None) -> np.ndarray:
+    """(E,) candidate index per station maximising Σ score (E, C) + step[from, to] (C, C;
+    −inf where a move is not allowed; default: the tilt grid IN_PLANE × PITCH, row-major, at
+    most one grid step between stations, ``_TURN_COST`` a step)."""
+    if step is None:
+        na, nb = len(IN_PLANE), len(PITCH)
+        ia, ib = np.divmod(np.arange(na * nb), nb)
+        da = np.abs(ia[:, None] - ia[None, :])
+        db = np.abs(ib[:, None] - ib[None, :])
+        step = np.where((da <= 1) & (db <= 1), -_TURN_COST * (da + db), -np.inf)  # (from, to)
     total = score[0].copy()
     back = np.zeros(score.shape, dtype=np.int64)
     for e in range(1, len(score)):
@@ -234,38 +266,76 @@ def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=Non
     bad = 2.0 * scanner.laser_width
     score = np.where(valid, got, -bad) - _TILT_COST * off[None, :]
 
-    beam, line = path.beam_axis.copy(), path.laser_dir.copy()
     rows_of_pass: dict[int, list[np.ndarray]] = {}
-    second: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
     gain: dict[int, float] = {}  # per pass: what its second run would add, m·stations
     length: dict[int, float] = {}  # and its footprints' length
     chosen = np.zeros(len(ce), dtype=np.int64)
+    chosen2 = np.zeros(len(ce), dtype=np.int64)
+    station_pass = np.zeros(len(ce), dtype=np.int64)
     e0 = 0
     for rows, s, si, *_ in runs:
         e = slice(e0, e0 + len(si))
         e0 += len(si)
-        pick = _viterbi(score[e])
-        chosen[e] = pick
-        beam[rows], line[rows] = _apply(path, rows, s, si, grid[pick])
+        chosen[e] = pick = _viterbi(score[e])
         p = int(path.pass_index[rows[0]])
+        station_pass[e] = p
         rows_of_pass.setdefault(p, []).append(rows)
         # what another tilt would see that this one leaves
         left = seen[e] & ~seen[e][np.arange(len(pick)), pick][:, None, :]
         extra = np.einsum("ecb,eb->ec", left, weight[e])
-        pick2 = _viterbi(np.where(valid[e], extra, -bad) - _TILT_COST * off[None, :])
-        second.setdefault(p, []).append((rows, *_apply(path, rows, s, si, grid[pick2])))
+        chosen2[e] = pick2 = _viterbi(np.where(valid[e], extra, -bad) - _TILT_COST * off[None, :])
         gain[p] = gain.get(p, 0.0) + float(extra[np.arange(len(pick2)), pick2].sum())
         length[p] = length.get(p, 0.0) + float(weight[e].sum())
     twice = sorted(p for p in gain if gain[p] >= SECOND_GAIN * max(length[p], 1e-12))
+    depth, got_depth = _depths(mesh, scanner, ce, vc, vl, grid[chosen], grid[chosen2],
+                               np.isin(station_pass, twice), weight, max_view, clear, housing)
+
+    beam, line, position = path.beam_axis.copy(), path.laser_dir.copy(), path.position.copy()
+    second: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
+    e0 = 0
+    for rows, s, si, *_ in runs:
+        e = slice(e0, e0 + len(si))
+        e0 += len(si)
+        beam[rows], line[rows] = _apply(path, rows, s, si, grid[chosen[e]])
+        position[rows] -= (np.interp(s, si, depth[e]) if len(si) > 1 else depth[e][0])[:, None] * path.beam_axis[rows]
+        p = int(path.pass_index[rows[0]])
+        second.setdefault(p, []).append((rows, *_apply(path, rows, s, si, grid[chosen2[e]])))
     total = float(weight.sum()) or 1.0
     base = float(np.einsum("eb,eb->", seen[:, zero], weight)) / total
-    best = float(got[np.arange(len(ce)), chosen].sum()) + sum(gain[p] for p in twice)
     tilt = np.arccos(np.clip(np.einsum("ij,ij->i", beam, path.beam_axis), -1.0, 1.0))
-    out = dataclasses.replace(path, beam_axis=beam, laser_dir=line)
+    out = dataclasses.replace(path, beam_axis=beam, laser_dir=line, position=position)
     if twice:
         out = _with_second_passes(out, twice, rows_of_pass, second)
-    return Oriented(out, len(twice), base, min(1.0, best / total), float(tilt.mean()) if len(tilt) else 0.0,
-                    len(ce))
+    return Oriented(out, len(twice), base, min(1.0, got_depth / total), float(tilt.mean()) if len(tilt) else 0.0,
+                    len(ce), float(np.abs(depth).max(initial=0.0)))
+
+
+def _depths(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.ndarray,
+            tilts: np.ndarray, tilts2: np.ndarray, twice: np.ndarray, weight: np.ndarray,
+            max_view: float, clear, housing) -> tuple[np.ndarray, float]:
+    """The standoff at each station, given its chosen tilts (E, 2) and, where ``twice`` (E,),
+    the second run's (E, 2): the scanner moved ``DEPTHS`` farther along the paper's beam where
+    both runs together see the most of the footprint then (the same move for both runs: they
+    drive the same points), by ``DEPTH_STEP`` at most per station, ``_TILT_COST`` a step off
+    the standoff d* (least noise). Returns the depth offsets (E,), m, and the footprint length
+    seen with them, m."""
+    cands = [(tilts[:, 0], tilts[:, 1], dz) for dz in DEPTHS]
+    seen_len, _, _, valid = _cast(mesh, scanner, ce, vc, vl, cands, max_view, clear, housing)
+    seen = _seen(seen_len, weight)
+    rows = np.flatnonzero(twice)
+    if len(rows):
+        w = weight[rows]
+        cands2 = [(tilts2[rows, 0], tilts2[rows, 1], dz) for dz in DEPTHS]
+        seen2, _, _, valid2 = _cast(mesh, scanner, ce[rows], vc[rows], vl[rows], cands2, max_view, clear, housing)
+        seen[rows] |= _seen(seen2, w)
+        valid[rows] &= valid2
+    steps = np.abs(DEPTHS / DEPTH_STEP).round()
+    got = np.einsum("edb,eb->ed", seen, weight)
+    score = np.where(valid, got, -2.0 * scanner.laser_width) - _TILT_COST * steps[None, :]
+    k = np.arange(len(DEPTHS))
+    move = np.abs(k[:, None] - k[None, :])
+    pick = _viterbi(score, np.where(move <= 1, -_TURN_COST * move, -np.inf))
+    return DEPTHS[pick], float(got[np.arange(len(pick)), pick].sum())
 
 
 def _apply(path: ScanPath, rows: np.ndarray, s: np.ndarray, si: np.ndarray, tilts: np.ndarray):

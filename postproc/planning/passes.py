@@ -220,11 +220,13 @@ def _normalize(v: np.ndarray) -> np.ndarray:
 
 # --------------------------------------------------------------------------- strategies
 
-def isovscan(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float, across: bool = False) -> ScanPath:
+def isovscan(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float, across: bool = False,
+             band: float | None = None) -> ScanPath:
     """ISOvScan passes (paper §3.2–3.4) on the LSCM flattening ``flat`` of ``surface``.
 
     i3d: the pass interval I3D, m. across: the passes across the long side of the flattened
-    outline's minimum-area rectangle, not along it (the paper's).
+    outline's minimum-area rectangle, not along it (the paper's). band: the width each pass
+    digitizes, which sets how many passes cover the part, m (None: the laser width Lopt).
     """
     lopt3d = scanner.laser_width
     i2d, lopt = i3d / flat.k, lopt3d / flat.k
@@ -232,14 +234,14 @@ def isovscan(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float, a
     if across:
         rot = np.array([[0.0, 1.0], [-1.0, 0.0]]) @ rot
     xy = flat.uv @ rot.T
-    levels = line_levels(xy[:, 1], i2d, lopt)
+    levels = line_levels(xy[:, 1], i2d, (lopt3d if band is None else band) / flat.k)
     pts = _driven_points(surface, xy, levels)
     beam, laser = _laser_frames(surface, xy, pts.line, pts.x, levels[pts.line], lopt)
     return _oriented_path(pts, beam, laser, "isovscan", scanner, i3d)
 
 
 def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
-             bridge: float | None = None, across: bool = False) -> ScanPath:
+             bridge: float | None = None, across: bool = False, band: float | None = None) -> ScanPath:
     """Passes I3D apart in 3D everywhere, on non-developable surfaces too (beyond the paper).
 
     ISOvScan spaces straight 2D lines by one mean scale k, so the 3D spacing drifts where the
@@ -256,10 +258,11 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
     Orientation as in ISOvScan. The planner then scans past slanted pass ends
     (:func:`overscan`). bridge: the gaps (m) the planner will scan across
     (:func:`bridge_gaps`; default twice the laser width), which the next pass follows straight.
-    across: the passes across the long side of the flattened outline (as :func:`isovscan`).
+    across, band: as :func:`isovscan` (the band also sets where the outermost passes leave
+    a strip uncovered).
     """
-    lopt3d = scanner.laser_width
-    bridge = 2.0 * lopt3d if bridge is None else bridge
+    lopt3d = scanner.laser_width if band is None else band
+    bridge = 2.0 * scanner.laser_width if bridge is None else bridge
     rot = long_axis_frame(flat.uv)
     if across:
         rot = np.array([[0.0, 1.0], [-1.0, 0.0]]) @ rot
@@ -292,7 +295,7 @@ def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
         passes = _offset_passes(surface, xy, height, seed, i3d, lopt3d, bridge, k_ratio)
     pts = passes[0]
     py = pts.values(xy[:, 1], surface)
-    beam, laser = _laser_frames(surface, xy, pts.line, pts.x, py, lopt3d / flat.k)
+    beam, laser = _laser_frames(surface, xy, pts.line, pts.x, py, scanner.laser_width / flat.k)
     return _oriented_path(pts, beam, laser, "adaptive", scanner, i3d)
 
 

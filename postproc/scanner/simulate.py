@@ -337,44 +337,98 @@ def _per_face(surface: Surface, samples: Samples, pairs: np.ndarray, sample_pass
                     frames=frames, rays=rays)
 
 
+def _strip_bins(path: ScanPath, cov: Coverage, bin_length: float):
+    """Per strip (:func:`~postproc.planning.metrics.pass_strips`: a pass with its tilted
+    twin), along the first run of its pass in ``bin_length`` stretches (the end stretches,
+    which the outline cuts, left out): (S, each (n,)) the width the strip digitizes, m, and
+    (S − 1, each (n,)) the width it and the next strip both digitize, m."""
+    from scipy.spatial import cKDTree
+
+    from ..planning.metrics import pass_strips
+
+    w = cov.samples.weight
+    pairs = cov.sample_pass_pairs
+    strip = pass_strips(path)  # a pass run twice (tilted one way, then the other) is one strip
+    n_strip = int(strip.max()) + 1 if len(strip) else 0
+    pair_strip = strip[pairs[:, 0]] if len(pairs) else np.zeros(0, np.int64)
+    mine = np.zeros((n_strip, len(w)), dtype=bool)
+    for p in range(n_strip):
+        mine[p, pairs[pair_strip == p, 1]] = True
+    own, both = [], []
+    for p in range(n_strip):
+        rows = np.flatnonzero(strip[path.pass_index] == p)
+        rows = rows[path.pass_index[rows] == path.pass_index[rows[0]]] if len(rows) else rows
+        if len(rows) < 2:
+            own.append(np.zeros(0))
+            both.append(np.zeros(0))
+            continue
+        pos = path.position[rows]
+        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))]
+        n_bins = max(1, int(s[-1] / bin_length))
+        tree = cKDTree(pos)
+
+        def widths(samples: np.ndarray) -> np.ndarray:
+            if not len(samples):
+                width = np.zeros(n_bins)
+            else:
+                _, j = tree.query(cov.samples.points[samples])
+                b = np.minimum((s[j] / bin_length).astype(int), n_bins - 1)
+                width = np.bincount(b, weights=w[samples], minlength=n_bins) / bin_length
+            return width[1:-1] if n_bins > 2 else width
+
+        own.append(widths(np.flatnonzero(mine[p])))
+        both.append(widths(np.flatnonzero(mine[p] & mine[p + 1])) if p + 1 < n_strip else np.zeros(0))
+    return own, both[:-1]
+
+
+def overlap_widths(path: ScanPath, cov: Coverage, bin_length: float = 0.01) -> np.ndarray:
+    """The width digitized by both of two adjacent strips (a pass with its tilted twin), m,
+    over each ``bin_length`` stretch along the first one's pass (zeros included; the end
+    stretches, which the outline cuts, left out)."""
+    both = _strip_bins(path, cov, bin_length)[1]
+    return np.concatenate(both) if both else np.zeros(0)
+
+
+def effective_width(path: ScanPath, cov: Coverage, bin_length: float = 0.01) -> float | None:
+    """The strips' effective width, m: the median, over ``bin_length`` stretches along their
+    passes, of the width of surface a strip (a pass with its tilted twin) digitizes — of the
+    inner strips where there are three or more (the outer ones hang over the outline). A
+    median, so that holes and notches, where there is no surface to digitize, do not count
+    where they are a small part of the passes. None without a stretch."""
+    own = _strip_bins(path, cov, bin_length)[0]
+    inner = own if len(own) < 3 else own[1:-1]
+    got = np.concatenate(inner) if inner else np.zeros(0)
+    return float(np.median(got)) if len(got) else None
+
+
+def overlap_obtained(path: ScanPath, cov: Coverage, bin_length: float = 0.01) -> float | None:
+    """The overlap obtained, a fraction (what ``Scanner.overlap`` asks for): the median
+    overlap width o between adjacent strips (along ``bin_length`` stretches) over the width
+    the strips digitize as the overlap sees it, the pass interval I3D plus o — on a plate
+    (Lopt − I3D) / Lopt. (Not over the effective width: the outer strips hang over the
+    outline.) None with fewer than two strips."""
+    widths = overlap_widths(path, cov, bin_length)
+    if not len(widths):
+        return None
+    o = float(np.median(widths))
+    return o / (o + path.pass_interval)
+
+
 def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length: float = 0.01,
                      noise_threshold: float | None = None) -> dict:
     """coverage, quality_coverage (the share digitized with a predicted noise at most
     ``noise_threshold``, m; None: not given), overlap_fraction and missed_fraction (area shares,
     from the samples; a sample a pass and its tilted twin both digitize counts as overlap), the
     overlap width between adjacent passes (mean, std
-    in mm over ``bin_length`` stretches along the pass, zeros included)."""
-    from scipy.spatial import cKDTree
-
-    from ..planning.metrics import pass_strips
-
+    in mm over ``bin_length`` stretches along the pass, zeros included), the strips'
+    effective width (:func:`effective_width`, mm) and the overlap obtained
+    (:func:`overlap_obtained`: what ``Scanner.overlap`` asks for)."""
     w = cov.samples.weight
     total = float(w.sum())
-    pairs = cov.sample_pass_pairs
-    strip = pass_strips(path)  # a pass run twice (tilted one way, then the other) is one strip
-    pair_strip = strip[pairs[:, 0]] if len(pairs) else np.zeros(0, np.int64)
-    widths = []
-    for p in range(int(strip.max()) if len(strip) else 0):
-        rows = np.flatnonzero(strip[path.pass_index] == p)
-        rows = rows[path.pass_index[rows] == path.pass_index[rows[0]]] if len(rows) else rows
-        if len(rows) < 2:
-            continue
-        pos = path.position[rows]
-        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))]
-        mine = np.zeros(len(w), dtype=bool)
-        nxt = np.zeros(len(w), dtype=bool)
-        mine[pairs[pair_strip == p, 1]] = True
-        nxt[pairs[pair_strip == p + 1, 1]] = True
-        both = np.flatnonzero(mine & nxt)
-        n_bins = max(1, int(s[-1] / bin_length))
-        width = np.zeros(n_bins)
-        if len(both):
-            _, j = cKDTree(pos).query(cov.samples.points[both])
-            b = np.minimum((s[j] / bin_length).astype(int), n_bins - 1)
-            width = np.bincount(b, weights=w[both], minlength=n_bins) / bin_length
-        widths.append(width[1:-1] if n_bins > 2 else width)  # the end bins are cut by the outline
-    widths = np.concatenate(widths) if widths else np.zeros(0)
+    widths = overlap_widths(path, cov, bin_length)
     missed = cov.sample_passes == 0
+    eff = effective_width(path, cov, bin_length)
+    got = overlap_obtained(path, cov, bin_length)
     return {
         "coverage": float(w[~missed].sum() / total),
         "quality_coverage": (None if noise_threshold is None else
@@ -383,6 +437,8 @@ def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length
         "missed_fraction": float(w[missed].sum() / total),
         "overlap_width_mean_mm": float(widths.mean() * 1e3) if len(widths) else None,
         "overlap_width_std_mm": float(widths.std() * 1e3) if len(widths) else None,
+        "effective_width_mm": None if eff is None else eff * 1e3,
+        "overlap_obtained": got,
         "laser_frames": cov.frames,
         "coverage_samples": len(w),
         "rays": cov.rays,
