@@ -181,3 +181,19 @@ def test_simulate_command_outputs(cli, tmp_path):
     assert int.from_bytes(png.read_bytes()[16:20], "big") == 3 * 6 * 110  # three panels: the noise map too
     run = cli("simulate", PARTS / "closed_part.stl", "--view", "0,0,1", "--figure", tmp_path / "f.jpg")
     assert run.code == 2 and ".png" in run.err
+
+
+def test_simulate_reports_both_orientations_and_the_overlap_obtained(cli, tmp_path):
+    """The half tube: the paper's two passes overlap less than asked for, the whole-line
+    plan's three at least as much; both side by side in the report and the summary."""
+    rep = tmp_path / "sim.json"
+    run = cli("simulate", PARTS / "half_tube.stl", "--report", rep)
+    assert run.code == 0, run.err
+    r = json.loads(rep.read_text())
+    both = r["orientations"]
+    assert both["normal"]["passes"] == 2 and both["normal"]["overlap_obtained"] < 0.12
+    assert both["visibility"]["passes"] == 3 and both["visibility"]["overlap_obtained"] >= 0.15
+    assert both["normal"]["pass_interval_mm"] == pytest.approx(65.45)
+    assert r["overlap_obtained"] == both["visibility"]["overlap_obtained"]
+    assert r["standoff_range_mm"][0] >= 35.0 and r["standoff_range_mm"][1] <= 79.0
+    assert "overlap " in run.err and "obtained (asked 15 %)" in run.err and "oriented" in run.err

@@ -177,7 +177,8 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
 def orientation_report(plan: Plan, max_view_angle: float = math.radians(60.0)) -> dict:
     """Both orientations side by side: the part planned again with the other one
     (``PlanSettings.orientation``), each plan's path simulated as planned (before the robot):
-    {"visibility": {"coverage", "quality_coverage", "passes"}, "normal": {…}}."""
+    {"visibility": {"coverage", "quality_coverage", "passes", "overlap_obtained",
+    "pass_interval_mm"}, "normal": {…}}."""
     from .plan import plan_mesh
 
     other = "normal" if plan.settings.orientation == "visibility" else "visibility"
@@ -186,7 +187,8 @@ def orientation_report(plan: Plan, max_view_angle: float = math.radians(60.0)) -
     for p in (plan, again):
         _, m = simulation_report(p, max_view_angle=max_view_angle)
         out[p.settings.orientation] = {"coverage": m["coverage"], "quality_coverage": m["quality_coverage"],
-                                       "passes": p.path.n_passes}
+                                       "passes": p.path.n_passes, "overlap_obtained": m["overlap_obtained"],
+                                       "pass_interval_mm": rounded(p.path.pass_interval * 1e3)}
     return {k: out[k] for k in ("visibility", "normal")}
 
 
