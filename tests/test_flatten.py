@@ -127,3 +127,21 @@ def test_face_scale_definition():
     np.testing.assert_allclose(flat.face_scale, kj, rtol=1e-12)
     assert flat.k == pytest.approx(kj.mean())
     assert flat.e_lscm == pytest.approx(np.mean(np.abs(kj - kj.mean())) / kj.mean())
+
+
+def test_the_nested_dissection_order_gives_the_same_map(monkeypatch):
+    """Large systems are solved in a nested-dissection order: a permutation of the unknowns
+    that gives the same map as SuperLU's own order."""
+    import postproc.geometry.flatten as flat
+
+    mesh = sphere_cap(radius=0.25, n=41)
+    pins = far_boundary_pair(mesh.vertices, mesh.faces)
+    want = lscm(mesh.vertices, mesh.faces, pins)  # a small mesh: minimum degree
+    edges = mesh.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    order = flat.dissection_order(mesh.vertices, edges)
+    assert np.array_equal(np.sort(order), np.arange(len(mesh.vertices)))
+    monkeypatch.setattr(flat, "DISSECTION_ABOVE", 0)
+    got = lscm(mesh.vertices, mesh.faces, pins)
+    np.testing.assert_allclose(got, want, atol=1e-9)
+    e_got, e_want = (conformal_energy(mesh.vertices, mesh.faces, uv) for uv in (got, want))
+    assert abs(e_got - e_want) <= 1e-9 * e_want

@@ -9,8 +9,12 @@ the piecewise-linear map (paper eq. 8) has squared norm weighted by the face are
 so the conformal energy is ‖C U‖² with one complex row per face. Two boundary vertices far
 apart are pinned; the free ones solve the Hermitian positive definite normal equations
 (C_f^H C_f) U_f = −C_f^H C_p U_p, a V×V complex system that scipy's SuperLU factorises in
-symmetric mode, with BLAS held to one thread (faster here, and the same bits on every run).
-The real 2V×2V form of the same system factorises several times slower.
+symmetric mode, with BLAS held to one thread (faster here, and the same bits on every run),
+in a nested-dissection order of the mesh (:func:`dissection_order`) above 50k unknowns: at
+1M faces it solves in about 0.6 times the time of SuperLU's own minimum-degree order, with
+the same map (below, minimum degree is as fast). The real
+2V×2V form of the same system factorises several times slower, and so does CHOLMOD without
+BLAS (cholespy) on it (``benchmarks/bench_solvers.py``).
 """
 
 from __future__ import annotations
@@ -103,48 +107,101 @@ def lscm(vertices: np.ndarray, faces: np.ndarray, pinned: np.ndarray | None = No
     c = face_coefficients(vertices, faces)
     free = np.ones(n_vert, dtype=bool)
     free[pinned] = False
-    index = np.cumsum(free) - 1  # free-vertex number of each vertex
+    index = np.cumsum(free) - 1  # free-vertex number of each vertex (in vertex order)
     z_pin = np.zeros(n_vert, dtype=np.complex128)
     z_pin[pinned] = pinned_uv[:, 0] + 1j * pinned_uv[:, 1]
     n_free = int(free.sum())
 
-    rows, cols, vals = [], [], []
-    rhs = np.zeros(n_free, dtype=np.complex128)
-    for a in range(3):
-        ra = faces[:, a]
-        fa = free[ra]
-        ca = np.conj(c[:, a])
-        for b in range(3):
-            rb = faces[:, b]
-            val = ca * c[:, b]
-            both = fa & free[rb]
-            rows.append(index[ra[both]])
-            cols.append(index[rb[both]])
-            vals.append(val[both])
-            # pinned columns move to the right-hand side
-            side = fa & ~free[rb]
-            if side.any():
-                contrib = -val[side] * z_pin[rb[side]]
-                ids = index[ra[side]]
-                rhs += np.bincount(ids, contrib.real, n_free) + 1j * np.bincount(ids, contrib.imag, n_free)
-    normal = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                           shape=(n_free, n_free))
+    # the unknowns in a nested-dissection order (any order gives the same solution; an edge
+    # missed would only cost fill)
+    if n_free > DISSECTION_ABOVE:
+        edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)  # inner edges twice: no matter
+        order = dissection_order(vertices[free], index[edges[free[edges[:, 0]] & free[edges[:, 1]]]])
+    else:  # SuperLU's minimum degree is as good on small meshes
+        order = np.arange(n_free)
+    rank = np.full(n_vert, -1, dtype=np.int64)  # each vertex's unknown, −1 where pinned
+    rank[np.flatnonzero(free)[order]] = np.arange(n_free)
+    # C^H C, one 3 × 3 block per face; the pinned columns move to the right-hand side
+    corner = rank[faces]
+    rows = np.repeat(corner, 3, axis=1).ravel()
+    cols = np.tile(corner, (1, 3)).ravel()
+    vals = (np.conj(c)[:, :, None] * c[:, None, :]).ravel()
+    both = (rows >= 0) & (cols >= 0)
+    side = (rows >= 0) & (cols < 0)
+    contrib = -vals[side] * z_pin[np.tile(faces, (1, 3)).ravel()[side]]
+    rhs = (np.bincount(rows[side], contrib.real, n_free) + 1j * np.bincount(rows[side], contrib.imag, n_free))
+    normal = sp.csc_matrix((vals[both], (rows[both], cols[both])), shape=(n_free, n_free))
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
         try:
-            lu = splu(normal, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                      options=dict(SymmetricMode=True))
+            lu = splu(normal, permc_spec="NATURAL" if n_free > DISSECTION_ABOVE else "MMD_AT_PLUS_A",
+                      diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
         except RuntimeError as exc:  # singular: disconnected or degenerate input
             raise InputError(f"the flattening system is singular ({exc}); is the surface "
                              "connected and free of degenerate faces?", stage="flatten") from exc
-        z_free = lu.solve(rhs)
+        z_free = lu.solve(rhs)[rank[free]]
     z = z_pin.copy()
     z[free] = z_free
     uv = np.stack([z.real, z.imag], axis=1)
     if not np.isfinite(uv).all():
         raise InputError("the flattening produced non-finite coordinates", stage="flatten")
     return uv
+
+
+#: parts of the mesh graph this small are not dissected further; parts this small take
+#: their parent's box, cut, rather than their own; systems with more unknowns than this are
+#: put in the nested-dissection order (below, SuperLU's minimum degree is as fast)
+DISSECTION_LEAF, BOX_BELOW, DISSECTION_ABOVE = 32, 512, 50_000
+
+
+def dissection_order(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """A fill-reducing elimination order (n,) of the n vertices of a mesh graph (``points``
+    (n, 3), ``edges`` (E, 2) vertex pairs): nested dissection by coordinate bisection — each
+    part is cut at the median of its widest coordinate, the vertices of one side with a
+    neighbour on the other (the separator) go after both sides, and each side is ordered the
+    same way, down to ``DISSECTION_LEAF`` vertices. For a surface mesh the separators are
+    about √n long, which keeps the factor's fill near n log n."""
+    n = len(points)
+    coords = np.ascontiguousarray(np.asarray(points, dtype=np.float64).T)  # (3, n): rows reduce fast
+    edges = np.asarray(edges, dtype=np.int64)
+    out = np.empty(n, dtype=np.int64)
+    side = np.zeros(n, dtype=np.int8)  # scratch, reset after each part: 1 low, 2 high
+    cut = np.zeros(n, dtype=bool)  # scratch: the separator
+    # a part: its vertices, its edges, its place in out, its bounding box (the parent's, cut)
+    todo = [(np.arange(n), edges[:, 0].copy(), edges[:, 1].copy(), 0, n, coords.min(axis=1), coords.max(axis=1))]
+    while todo:
+        verts, e0, e1, lo, hi, box_lo, box_hi = todo.pop()
+        if len(verts) <= DISSECTION_LEAF:
+            out[lo:hi] = verts
+            continue
+        if len(verts) > BOX_BELOW:  # the true box: a better cut; the parent's, cut, below
+            p = coords[:, verts]
+            box_lo, box_hi = p.min(axis=1), p.max(axis=1)
+        axis = int(np.argmax(box_hi - box_lo))
+        x = coords[axis, verts]
+        half = len(verts) // 2
+        split = np.argpartition(x, half)
+        mid = x[split[half]]
+        side[verts[split[:half]]] = 1
+        side[verts[split[half:]]] = 2
+        a, b = side[e0], side[e1]
+        across = a != b
+        cut[np.where(a[across] == 1, e0[across], e1[across])] = True
+        low = verts[(side[verts] == 1) & ~cut[verts]]
+        high = verts[side[verts] == 2]
+        sep = verts[cut[verts]]
+        keep_low = (a == 1) & (b == 1)
+        keep_low &= ~(cut[e0] | cut[e1])
+        keep_high = (a == 2) & (b == 2)
+        side[verts] = 0
+        cut[verts] = False
+        out[hi - len(sep):hi] = sep
+        low_hi, high_lo = box_hi.copy(), box_lo.copy()
+        low_hi[axis] = high_lo[axis] = mid
+        todo.append((low, e0[keep_low], e1[keep_low], lo, lo + len(low), box_lo, low_hi))
+        todo.append((high, e0[keep_high], e1[keep_high], lo + len(low), lo + len(low) + len(high), high_lo, box_hi))
+    return out
 
 
 def signed_areas_2d(uv: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -43,7 +43,7 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
     if whole:
         return plan_part(part, mesh, settings, timings)
     solid = Mesh(part.vertices, part.faces, src)  # wound outwards: where the scanner may be
-    flat, path, hit = plan_surface(surface, solid, settings, timings)
+    flat, path, hit, paper = plan_surface(surface, solid, settings, timings)
     if path.n_passes == 0:
         why = ("the scanner's housing would come nearer the part than the clearance at every point "
                "of the path, leaning or not" if hit is not None else
@@ -53,4 +53,5 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
     path = dataclasses.replace(path, patch_index=np.zeros(len(path.position), dtype=np.int64))
     patch = Patch(surface=surface, flattening=flat, view=mean_beam(path, surface), passes=path.n_passes)
     return Plan(surface=surface, flattening=flat, path=path, settings=settings, timings=timings,
-                mesh=mesh, patches=(patch,), solid=solid, collided=hit)
+                mesh=mesh, patches=(patch,), solid=solid, collided=hit,
+                paper=paper or settings.orientation == "normal")

@@ -176,15 +176,23 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
 
 def orientation_report(plan: Plan, max_view_angle: float = math.radians(60.0)) -> dict:
     """Both orientations side by side: the part planned again with the other one
-    (``PlanSettings.orientation``), each plan's path simulated as planned (before the robot):
+    (``PlanSettings.orientation``; not where the whole-line orientation kept the paper's plan
+    and the robot changed nothing), each plan's path simulated as planned (before the robot):
     {"visibility": {"coverage", "quality_coverage", "passes", "overlap_obtained",
     "pass_interval_mm"}, "normal": {…}}."""
     from .plan import plan_mesh
 
     other = "normal" if plan.settings.orientation == "visibility" else "visibility"
-    again = plan_mesh(plan.mesh, dataclasses.replace(plan.settings, orientation=other))
+    as_planned = plan.tilt_cap is None and (plan.dropped is None or not len(plan.dropped.position))
+    if other == "normal" and plan.paper and as_planned:  # the paper's plan itself: not planned again
+        again = dataclasses.replace(plan, settings=dataclasses.replace(plan.settings, orientation=other))
+    else:
+        again = plan_mesh(plan.mesh, dataclasses.replace(plan.settings, orientation=other))
     out = {}
     for p in (plan, again):
+        if p is again and again.path is plan.path:
+            out[other] = {**out[plan.settings.orientation]}
+            continue
         _, m = simulation_report(p, max_view_angle=max_view_angle)
         out[p.settings.orientation] = {"coverage": m["coverage"], "quality_coverage": m["quality_coverage"],
                                        "passes": p.path.n_passes, "overlap_obtained": m["overlap_obtained"],

@@ -252,6 +252,8 @@ def paper_plan(plan: Plan) -> Plan | None:
     None where that is the plan itself (its passes kept the paper's beam axes)."""
     from .plan import plan_mesh
 
+    if plan.paper:
+        return None
     paper = plan_mesh(plan.mesh, dataclasses.replace(plan.settings, orientation="normal"), plan.timings)
     same = paper.path.n_passes == plan.path.n_passes and np.array_equal(paper.path.beam_axis, plan.path.beam_axis)
     return None if same else paper

@@ -135,7 +135,8 @@ class Plan:
     stage (for logs; not in any output file). mesh: the part as read. patches: the
     :class:`Patch` list, in travel order of those with passes. segmentation: a whole-part
     plan's :class:`~postproc.geometry.segment.Segmentation` (None for one patch). up: (3,)
-    the part's up for placement (None: the path's mean beam axis reversed).
+    the part's up for placement (None: the path's mean beam axis reversed). paper: the plan
+    is the one ``orientation="normal"`` gives (the whole-line orientation changed nothing).
     """
 
     surface: Surface
@@ -151,6 +152,7 @@ class Plan:
     dropped: ScanPath | None = None
     solid: Mesh | None = None
     collided: ScanPath | None = None
+    paper: bool = False
 
 
 #: called with each stage's name when it starts (the CLI's progress bar listens here)
@@ -176,7 +178,7 @@ def stage(name: str, timings: dict[str, float] | None = None, file: str | None =
 
 def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
                   timings: dict[str, float], run_on: bool = False, up: np.ndarray | None = None
-                  ) -> tuple[Flattening | None, ScanPath, ScanPath | None]:
+                  ) -> tuple[Flattening | None, ScanPath, ScanPath | None, bool]:
     """Flatten one surface if the strategy needs it and plan its passes (gaps bridged).
     run_on: prolong the pass ends over the outline where the surface beside them reaches on
     (:func:`~postproc.planning.passes.overscan`) with every strategy, not only the adaptive one:
@@ -193,7 +195,8 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     Then, without ``settings.pass_interval``, where the strips that plan's passes digitize
     overlap less than ``Scanner.overlap``
     (:func:`~postproc.scanner.simulate.overlap_obtained`), the same plan with the interval
-    narrowed to give it (:func:`corrected_intervals`), where that digitizes as much."""
+    narrowed to give it (:func:`corrected_intervals`), where that digitizes as much. The
+    fourth value is True where the plan returned is the paper's orientation's plan."""
     from ..geometry.flatten import flatten
     from ..planning.passes import adaptive, bridge_gaps, clear_housing, isovscan, keep_clear, overscan, zigzag
     from ..robot.collision import housing_clear, with_table
@@ -246,7 +249,7 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
 
     paper = option(False, False, settings.interval)
     if settings.orientation != "visibility" or settings.strategy == "zigzag":  # the zigzag's is constant
-        return (flat, *paper)
+        return (flat, *paper, True)
     with stage("orient", timings, src):
         done, cov = digitized(mesh, surface, [paper[0]], settings.scanner)
     kinds = [(False, False)]
@@ -261,7 +264,7 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
         done, cov = np.r_[done, more], cov + more_cov
     best = best_of(done, [p.n_passes for p, _ in options], surface.area)
     if settings.pass_interval is not None or cov[best] is None:  # the user's interval is kept
-        return (flat, *options[best])
+        return (flat, *options[best], best == 0)
     # where the strips overlap less than asked for, a narrower interval (with a pass more, or
     # halfway, where that digitizes less); else the interval stays
     from ..scanner.simulate import overlap_obtained
@@ -272,8 +275,8 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
         with stage("orient", timings, src):
             area = digitized(mesh, surface, [again[0]], settings.scanner)[0][0]
         if area >= done[best] - ORIENT_GAIN * surface.area:  # never at the cost of coverage
-            return (flat, *again)
-    return (flat, *options[best])
+            return (flat, *again, False)
+    return (flat, *options[best], best == 0)
 
 
 #: the pass interval is set again from the effective width where that gives one at least

@@ -55,11 +55,12 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
     planned: list[tuple[Surface, Flattening | None, ScanPath]] = []
     notes: list[tuple[Surface, str]] = []
     hits: list[ScanPath] = []  # what the scanner's housing would hit
+    turned: list[bool] = []  # a patch planned otherwise than with the paper's orientation
     for faces in big:
-        _plan_patch(part, faces, mesh, s, timings, planned, notes, hits)
+        _plan_patch(part, faces, mesh, s, timings, planned, notes, hits, turned)
     if small:
         with stage("passes", timings, src):
-            _plan_small(part, small, mesh, s, timings, planned, notes, MIN_PATCH * footprint, hits)
+            _plan_small(part, small, mesh, s, timings, planned, notes, MIN_PATCH * footprint, hits, turned)
     if not planned:
         raise InputError("no patch of the part could be planned: " +
                          "; ".join(n for _, n in notes[:3]), file=src, stage="passes")
@@ -77,14 +78,16 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
     flat = patches[0].flattening if len(patches) == 1 else None
     return Plan(surface=scannable, flattening=flat, path=path, settings=s, timings=timings, mesh=read,
                 patches=tuple(patches), segmentation=seg, up=seg.up, solid=solid,
-                collided=concatenate(hits, list(range(len(hits)))) if hits else None)
+                collided=concatenate(hits, list(range(len(hits)))) if hits else None,
+                paper=not turned or s.orientation == "normal")
 
 
 def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: dict[str, float],
-                planned: list, notes: list, hits: list, depth: int = 0) -> bool:
+                planned: list, notes: list, hits: list, turned: list, depth: int = 0) -> bool:
     """Plan one patch into ``planned`` (surface, flattening, path); a patch that cannot be
     flattened (or folds) is split by its normals and its pieces planned; what cannot be
-    planned goes to ``notes`` with the reason, the points left out for the housing to ``hits``.
+    planned goes to ``notes`` with the reason, the points left out for the housing to ``hits``,
+    True to ``turned`` where the whole-line orientation changed the paper's plan.
     True if anything was planned."""
     from ..geometry.mesh import surface_of
     from ..geometry.segment import split_by_normals
@@ -98,7 +101,10 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
     work = refine(surf, np.zeros((len(surf.vertices), 2)), fine)[0] \
         if float(np.linalg.norm(edges, axis=2).max()) > fine else surf
     try:
-        flat, path, hit = plan_surface(work, mesh, s, timings, run_on=True, up=s.up if s.up is not None else (0, 0, 1))
+        flat, path, hit, paper = plan_surface(work, mesh, s, timings, run_on=True,
+                                              up=s.up if s.up is not None else (0, 0, 1))
+        if not paper:
+            turned.append(True)
         if hit is not None:
             hits.append(hit)
         problem = None if flat is None or flat.flipped_faces == 0 else \
@@ -108,7 +114,8 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
     if problem is not None and depth < 3:
         pieces = split_by_normals(part, faces)
         if len(pieces) > 1:
-            results = [_plan_patch(part, p, mesh, s, timings, planned, notes, hits, depth + 1) for p in pieces]
+            results = [_plan_patch(part, p, mesh, s, timings, planned, notes, hits, turned, depth + 1)
+                       for p in pieces]
             return any(results)
     if problem is None and path.n_passes == 0:
         problem = "no pass fits on it"
@@ -175,7 +182,7 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
 
 
 def _plan_small(part, small: list[np.ndarray], mesh: Mesh, s: PlanSettings, timings: dict[str, float],
-                planned: list, notes: list, min_area: float, hits: list) -> None:
+                planned: list, notes: list, min_area: float, hits: list, turned: list) -> None:
     """The patches smaller than a footprint: each is left to the passes planned so far where
     they digitize ``COVERED_BY_OTHERS`` of it (simulated); otherwise the largest left is
     planned (at least ``min_area``, m²) and the rest judged again with its passes."""
@@ -205,7 +212,7 @@ def _plan_small(part, small: list[np.ndarray], mesh: Mesh, s: PlanSettings, timi
         i = max(wanted, key=lambda j: (areas[j], -j))
         todo.discard(i)
         before = len(planned)
-        _plan_patch(part, small[i], mesh, s, timings, planned, notes, hits)
+        _plan_patch(part, small[i], mesh, s, timings, planned, notes, hits, turned)
         new = [p for _, _, p in planned[before:]]
     for i in sorted(todo):
         why = "covered by the passes of other patches" if share[i] >= COVERED_BY_OTHERS else \
