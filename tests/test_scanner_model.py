@@ -228,6 +228,11 @@ def test_whole_line_orientation_moves_the_scanner_within_the_range(monkeypatch):
     fixed = orientation.orient(path, mesh, sc, clear=fov_clear(mesh, sc))
     assert fixed.depth_max == 0.0 and np.allclose(fixed.path.position, path.position)
     assert o.seen > fixed.seen + 0.05
+    # a run shorter than the station step has one station, and moves as a whole
+    short = dataclasses.replace(path, **{k: getattr(path, k)[:3] for k in
+                                         ("position", "laser_dir", "beam_axis", "pass_index", "segment_index")})
+    one = orientation.orient(short, mesh, sc, clear=fov_clear(mesh, sc))
+    assert one.stations == 1 and np.isfinite(one.path.position).all()
     # the simulator agrees
     surface = _surface(mesh, np.ones(len(mesh.faces), dtype=bool))
     got = [float(c.samples.weight[c.sample_passes > 0].sum())

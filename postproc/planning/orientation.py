@@ -287,8 +287,12 @@ def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=Non
         gain[p] = gain.get(p, 0.0) + float(extra[np.arange(len(pick2)), pick2].sum())
         length[p] = length.get(p, 0.0) + float(weight[e].sum())
     twice = sorted(p for p in gain if gain[p] >= SECOND_GAIN * max(length[p], 1e-12))
-    depth, got_depth = _depths(mesh, scanner, ce, vc, vl, grid[chosen], grid[chosen2],
-                               np.isin(station_pass, twice), weight, max_view, clear, housing)
+    depth_score, depth_got = _depths(mesh, scanner, ce, vc, vl, grid[chosen], grid[chosen2],
+                                     np.isin(station_pass, twice), weight, max_view, clear, housing)
+    k = np.arange(len(DEPTHS))
+    move = np.abs(k[:, None] - k[None, :])
+    move = np.where(move <= 1, -_TURN_COST * move, -np.inf)
+    depth_pick = np.zeros(len(ce), dtype=np.int64)
 
     beam, line, position = path.beam_axis.copy(), path.laser_dir.copy(), path.position.copy()
     second: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
@@ -296,8 +300,11 @@ def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=Non
     for rows, s, si, *_ in runs:
         e = slice(e0, e0 + len(si))
         e0 += len(si)
+        depth_pick[e] = _viterbi(depth_score[e], move)
         beam[rows], line[rows] = _apply(path, rows, s, si, grid[chosen[e]])
-        position[rows] -= (np.interp(s, si, depth[e]) if len(si) > 1 else depth[e][0])[:, None] * path.beam_axis[rows]
+        depth = DEPTHS[depth_pick[e]]
+        moved = np.interp(s, si, depth) if len(si) > 1 else np.full(len(rows), depth[0])
+        position[rows] -= moved[:, None] * path.beam_axis[rows]
         p = int(path.pass_index[rows[0]])
         second.setdefault(p, []).append((rows, *_apply(path, rows, s, si, grid[chosen2[e]])))
     total = float(weight.sum()) or 1.0
@@ -306,19 +313,20 @@ def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=Non
     out = dataclasses.replace(path, beam_axis=beam, laser_dir=line, position=position)
     if twice:
         out = _with_second_passes(out, twice, rows_of_pass, second)
+    got_depth = float(depth_got[np.arange(len(ce)), depth_pick].sum())
     return Oriented(out, len(twice), base, min(1.0, got_depth / total), float(tilt.mean()) if len(tilt) else 0.0,
-                    len(ce), float(np.abs(depth).max(initial=0.0)))
+                    len(ce), float(np.abs(DEPTHS[depth_pick]).max(initial=0.0)))
 
 
 def _depths(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.ndarray,
             tilts: np.ndarray, tilts2: np.ndarray, twice: np.ndarray, weight: np.ndarray,
-            max_view: float, clear, housing) -> tuple[np.ndarray, float]:
+            max_view: float, clear, housing) -> tuple[np.ndarray, np.ndarray]:
     """The standoff at each station, given its chosen tilts (E, 2) and, where ``twice`` (E,),
     the second run's (E, 2): the scanner moved ``DEPTHS`` farther along the paper's beam where
     both runs together see the most of the footprint then (the same move for both runs: they
-    drive the same points), by ``DEPTH_STEP`` at most per station, ``_TILT_COST`` a step off
-    the standoff d* (least noise). Returns the depth offsets (E,), m, and the footprint length
-    seen with them, m."""
+    drive the same points), by ``DEPTH_STEP`` at most per station along a run, ``_TILT_COST`` a step off
+    the standoff d* (least noise). Returns, per station and candidate depth (E, D), the score
+    to choose by (:func:`_viterbi`, run by run) and the footprint length seen, m."""
     cands = [(tilts[:, 0], tilts[:, 1], dz) for dz in DEPTHS]
     seen_len, _, _, valid = _cast(mesh, scanner, ce, vc, vl, cands, max_view, clear, housing)
     seen = _seen(seen_len, weight)
@@ -331,11 +339,7 @@ def _depths(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np
         valid[rows] &= valid2
     steps = np.abs(DEPTHS / DEPTH_STEP).round()
     got = np.einsum("edb,eb->ed", seen, weight)
-    score = np.where(valid, got, -2.0 * scanner.laser_width) - _TILT_COST * steps[None, :]
-    k = np.arange(len(DEPTHS))
-    move = np.abs(k[:, None] - k[None, :])
-    pick = _viterbi(score, np.where(move <= 1, -_TURN_COST * move, -np.inf))
-    return DEPTHS[pick], float(got[np.arange(len(pick)), pick].sum())
+    return np.where(valid, got, -2.0 * scanner.laser_width) - _TILT_COST * steps[None, :], got
 
 
 def _apply(path: ScanPath, rows: np.ndarray, s: np.ndarray, si: np.ndarray, tilts: np.ndarray):
