@@ -395,7 +395,10 @@ def effective_width(path: ScanPath, cov: Coverage, bin_length: float = 0.01) -> 
     inner strips where there are three or more (the outer ones hang over the outline). A
     median, so that holes and notches, where there is no surface to digitize, do not count
     where they are a small part of the passes. None without a stretch."""
-    own = _strip_bins(path, cov, bin_length)[0]
+    return _effective(_strip_bins(path, cov, bin_length)[0])
+
+
+def _effective(own: list[np.ndarray]) -> float | None:
     inner = own if len(own) < 3 else own[1:-1]
     got = np.concatenate(inner) if inner else np.zeros(0)
     return float(np.median(got)) if len(got) else None
@@ -407,11 +410,14 @@ def overlap_obtained(path: ScanPath, cov: Coverage, bin_length: float = 0.01) ->
     the strips digitize as the overlap sees it, the pass interval I3D plus o — on a plate
     (Lopt − I3D) / Lopt. (Not over the effective width: the outer strips hang over the
     outline.) None with fewer than two strips."""
-    widths = overlap_widths(path, cov, bin_length)
+    return _obtained(overlap_widths(path, cov, bin_length), path.pass_interval)
+
+
+def _obtained(widths: np.ndarray, interval: float) -> float | None:
     if not len(widths):
         return None
     o = float(np.median(widths))
-    return o / (o + path.pass_interval)
+    return o / (o + interval)
 
 
 def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length: float = 0.01,
@@ -425,10 +431,10 @@ def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length
     (:func:`overlap_obtained`: what ``Scanner.overlap`` asks for)."""
     w = cov.samples.weight
     total = float(w.sum())
-    widths = overlap_widths(path, cov, bin_length)
+    own, both = _strip_bins(path, cov, bin_length)  # once for all three
+    widths = np.concatenate(both) if both else np.zeros(0)
     missed = cov.sample_passes == 0
-    eff = effective_width(path, cov, bin_length)
-    got = overlap_obtained(path, cov, bin_length)
+    eff, got = _effective(own), _obtained(widths, path.pass_interval)
     return {
         "coverage": float(w[~missed].sum() / total),
         "quality_coverage": (None if noise_threshold is None else
