@@ -73,15 +73,18 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
 
     single = _check_stl(name) == "binary" if suffix == ".stl" else suffix == ".ply" and _ply_float32(name)
 
-    import trimesh  # heavy: imported only when a mesh is read
+    if suffix == ".stl" and single:  # binary STL: its records read as they are (a corner a vertex)
+        vertices, faces = _read_binary_stl(name)
+    else:
+        import trimesh  # heavy: imported only when a mesh is read
 
-    try:
-        loaded = trimesh.load(name, file_type=suffix[1:], force="mesh", process=False)
-    except Exception as exc:  # trimesh raises many kinds on garbage input
-        raise InputError(f"not a readable {suffix[1:].upper()} mesh ({exc})",
-                         file=name, stage="read") from exc
-    vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=np.float64)
-    faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64)
+        try:
+            loaded = trimesh.load(name, file_type=suffix[1:], force="mesh", process=False)
+        except Exception as exc:  # trimesh raises many kinds on garbage input
+            raise InputError(f"not a readable {suffix[1:].upper()} mesh ({exc})",
+                             file=name, stage="read") from exc
+        vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=np.float64)
+        faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64)
     if faces.ndim != 2 or len(faces) == 0 or len(vertices) == 0:
         raise InputError(f"no triangles found: not a triangle mesh in {suffix[1:].upper()} "
                          "format, or an empty one", file=name, stage="read")
@@ -154,6 +157,18 @@ def _check_stl(name: str) -> str:
     raise InputError(f"not an STL file: neither binary STL (its {size} bytes do not match the "
                      "triangle count in its header) nor ASCII STL (text starting with 'solid')",
                      file=name, stage="read")
+
+
+#: a binary STL triangle record: normal, three corners, attribute bytes
+_STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+
+
+def _read_binary_stl(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (3n, 3) float64, a vertex per corner; faces (n, 3)) of a binary STL file
+    whose size :func:`_check_stl` has checked."""
+    records = np.fromfile(name, dtype=_STL_RECORD, offset=84)
+    vertices = records["corners"].reshape(-1, 3).astype(np.float64)
+    return vertices, np.arange(len(vertices), dtype=np.int64).reshape(-1, 3)
 
 
 def _merge_vertices(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
