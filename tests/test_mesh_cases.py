@@ -143,3 +143,16 @@ def test_outputs_do_not_depend_on_the_blas_thread_count(tmp_path):
                         "-q", "-o", str(target)], check=True, env=env)
         out[threads] = target.read_bytes()
     assert out["1"] == out["2"]
+
+
+def test_binary_stl_is_read_as_trimesh_reads_it():
+    """The binary STL reader (numpy records) gives trimesh's vertices and faces, corner by corner."""
+    import trimesh
+
+    from postproc.geometry.mesh import _read_binary_stl
+
+    part = REPO / "examples" / "parts" / "half_tube.stl"
+    vertices, faces = _read_binary_stl(str(part))
+    ref = trimesh.load(part, file_type="stl", force="mesh", process=False)
+    assert np.array_equal(vertices, np.asarray(ref.vertices, dtype=np.float64))
+    assert np.array_equal(faces, np.asarray(ref.faces))
