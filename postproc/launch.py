@@ -17,8 +17,21 @@ def _quiet_signals() -> None:
         signal.signal(sig, signal.SIG_IGN)
 
 
+def quiet_unraisable(hook):
+    """``sys.unraisablehook`` that says nothing of an interrupt raised inside a finalizer
+    (``__del__``): Python would print it as "Exception ignored"; the signal is pending, and the
+    next checkpoint raises it again (:func:`postproc.signals.checkpoint`). Anything else goes
+    to ``hook``."""
+    def quiet(unraisable) -> None:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and signals.pending() is not None:
+            return
+        hook(unraisable)
+    return quiet
+
+
 def run() -> None:
     """Run the command line in this process and exit with its code."""
+    sys.unraisablehook = quiet_unraisable(sys.unraisablehook)
     try:
         for sig in (signal.SIGINT, signal.SIGTERM):  # also where the shell ignored SIGINT (`&`)
             signal.signal(sig, signals.handler)

@@ -331,3 +331,27 @@ def test_closed_stdout_is_an_error_where_the_output_goes_there(tmp_path, argv, c
     assert "Traceback" not in run.stderr
     if code == 2:
         assert run.stderr.strip().startswith("scanpost: error: standard output is closed")
+
+
+def test_an_interrupt_inside_a_finalizer_is_not_printed(capsys):
+    """A signal landing in a ``__del__`` (numpy's NpzFile, say) is not printed as "Exception
+    ignored": it is pending, and the next checkpoint raises it; other unraisables still are."""
+    import types
+
+    from postproc import signals
+    from postproc.errors import Interrupted
+    from postproc.launch import quiet_unraisable
+
+    seen = []
+    hook = quiet_unraisable(seen.append)
+    try:
+        signals._pending = signal.SIGINT
+        hook(types.SimpleNamespace(exc_value=Interrupted(signal.SIGINT)))
+        assert seen == []
+        with pytest.raises(Interrupted):
+            signals.checkpoint()
+        other = types.SimpleNamespace(exc_value=ValueError("in a finalizer"))
+        hook(other)
+        assert seen == [other]
+    finally:
+        signals.clear()
