@@ -389,16 +389,12 @@ def overlap_widths(path: ScanPath, cov: Coverage, bin_length: float = 0.01) -> n
     return np.concatenate(both) if both else np.zeros(0)
 
 
-def effective_width(path: ScanPath, cov: Coverage, bin_length: float = 0.01) -> float | None:
-    """The strips' effective width, m: the median, over ``bin_length`` stretches along their
-    passes, of the width of surface a strip (a pass with its tilted twin) digitizes — of the
-    inner strips where there are three or more (the outer ones hang over the outline). A
-    median, so that holes and notches, where there is no surface to digitize, do not count
-    where they are a small part of the passes. None without a stretch."""
-    return _effective(_strip_bins(path, cov, bin_length)[0])
-
-
 def _effective(own: list[np.ndarray]) -> float | None:
+    """The strips' effective width, m, from :func:`_strip_bins`'s widths: the median, over the
+    stretches along their passes, of the width of surface a strip digitizes — of the inner
+    strips where there are three or more (the outer ones hang over the outline). A median, so
+    that holes and notches, where there is no surface to digitize, do not count where they are
+    a small part of the passes. None without a stretch."""
     inner = own if len(own) < 3 else own[1:-1]
     got = np.concatenate(inner) if inner else np.zeros(0)
     return float(np.median(got)) if len(got) else None
@@ -427,7 +423,7 @@ def coverage_metrics(surface: Surface, path: ScanPath, cov: Coverage, bin_length
     from the samples; a sample a pass and its tilted twin both digitize counts as overlap), the
     overlap width between adjacent passes (mean, std
     in mm over ``bin_length`` stretches along the pass, zeros included), the strips'
-    effective width (:func:`effective_width`, mm) and the overlap obtained
+    effective width (:func:`_effective`, mm) and the overlap obtained
     (:func:`overlap_obtained`: what ``Scanner.overlap`` asks for)."""
     w = cov.samples.weight
     total = float(w.sum())
