@@ -26,6 +26,9 @@ class Mesh:
     source: the file it came from (for messages). cad_face: (F,) int64, the CAD face (B-rep
     face tag) each triangle tessellates, for a part read from STEP or IGES; None for a mesh
     file. cad: what the CAD reader found (:class:`CadInfo`), None for a mesh file.
+    deviation: for the planning copy of a large part (:mod:`postproc.geometry.simplify`), an
+    upper bound on the distance from any point of the part as read to this mesh, m; 0 for the
+    part itself. faces_read: the part's face count where this is such a copy, else 0.
     """
 
     vertices: np.ndarray
@@ -33,6 +36,8 @@ class Mesh:
     source: str = "<mesh>"
     cad_face: np.ndarray | None = None
     cad: CadInfo | None = None
+    deviation: float = 0.0
+    faces_read: int = 0
 
     def __post_init__(self) -> None:
         _frozen(self.vertices, self.faces, *(() if self.cad_face is None else (self.cad_face,)))
@@ -142,6 +147,13 @@ class EdgeTopology:
     edges: np.ndarray
     face_edges: np.ndarray
     edge_face_count: np.ndarray
+
+
+def used_vertices(faces: np.ndarray, n_vertices: int) -> np.ndarray:
+    """(V,) bool mask of the vertices that faces use."""
+    used = np.zeros(n_vertices, dtype=bool)
+    used[faces.reshape(-1)] = True
+    return used
 
 
 def edge_topology(faces: np.ndarray) -> EdgeTopology:

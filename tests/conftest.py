@@ -56,6 +56,14 @@ def sphere_cap(radius=0.25, half_angle=0.6, **kw) -> Mesh:
     return grid_mesh(fn, **kw)
 
 
+def wavy(n: int = 201, m: int = 121) -> Mesh:
+    """A 0.3 × 0.2 m sheet waving ±20 mm, 2 (n − 1)(m − 1) faces (48k by default)."""
+    def fn(u, v):
+        x, y = 0.3 * u, 0.2 * v
+        return np.stack([x, y, 0.02 * np.sin(10 * x) * np.cos(12 * y) + 0.01 * np.sin(25 * x + 7 * y)], 1)
+    return grid_mesh(fn, n, m)
+
+
 def _polygon_area(r: float, n: int) -> float:
     return 0.5 * n * r * r * np.sin(2 * np.pi / n)
 

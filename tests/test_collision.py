@@ -113,6 +113,39 @@ def test_housing_over_a_plate_is_the_standoff_away(model):
     assert found.evaluated < len(q)  # far from the part: samples skipped
 
 
+def test_the_housing_bound_over_a_finely_meshed_sheet_is_within_the_tolerance():
+    """Over a wavy 48k-face sheet (where the bound comes from the points spread over it, not
+    from a BVH query) the housing's distance bound is below the exact distance and within
+    max(1 mm, 10 %) of it, from 3 mm to 150 mm off."""
+    from postproc.robot.cell import default_mount, translation
+    from postproc.robot.collision import _transform
+
+    from conftest import wavy
+
+    robot = load_robot("rv-7frl")
+    tool = default_mount(False) @ translation(0, 0, 0.060)
+    mesh = wavy()
+    part_pose = translation(0.45, -0.1, 0.2)
+    v = mesh.vertices @ part_pose[:3, :3].T + part_pose[:3, 3]
+    bodies = robot_bodies(robot) + tool_bodies(tool @ translation(0, 0, -0.060), Scanner())
+    scene = Scene(robot, bodies, (v, mesh.faces), np.array([0.0, 0.0, 1.0]), float(v[:, 2].min()))
+    k = [b.name for b in bodies].index("scanner housing")
+    rng = np.random.default_rng(1)
+    checked = 0
+    for _ in range(40):
+        x, y = 0.45 + rng.uniform(0.05, 0.25), -0.1 + rng.uniform(0.05, 0.15)
+        z = 0.2 + rng.uniform(-0.03, 0.10)  # the TCP (C0 is 60 mm above it) over the waves (±24 mm)
+        q = _down_at(robot, tool, np.array([x, y, z]))
+        poses = scene.poses(q)
+        exact = scene.exact(q, "scanner housing", "part")
+        if not 0.003 <= exact <= 0.15:
+            continue
+        got = scene._to_part(k, poses[k], _transform(poses[k]))
+        assert exact - max(1e-3, 0.1 * exact) <= got <= exact
+        checked += 1
+    assert checked >= 20
+
+
 def test_conservative_advancement_does_not_step_over_a_thin_wall():
     """The scanner sweeps through a 0-thick wall standing on the plate: the check finds the
     contact though it evaluates few of the samples, and its smallest distance is the exact

@@ -10,6 +10,7 @@ import os
 from ..errors import InputError
 from ..geometry.cad import TESSELLATION, TESSELLATION_RANGE
 from ..geometry.mesh import UNITS
+from ..geometry.simplify import PLAN_FACES
 from ..model import Scanner
 from ..pipeline import STRATEGIES, PlanSettings
 
@@ -65,6 +66,7 @@ def add_planning(parser: argparse.ArgumentParser) -> None:
                                                      "or a CAD file (STEP .step/.stp, IGES .iges/.igs)")
     g = parser.add_argument_group("part")
     add_part_file(g)
+    add_plan_faces(g)
     g.add_argument("--up", type=_vector, metavar="X,Y,Z",
                    help="the part's up as it rests (part frame, towards the scanner; default: the "
                         "file's +z, or the cell's [part] up): closed parts, meshes of several "
@@ -106,6 +108,16 @@ def add_part_file(g: argparse._ActionsContainer) -> None:
                         f"{TESSELLATION_RANGE[1] * 1e3:g}; default {TESSELLATION * 1e3:g} mm)")
 
 
+def add_plan_faces(g: argparse._ActionsContainer) -> None:
+    """--plan-faces: the planning copy of a large mesh."""
+    from ..geometry.simplify import PLAN_FACES_RANGE
+
+    g.add_argument("--plan-faces", type=int, metavar="N", default=PLAN_FACES,
+                   help=f"plan a mesh of more faces on a copy simplified to N faces, the checks allowing "
+                        f"for how far it lies from the part ({PLAN_FACES_RANGE[0]} to {PLAN_FACES_RANGE[1]}, "
+                        f"or 0: plan on the mesh as read; default {PLAN_FACES})")
+
+
 def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSettings:
     """PlanSettings from the parsed planning options; raises InputError for bad values."""
     from ..config import load_scanner
@@ -126,6 +138,7 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
         orientation=args.orientation,
         bridge=None if args.bridge is None else args.bridge * 1e-3,
         tessellation=None if args.tessellation is None else args.tessellation * 1e-3,
+        plan_faces=getattr(args, "plan_faces", PLAN_FACES),
         **{**extra, "up": args.up if args.up is not None else extra.get("up")})
     return settings.validate()
 

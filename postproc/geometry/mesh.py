@@ -17,7 +17,7 @@ import os
 import numpy as np
 
 from ..errors import InputError
-from ..model import EdgeTopology, Mesh, Part, Surface, edge_topology
+from ..model import EdgeTopology, Mesh, Part, Surface, edge_topology, used_vertices
 
 log = logging.getLogger("scanpost")
 
@@ -108,13 +108,6 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
         _check_float32(vertices[used], units, name)
     vertices = vertices * UNITS[units]
     return Mesh(vertices=vertices, faces=faces, source=name)
-
-
-def used_vertices(faces: np.ndarray, n_vertices: int) -> np.ndarray:
-    """(V,) bool mask of the vertices that faces use."""
-    used = np.zeros(n_vertices, dtype=bool)
-    used[faces.reshape(-1)] = True
-    return used
 
 
 def _ply_float32(name: str) -> bool:
@@ -239,26 +232,40 @@ def _face_geometry(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray,
     return normals, 0.5 * norm
 
 
-def _orient(vertices: np.ndarray, faces: np.ndarray, closed: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def consistently_wound(faces: np.ndarray, topo: EdgeTopology) -> bool:
+    """True where every edge that two faces share is run through in opposite directions by
+    them (the winding is consistent)."""
+    forward = (faces < np.roll(faces, -1, axis=1)).reshape(-1)  # each face's edge i → i+1, low → high
+    runs = np.bincount(topo.face_edges.reshape(-1), weights=forward, minlength=len(topo.edges))
+    return bool((runs[topo.edge_face_count == 2] == 1).all())
+
+
+def _orient(vertices: np.ndarray, faces: np.ndarray, closed: bool, topo: EdgeTopology
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Consistent winding, and per connected piece the side that faces out.
 
     A piece that is closed — or nearly: its boundary (a crack, a dropped sliver) is short
     next to its size, boundary length < 0.5·sqrt(area) — is turned so that its signed
     volume is positive (outward normals). An open sheet keeps the winding most of its area
-    had in the file. Returns (faces, component label per face, solid flag per component).
+    had in the file. ``topo``: the faces' edges. Returns (faces, component label per face,
+    solid flag per component, unit normals, areas).
     """
     import warnings
 
     import trimesh
 
-    before, _ = _face_geometry(vertices, faces)
-    tm = trimesh.Trimesh(vertices=vertices, faces=faces, process=False, validate=False)
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore")
-        trimesh.repair.fix_winding(tm)
-    faces = np.asarray(tm.faces, dtype=np.int64).copy()
-    normals, areas = _face_geometry(vertices, faces)
-    topo = edge_topology(faces)
+    before, areas = _face_geometry(vertices, faces)
+    normals = before
+    if not consistently_wound(faces, topo):
+        tm = trimesh.Trimesh(vertices=vertices, faces=faces, process=False, validate=False)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            trimesh.repair.fix_winding(tm)
+        faces = np.asarray(tm.faces, dtype=np.int64).copy()
+        normals, areas = _face_geometry(vertices, faces)
+        topo = edge_topology(faces)
+    else:
+        faces = faces.copy()
     labels = face_components(faces, topo)
     n_comp = int(labels.max()) + 1
     edge_len = np.linalg.norm(vertices[topo.edges[:, 0]] - vertices[topo.edges[:, 1]], axis=1)
@@ -268,6 +275,7 @@ def _orient(vertices: np.ndarray, faces: np.ndarray, closed: bool) -> tuple[np.n
     area = np.bincount(labels, weights=areas, minlength=n_comp)
     solid = closed | (boundary < 0.5 * np.sqrt(area))
     agree = np.einsum("ij,ij->i", normals, before) >= 0
+    turned = np.zeros(n_comp, dtype=bool)
     for c in range(n_comp):
         sel = labels == c
         if solid[c]:
@@ -276,9 +284,12 @@ def _orient(vertices: np.ndarray, faces: np.ndarray, closed: bool) -> tuple[np.n
             flip = np.einsum("ij,ij->i", p0, np.cross(p1, p2)).sum() < 0
         else:
             flip = areas[sel][~agree[sel]].sum() > areas[sel][agree[sel]].sum()
-        if flip:
-            faces[sel] = faces[sel][:, ::-1]
-    return faces, labels, solid
+        turned[c] = flip
+    if turned.any():
+        sel = turned[labels]
+        faces[sel] = faces[sel][:, ::-1]
+        normals = np.where(sel[:, None], -normals, normals)
+    return faces, labels, solid, normals, areas
 
 
 def _drop_duplicate_faces(faces: np.ndarray, n_vertices: int) -> np.ndarray:
@@ -324,23 +335,25 @@ def prepare(mesh: Mesh) -> Part:
 
     unique = _drop_duplicate_faces(faces, len(vertices))
     drop(unique, f"dropped {int((~unique).sum())} duplicate faces")
-    closed = bool((edge_topology(faces).edge_face_count == 2).all())  # before dropping slivers
+    topo = edge_topology(faces)
+    closed = bool((topo.edge_face_count == 2).all())  # before dropping slivers
 
     _, areas = _face_geometry(vertices, faces)
     scale = float(np.linalg.norm(np.ptp(vertices, axis=0)))
     degenerate = ~(areas > 1e-12 * scale * scale) | (faces[:, 0] == faces[:, 1]) | \
         (faces[:, 1] == faces[:, 2]) | (faces[:, 2] == faces[:, 0])
-    drop(~degenerate, f"dropped {int(degenerate.sum())} degenerate (zero-area) faces")
+    if degenerate.any():
+        drop(~degenerate, f"dropped {int(degenerate.sum())} degenerate (zero-area) faces")
+        topo = edge_topology(faces)
 
-    topo = edge_topology(faces)
     n_bad = int((topo.edge_face_count > 2).sum())
     if n_bad:
         keep = _manifold_faces(topo, _face_geometry(vertices, faces)[0])
         drop(keep, f"{n_bad} non-manifold edges (shared by more than two faces): dropped "
                    f"{int((~keep).sum())} faces to leave two on each")
+        topo = edge_topology(faces)
 
-    faces, piece, solid = _orient(vertices, faces, closed)
-    normals, areas = _face_geometry(vertices, faces)
+    faces, piece, solid, normals, areas = _orient(vertices, faces, closed, topo)
     piece_area = np.bincount(piece, weights=areas)
     tiny = piece_area < TINY_PIECE * piece_area.sum()
     if tiny.any():

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..model import Part
+from ..model import Part, used_vertices
 from .mesh import face_components
 
 
@@ -85,7 +85,7 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0)) -> Segmentati
 
     up = unit_up(up)
     height = part.vertices @ up
-    used = np.unique(part.faces)
+    used = used_vertices(part.faces, len(part.vertices))
     rest, top = float(height[used].min()), float(height[used].max())
     scannable = part.normals @ up >= math.cos(max_angle) - 1e-12
     if not scannable.any():

@@ -30,19 +30,29 @@ def plan_file(part: str | os.PathLike, settings: PlanSettings = PlanSettings()) 
 def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
               timings: dict[str, float] | None = None) -> Plan:
     """Plan the scan path of ``mesh``: one surface (``settings.view``, or an open sheet seen
-    from one side), or else the whole part in patches (:func:`plan_part`)."""
+    from one side), or else the whole part in patches (:func:`plan_part`). A part of more
+    than ``settings.plan_faces`` faces is planned on its simplified copy
+    (:mod:`~postproc.geometry.simplify`), which becomes the plan's ``mesh``."""
     from ..geometry.mesh import is_sheet, prepare, select_surface
+    from ..geometry.simplify import planning_copy
 
     settings.validate()
     timings = {} if timings is None else timings
     src = mesh.source
     with stage("select", timings, src):
         part = prepare(mesh)
+    if len(part.faces) > settings.plan_faces > 0:
+        with stage("simplify", timings, src):
+            copy = planning_copy(part, settings.plan_faces)
+            if copy is not None:
+                mesh = dataclasses.replace(copy, source=src)
+                part = prepare(mesh)
+    with stage("select", timings, src):
         whole = settings.view is None and (settings.up is not None or not is_sheet(part))
         surface = None if whole else select_surface(part, settings.view, settings.max_angle)
     if whole:
         return plan_part(part, mesh, settings, timings)
-    solid = Mesh(part.vertices, part.faces, src)  # wound outwards: where the scanner may be
+    solid = Mesh(part.vertices, part.faces, src, deviation=mesh.deviation, faces_read=mesh.faces_read)  # wound outwards: where the scanner may be
     flat, path, hit, paper = plan_surface(surface, solid, settings, timings)
     if path.n_passes == 0:
         why = ("the scanner's housing would come nearer the part than the clearance at every point "

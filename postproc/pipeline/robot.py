@@ -11,7 +11,7 @@ import os
 import numpy as np
 
 from ..errors import CheckError, InputError
-from ..model import JointPath, Scanner, ScanPath
+from ..model import JointPath, Scanner, ScanPath, used_vertices
 from .stages import PLAN_MARGIN, Plan, mean_beam, stage
 
 log = logging.getLogger("scanpost")
@@ -61,7 +61,7 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
     path = path or plan.path
     up = plan.up if plan.up is not None else -mean_beam(path, plan.surface)
     solid = plan.solid if plan.solid is not None else plan.mesh
-    top = float((solid.vertices[np.unique(solid.faces)] @ up).max())  # the faces' top, not stray vertices
+    top = float((solid.vertices[used_vertices(solid.faces, len(solid.vertices))] @ up).max())  # the faces' top, not stray vertices
     links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance, mesh=solid,
                      keep=cell.motion.collision + PLAN_MARGIN, rise_always=cell.motion.rise_always,
                      body=plan.settings.scanner.body)
@@ -114,7 +114,7 @@ def _keepout(robot, tool: np.ndarray, plan: Plan, solid, up: np.ndarray, clearan
     link1 = np.vstack(link1) if link1 else np.zeros((1, 3))
     to_scanner = tool @ translation(0.0, 0.0, -plan.settings.scanner.standoff)
     tool_pts = np.vstack([corners(b) for b in tool_bodies(to_scanner, plan.settings.scanner)])
-    used = solid.vertices[np.unique(solid.faces)]
+    used = solid.vertices[used_vertices(solid.faces, len(solid.vertices))]
     rest = float((used @ up).min())
     arm = max(((b.dims[0] if b.kind == "capsule" else 0.5 * float(min(b.dims)))
                for b in robot_bodies(robot) if 2 <= b.link <= 4), default=0.0)
@@ -315,7 +315,7 @@ def _housing_above_table(plan: Plan, path: ScanPath, up: np.ndarray, margin: flo
     """True where the scanner's housing stays ``margin`` above the table (the part's lowest
     point along up) at every point of ``path``."""
     solid = plan.solid if plan.solid is not None else plan.mesh
-    rest = float((solid.vertices[np.unique(solid.faces)] @ up).min())
+    rest = float((solid.vertices[used_vertices(solid.faces, len(solid.vertices))] @ up).min())
     z, x = path.beam_axis, path.laser_dir
     frame = np.stack([x, np.cross(z, x), z], -1)  # (n, 3, 3): the scanner's axes as columns
     origin = path.position - path.standoff * z

@@ -15,6 +15,7 @@ import numpy as np
 from .. import signals
 from ..config import validate_scanner
 from ..errors import InputError, ScanpostError
+from ..geometry.simplify import PLAN_FACES
 from ..model import Flattening, Mesh, Patch, Scanner, ScanPath, Surface
 
 STRATEGIES = ("isovscan", "zigzag", "adaptive")
@@ -47,6 +48,8 @@ class PlanSettings:
     margin: how much farther than ``clearance`` the planner keeps the housing from the part,
     m (the smoothing turns the scanner a little; the main command widens it where the timed
     trajectory still comes too near).
+    plan_faces: a mesh of more faces is planned on a copy simplified to this many
+    (:mod:`~postproc.geometry.simplify`); 0: on the mesh as read.
     orientation: "visibility" (the scanner turned to see the most of its whole laser line,
     :mod:`~postproc.planning.orientation`; ISOvScan and adaptive) or "normal" (the paper's:
     the beam along the surface normal at the driven point). The zigzag keeps its constant
@@ -66,6 +69,7 @@ class PlanSettings:
     tessellation: float | None = None
     margin: float = PLAN_MARGIN
     orientation: str = "visibility"
+    plan_faces: int = PLAN_FACES
 
     def validate(self) -> PlanSettings:
         from ..geometry.cad import TESSELLATION_RANGE
@@ -107,6 +111,11 @@ class PlanSettings:
         if not (0.0 <= self.clearance <= 0.1):
             raise InputError(f"the clearance ([collision] clearance_mm) must be 0 to 100 mm, not "
                              f"{self.clearance * 1e3:g} mm", stage="settings")
+        from ..geometry.simplify import PLAN_FACES_RANGE
+
+        lo, hi = PLAN_FACES_RANGE
+        if self.plan_faces != 0 and not lo <= self.plan_faces <= hi:
+            raise InputError(f"--plan-faces must be 0 or {lo} to {hi}, not {self.plan_faces}", stage="settings")
         if self.view is not None and self.up is not None:
             raise InputError("--view plans one patch and --up the whole part: give one of them",
                              stage="settings")
@@ -210,7 +219,7 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
         clear = fov_clear(mesh, settings.scanner)
         obstacles = (mesh.vertices, mesh.faces) if up is None else with_table(mesh.vertices, mesh.faces, up)
         housing = housing_clear(*obstacles, settings.scanner.body, settings.scanner.standoff,
-                                settings.clearance + settings.margin)
+                                settings.clearance + settings.margin + mesh.deviation)
 
     made: dict[tuple[bool, float, float | None], ScanPath] = {}
 

@@ -44,7 +44,7 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
     with stage("select", timings, src):
         up = unit_up(s.up if s.up is not None else (0.0, 0.0, 1.0))
         part = facing_up(part, up)
-        solid = Mesh(part.vertices, part.faces, src)
+        solid = Mesh(part.vertices, part.faces, src, deviation=read.deviation, faces_read=read.faces_read)
         seg = segment(part, up, s.max_angle)
         scannable = surface_of(part, np.flatnonzero(seg.scannable))
     mesh = solid  # the planning judges clearance and visibility on the oriented part
@@ -156,7 +156,7 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
 
     fov = fov_clear(mesh, s.scanner)
     housing = housing_clear(*with_table(mesh.vertices, mesh.faces, seg.up), s.scanner.body, s.scanner.standoff,
-                            s.clearance + s.margin)
+                            s.clearance + s.margin + mesh.deviation)
 
     def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:  # the fill's laser line: across
         ok = fov(points, beam)

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..model import used_vertices
 
 log = logging.getLogger("scanpost")
 _WARNED: set[str] = set()
@@ -133,7 +134,13 @@ def tolerance(distance: float):
     return np.maximum(1e-3, 0.1 * distance)
 
 
-def _surface_cloud(v: np.ndarray, f: np.ndarray, spacing: float = 4e-3):
+#: the points spread over the part for the distance bounds are about this far apart, m: any
+#: point of the part is within 0.6 of it of one of them (when its triangles are not larger
+#: than 64 times this)
+CLOUD_SPACING = 4e-3
+
+
+def _surface_cloud(v: np.ndarray, f: np.ndarray, spacing: float = CLOUD_SPACING):
     """A KD-tree of points over the mesh (its vertices and points on its faces about
     ``spacing`` apart) and how far any point of the surface can be from the nearest of them."""
     from scipy.spatial import cKDTree
@@ -195,15 +202,17 @@ class Scene:
 
     robot: a :class:`~postproc.robot.arm.Robot`. bodies: its links' and the tool's bodies.
     part: (vertices (V, 3), faces (F, 3)) in the robot base frame, m. rest: the part's lowest
-    height along ``up`` (base frame), where the table's top is; up: (3,) base frame.
+    height along ``up`` (base frame), where the table's top is; up: (3,) base frame. slack:
+    how far the part as read may lie from ``part`` (the planning copy's deviation,
+    :mod:`~postproc.geometry.simplify`), m: every distance to the part is that much less.
     """
 
     def __init__(self, robot, bodies: list[Body], part: tuple[np.ndarray, np.ndarray], up: np.ndarray,
-                 rest: float):
+                 rest: float, slack: float = 0.0):
         import coal
         import pinocchio as pin
 
-        self.robot, self.bodies = robot, bodies
+        self.robot, self.bodies, self.slack = robot, bodies, float(slack)
         self.model = robot.model
         self.data = self.model.createData()
         names = ["base"] + [f"link_{i}" for i in range(1, 7)] + ["flange"]
@@ -224,6 +233,7 @@ class Scene:
         # a cheap lower bound: the nearest of points spread over the part (at most ``spread``
         # from any point of its surface) less that spread
         self.cloud, self.spread = _surface_cloud(v, f)
+        self._points = self.cloud.data
         frame, centre, size = table_box(v, up, rest)
         self.table_pose = np.eye(4)
         self.table_pose[:3, :3], self.table_pose[:3, 3] = frame, centre
@@ -307,7 +317,8 @@ class Scene:
 
         (a, ta), (b, tb) = self._pair(q, first, second)
         self.result.clear()
-        return float(coal.distance(a, ta, b, tb, self.request, self.result))
+        slack = self.slack if second == "part" else 0.0
+        return float(coal.distance(a, ta, b, tb, self.request, self.result)) - slack
 
     def nearer(self, q: np.ndarray, first: str, second: str, than: float) -> bool:
         """True where two named bodies come nearer than ``than`` (m) at joint values q (a
@@ -315,7 +326,7 @@ class Scene:
         import coal
 
         (a, ta), (b, tb) = self._pair(q, first, second)
-        self.crequest.security_margin = max(than, 0.0)
+        self.crequest.security_margin = max(than + (self.slack if second == "part" else 0.0), 0.0)
         self.cresult.clear()
         return bool(coal.collide(a, ta, b, tb, self.crequest, self.cresult))
 
@@ -334,26 +345,55 @@ class Scene:
         over = bool((np.abs(rel[:2]) <= self.table_half[:2]).all() and rel[2] > 0.0)
         return float((np.abs(rel) - self.table_half - support).max()), over
 
+    def _cloud_distance(self, k: int, pose: np.ndarray, within: float) -> tuple[float, np.ndarray | None]:
+        """(the distance from body k at ``pose`` to the nearest point of the cloud, that
+        point), looking at the points within ``within`` (m) of the body's bounding sphere;
+        (inf, None) where there is none."""
+        b = self.bodies[k]
+        idx = self.cloud.query_ball_point(pose[:3, 3], b.radius + within)
+        if not len(idx):
+            return math.inf, None
+        p = self._points[np.asarray(idx)]
+        rel = (p - pose[:3, 3]) @ pose[:3, :3]  # the points in the body's frame
+        if b.kind == "box":
+            out = np.abs(rel) - 0.5 * np.asarray(b.dims)
+            d = np.linalg.norm(np.maximum(out, 0.0), axis=1) + np.minimum(out.max(axis=1), 0.0)
+        else:
+            r, length = b.dims
+            rel[:, 2] -= np.clip(rel[:, 2], -0.5 * length, 0.5 * length)
+            d = np.linalg.norm(rel, axis=1) - r
+        i = int(np.argmin(d))
+        return float(d[i]), p[i]
+
     def _to_part(self, k: int, pose: np.ndarray, tf) -> float:
         """A lower bound on body k's distance to the part, within ``tolerance`` of it: the
         distance to the part's point found last (an upper bound) less the tolerance, confirmed
         by a collision query with that margin (cheap where the margin is not close to the
-        distance); an exact distance query where it is not confirmed."""
+        distance); else the distance to the nearest point of the cloud less the cloud's
+        spread, where that spread is within the tolerance; else an exact distance query. Less
+        ``slack``."""
         import coal
 
         witness = self.witness[k]
+        # an upper bound on the distance: to the point found last, or to the cloud's nearest
+        # point to the body's centre (inside the body)
+        upper = self._point_distance(k, pose, witness) if witness is not None else \
+            float(self.cloud.query(pose[:3, 3])[0])
+        d, point = self._cloud_distance(k, pose, upper)  # no BVH traversal: slow along a large face
+        if point is not None and self.spread <= tolerance(max(d - self.spread, 0.0)):
+            self.witness[k] = point
+            return d - self.spread - self.slack
         if witness is not None:
-            upper = self._point_distance(k, pose, witness)
             margin = upper - tolerance(upper)
             if margin > 0:
                 self.crequest.security_margin = margin
                 self.cresult.clear()
                 if not coal.collide(self.shapes[k], tf, self.part, self.identity, self.crequest, self.cresult):
-                    return margin
+                    return margin - self.slack
         self.result.clear()
         d = float(coal.distance(self.shapes[k], tf, self.part, self.identity, self.request, self.result))
         self.witness[k] = np.array(self.result.getNearestPoint2(), float)
-        return d
+        return d - self.slack
 
     def distances(self, q: np.ndarray, best: float = math.inf, clearance: float = 0.0
                   ) -> tuple[np.ndarray, list[Contact], list[np.ndarray]]:
@@ -376,7 +416,8 @@ class Scene:
         bound = near - self.spread - np.array([b.radius for b in self.bodies])
         for k, (b, pose) in enumerate(zip(self.bodies, poses)):
             c = pose[:3, 3]
-            gap = max(float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - c, c - hi)))) - b.radius, float(bound[k]))
+            gap = max(float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - c, c - hi)))) - b.radius,
+                      float(bound[k])) - self.slack
             d = self._to_part(k, pose, tfs[k]) if gap < need else gap
             dist[k] = d
             found.append(Contact(d, -1, b.name, "part"))
@@ -537,10 +578,10 @@ def cell_scene(robot, tool: np.ndarray, mesh, up: np.ndarray, part_pose: np.ndar
     pose = np.asarray(part_pose, float)
     v = mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
     up_base = pose[:3, :3] @ (np.asarray(up, float) / np.linalg.norm(up))
-    rest = float((v[np.unique(mesh.faces)] @ up_base).min())
+    rest = float((v[used_vertices(mesh.faces, len(v))] @ up_base).min())
     to_scanner = tool @ _translation((0.0, 0.0, -scanner.standoff))  # flange → C0
     bodies = robot_bodies(robot) + tool_bodies(to_scanner, scanner)
-    return Scene(robot, bodies, (v, mesh.faces), up_base, rest)
+    return Scene(robot, bodies, (v, mesh.faces), up_base, rest, slack=getattr(mesh, "deviation", 0.0))
 
 
 _LAST_BVH: list = []  # (vertices, faces, BVH) of the last part: the patches of a part share it
@@ -592,7 +633,7 @@ def with_table(vertices: np.ndarray, faces: np.ndarray, up: np.ndarray,
     the part's lowest point along ``up``, raised by ``lift``, m): what the scanner's housing
     must keep clear of, for the planner."""
     up = np.asarray(up, float) / np.linalg.norm(up)
-    used = np.unique(faces)
+    used = used_vertices(faces, len(vertices))
     frame, centre, size = table_box(vertices[used], up, float((vertices[used] @ up).min()) + lift)
     corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]) * size
     box_v = centre + corners @ frame.T

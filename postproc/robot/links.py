@@ -73,7 +73,8 @@ def backoffs(path: ScanPath, up: np.ndarray, top: float, approach: float, cleara
         if body:
             from .collision import housing_clear, with_table
 
-            housing = housing_clear(*with_table(mesh.vertices, mesh.faces, up), body, path.standoff, keep)
+            housing = housing_clear(*with_table(mesh.vertices, mesh.faces, up), body, path.standoff,
+                                    keep + mesh.deviation)
         for k in range(1, len(runs)):
             if not lift[k]:
                 i, j = int(runs[k - 1][-1]), int(runs[k][0])

@@ -1,0 +1,103 @@
+"""The planning copy of a large mesh: the part simplified to ``PLAN_FACES`` faces, with a
+bound on how far the part lies from it.
+
+A scan path does not need a 1M-face mesh: the laser line is tens of millimetres wide and the
+passes are as far apart. Above ``PLAN_FACES`` faces the planner (flattening, passes,
+orientation, placement, collision, simulation) works on a copy simplified by quadric edge
+collapse (``pyfqmr``, the outline kept), and everything that must hold for the part as read
+allows for the copy's **deviation** δ: no point of the part is farther than δ from the copy,
+so a body's distance to the part is at least its distance to the copy less δ (the collision
+checks subtract it; the planner keeps the housing δ farther).
+
+δ is bounded, not sampled: each vertex of the part gets an upper bound on its distance to the
+copy (the nearer of the points where the lines along its normal meet the copy, or the
+nearest vertex of the copy where they miss: at the outline, whose vertices the copy keeps), and any other point of a triangle is within the triangle's
+longest edge / √3 of one of its corners (the distance to a set is 1-Lipschitz).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from ..model import Mesh, Part, used_vertices
+
+log = logging.getLogger("scanpost")
+
+#: parts with more faces than this are planned on a copy simplified to this many faces
+PLAN_FACES = 100_000
+#: the range of ``--plan-faces`` (0: plan on the part as read, whatever its size)
+PLAN_FACES_RANGE = (10_000, 10_000_000)
+#: a copy farther than this from the part (m) is not used: the part is planned as read
+DEVIATION_MAX = 0.001
+#: the lines along the vertex normals start this far (m) on either side of the vertex
+_PROBE = 0.002
+
+
+def simplified(vertices: np.ndarray, faces: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (V', 3), faces (F', 3)) of the mesh (m) simplified to about ``target`` faces
+    by quadric edge collapse, the boundary vertices kept in place. It runs in millimetres: its
+    error thresholds are absolute, and in metres it lets a wavy 1M-face sheet's copy stray 25
+    times farther (0.26 mm rather than 0.01 mm)."""
+    import pyfqmr
+
+    s = pyfqmr.Simplify()
+    s.setMesh(np.array(vertices, dtype=np.float64) * 1e3, np.array(faces, dtype=np.int32))  # writable arrays
+    s.simplify_mesh(target_count=int(target), aggressiveness=7, preserve_border=True, verbose=False)
+    v, f, _ = s.getMesh()
+    return np.asarray(v, dtype=np.float64) * 1e-3, np.asarray(f, dtype=np.int64)
+
+
+def vertex_normals(part: Part) -> np.ndarray:
+    """(V, 3) area-weighted unit vertex normals of ``part`` (zero at unused vertices)."""
+    n = len(part.vertices)
+    w = part.normals * part.areas[:, None]
+    out = np.zeros((n, 3))
+    for c in range(3):
+        for k in range(3):
+            out[:, k] += np.bincount(part.faces[:, c], weights=w[:, k], minlength=n)
+    norm = np.linalg.norm(out, axis=1)
+    return np.divide(out, norm[:, None], out=np.zeros_like(out), where=norm[:, None] > 0)
+
+
+def deviation(part: Part, copy: Mesh) -> float:
+    """An upper bound on the distance from any point of ``part``'s surface to ``copy``'s, m
+    (module docstring)."""
+    from .rays import first_hits
+
+    used = used_vertices(part.faces, len(part.vertices))
+    p = part.vertices[used]
+    n = vertex_normals(part)[used]
+    bound = np.abs(first_hits(copy, p + _PROBE * n, -n) - _PROBE)  # from outside, along −n
+    far = np.flatnonzero(~(bound <= _PROBE))
+    if len(far):  # from inside, along +n
+        bound[far] = np.minimum(bound[far], np.abs(first_hits(copy, p[far] - _PROBE * n[far], n[far]) - _PROBE))
+    far = np.flatnonzero(~(bound <= _PROBE))
+    if len(far):  # both lines miss (at the outline, which the copy keeps) or meet it far off
+        from scipy.spatial import cKDTree
+
+        near = cKDTree(copy.vertices).query(p[far])[0]  # the nearest vertex of the copy
+        bound[far] = np.minimum(bound[far], near)
+    v = part.vertices
+    e = [np.linalg.norm(v[part.faces[:, (i + 1) % 3]] - v[part.faces[:, i]], axis=1) for i in range(3)]
+    longest = float(np.maximum(np.maximum(e[0], e[1]), e[2]).max())
+    return float(bound.max()) + longest / math.sqrt(3.0)
+
+
+def planning_copy(part: Part, target: int = PLAN_FACES) -> Mesh | None:
+    """The copy of ``part`` the planner works on (module docstring): a :class:`Mesh` with
+    ``deviation`` and ``faces_read`` set, or None where the part has at most ``target`` faces,
+    comes from a CAD file (its CAD faces must be kept) or the copy would deviate more than
+    ``DEVIATION_MAX``."""
+    if target <= 0 or len(part.faces) <= target or part.cad_face is not None:
+        return None
+    v, f = simplified(part.vertices, part.faces, target)
+    copy = Mesh(v, f, part.source, faces_read=len(part.faces))
+    delta = deviation(part, copy)
+    if not delta <= DEVIATION_MAX:
+        log.info("%s: select: the part's %d-face copy would lie up to %.3f mm off it (more than "
+                 "%.3f mm): planned as read", part.source, len(f), delta * 1e3, DEVIATION_MAX * 1e3)
+        return None
+    return Mesh(v, f, part.source, deviation=delta, faces_read=len(part.faces))
