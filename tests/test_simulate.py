@@ -197,3 +197,34 @@ def test_simulate_reports_both_orientations_and_the_overlap_obtained(cli, tmp_pa
     assert r["overlap_obtained"] == both["visibility"]["overlap_obtained"]
     assert r["standoff_range_mm"][0] >= 35.0 and r["standoff_range_mm"][1] <= 79.0
     assert "overlap " in run.err and "obtained (asked 15 %)" in run.err and "oriented" in run.err
+
+
+def test_samples_do_not_grow_with_the_face_count_and_small_faces_share_them():
+    """The same plate meshed 4 and 100 times finer than the sample spacing: as many samples
+    (within 30 %), their weights sum to the area, a face carried by another lies within a
+    couple of sample spacings of it and faces the same way, and the plate is digitized the
+    same (within 0.1 %)."""
+    from postproc.geometry.mesh import prepare, select_surface
+    from postproc.scanner.simulate import sample_spacing, sample_surface, simulate
+
+    counts, coverage = [], []
+    for n in (101, 501):  # faces of 9 mm² and 0.24 mm²; a sample stands for about 1 mm²
+        mesh = plane(width=0.3, height=0.2, n=n, m=(2 * n) // 3)
+        surface = select_surface(prepare(mesh))
+        spacing = sample_spacing(surface)
+        s = sample_surface(surface, spacing)
+        counts.append(len(s.points))
+        assert s.weight.sum() == pytest.approx(surface.area, rel=1e-9)
+        carried = np.flatnonzero(s.carrier != np.arange(len(surface.faces)))
+        centre = surface.vertices[surface.faces].mean(axis=1)
+        if n == 501:
+            assert len(carried) > 0.5 * len(surface.faces)
+            gap = np.linalg.norm(centre[carried] - centre[s.carrier[carried]], axis=1)
+            assert gap.max() < 2 * spacing
+            assert (np.einsum("ij,ij->i", surface.normals[carried], surface.normals[s.carrier[carried]]) > 0).all()
+        plan = plan_mesh(mesh, PlanSettings())
+        cov = simulate(plan.solid, plan.surface, plan.path, plan.settings.scanner)
+        coverage.append(cov.area(cov.sample_passes > 0) / plan.surface.area)
+        assert cov.klass.shape == (len(plan.surface.faces),)
+    assert counts[1] == pytest.approx(counts[0], rel=0.3)
+    assert coverage[1] == pytest.approx(coverage[0], abs=1e-3)

@@ -169,6 +169,15 @@ def cad_lines(r: dict, shown: int = 4) -> list[str]:
             f"read {c['read_s']:.2f} s, tessellate {c['tessellate_s']:.2f} s"]
 
 
+def copy_lines(r: dict) -> list[str]:
+    """The summary line of a part planned on its simplified copy (none otherwise)."""
+    c = r.get("planning_copy")
+    if not c:
+        return []
+    return [f"  mesh      planned on a {c['faces']}-face copy of the {c['faces_read']} faces read, "
+            f"within {c['deviation_mm']:.3f} mm of them (the clearance allows for it; --plan-faces)"]
+
+
 def patch_lines(r: dict, shown: int = 8) -> list[str]:
     """Summary lines of a whole-part plan's patches (none for a plan of one surface)."""
     if r.get("up") is None:

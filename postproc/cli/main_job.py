@@ -24,6 +24,7 @@ from ._common import (
     add_verbosity,
     cad_lines,
     check_ranges,
+    copy_lines,
     input_files,
     orientation_lines,
     overlap_line,
@@ -312,7 +313,7 @@ def summary(r: dict, timings: dict[str, float]) -> str:
     stages = ", ".join(f"{k} {v:.2f} s" for k, v in timings.items())
     return "\n".join([
         f"scanpost: {r['part']} on {r['robot_model']} ({r['strategy']}, {r['scanner']})",
-        *cad_lines(r),
+        *cad_lines(r), *copy_lines(r),
         f"  path      {r['passes']} passes, {r['points']} driven points, {r['path_length_mm']:.0f} mm "
         f"scanned; smoothed within {r['smoothing_deviation_mm']:.3f} mm and "
         f"{r['smoothing_deviation_deg']:.2f}°",

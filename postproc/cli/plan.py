@@ -8,7 +8,7 @@ import os
 import sys
 
 from ..errors import InputError
-from ._common import add_planning, add_verbosity, cad_lines, input_files, patch_lines, settings_from_args
+from ._common import add_planning, add_verbosity, cad_lines, copy_lines, input_files, patch_lines, settings_from_args
 
 log = logging.getLogger("scanpost")
 
@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
 def summary(r: dict, timings: dict[str, float]) -> str:
     """A few lines for a human, on stderr."""
     t = {k: f"{v:6.2f} s" for k, v in timings.items()}
-    lines = [f"scanpost plan: {r['part']} ({r['strategy']}, {r['scanner']})", *cad_lines(r),
+    lines = [f"scanpost plan: {r['part']} ({r['strategy']}, {r['scanner']})", *cad_lines(r), *copy_lines(r),
              f"  surface   {r['surface_faces']} faces, {r['surface_area_mm2']:.0f} mm², "
              f"{r['boundary_loops']} boundary loop(s), scanned from its side with mean normal "
              f"({', '.join('?' if x is None else f'{x:.3f}' for x in r['mean_normal'])})"]

@@ -13,6 +13,7 @@ from ._common import (
     add_verbosity,
     cad_lines,
     check_ranges,
+    copy_lines,
     input_files,
     orientation_lines,
     overlap_line,
@@ -76,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if args.quiet == 0:
         w = report["overlap_width_mean_mm"]
         print("\n".join([
-            f"scanpost simulate: {report['part']} ({report['strategy']}, {report['scanner']})", *cad_lines(report),
+            f"scanpost simulate: {report['part']} ({report['strategy']}, {report['scanner']})", *cad_lines(report), *copy_lines(report),
             f"  passes    {report['passes']}, {report['path_length_mm']:.0f} mm, spacing "
             f"{report['pass_spacing_mean_mm']} mm (CV {100 * (report['pass_spacing_cv'] or 0):.2f} %)",
             f"  coverage  {100 * report['coverage']:.2f} % digitized, {100 * report['overlap_fraction']:.2f} % "

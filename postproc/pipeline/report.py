@@ -63,6 +63,9 @@ def plan_report(plan: Plan) -> dict:
         "unreachable_passes": 0 if plan.dropped is None else plan.dropped.n_passes,
         "scannable_area_mm2": r(plan.surface.area * 1e6, 3),
         "cad": cad_report(plan),
+        "planning_copy": None if plan.mesh is None or not plan.mesh.faces_read else {
+            "faces": len(plan.mesh.faces), "faces_read": plan.mesh.faces_read,
+            "deviation_mm": r(plan.mesh.deviation * 1e3, 4)},
         "patches": [{"patch": i + 1, "faces": len(p.surface.faces),
                      **({"cad_faces": _cad_faces(plan, p)} if cad_of(plan) is not None else {}),
                      "area_mm2": r(p.surface.area * 1e6, 3),

@@ -63,12 +63,15 @@ class SimSettings:
 class Samples:
     """Sample points of a surface: points (S, 3) m, normals (S, 3) unit, face (S,) the face
     of the surface each lies on, weight (S,) the area each stands for, m² (sums to the
-    surface's area)."""
+    surface's area). carrier: (F,) per face of the surface, the face whose samples stand for
+    it: itself, or for a face smaller than half a sample's share, one of the small faces near
+    it that face the same way (one sample for them all)."""
 
     points: np.ndarray
     normals: np.ndarray
     face: np.ndarray
     weight: np.ndarray
+    carrier: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -129,23 +132,53 @@ def sample_spacing(surface: Surface, settings: SimSettings = SimSettings()) -> f
     return settings.sample_spacing or max(1.5e-3, math.sqrt(total / settings.max_samples / (math.sqrt(3) / 4)))
 
 
+def _small_face_groups(surface: Surface, small: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """(carrier (F,), area (F,)): the faces ``small`` (indices) grouped by the cube of edge
+    √cell their first corner falls in and the octant of their normal (the two sides of a thin
+    wall stay apart); one face of each group carries it and the group's area, the others
+    point to it (deterministic)."""
+    n = len(surface.faces)
+    carrier, area = np.arange(n), surface.areas.copy()
+    corner = surface.vertices[surface.faces[small, 0]]  # the cube a face's first corner is in
+    lo, hi = corner.min(axis=0), corner.max(axis=0)
+    edge = max(math.sqrt(cell), float((hi - lo).max()) / (2**18 - 1))  # 18 bits a coordinate
+    q = ((corner - lo) * (1.0 / edge)).astype(np.int64)
+    octant = (surface.normals[small] > 0).astype(np.int64) @ np.array([1, 2, 4])
+    key = (((q[:, 0] << 18 | q[:, 1]) << 18 | q[:, 2]) << 3) | octant
+    order = np.argsort(key)  # by group
+    sk = key[order]
+    head = np.r_[True, sk[1:] != sk[:-1]]
+    group = np.cumsum(head) - 1
+    rep = small[order][head]
+    carrier[small[order]] = rep[group]
+    area[small] = 0.0
+    area[rep] = np.bincount(group, weights=surface.areas[small[order]])
+    return carrier, area
+
+
 def sample_surface(surface: Surface, spacing: float) -> Samples:
     """Area-uniform samples of ``surface``: each face split into m² equal sub-triangles of
-    about ``spacing`` (m) edge, a sample at each centroid (deterministic)."""
+    about ``spacing`` (m) edge (m rounded), a sample at each centroid; faces smaller than half such a
+    sub-triangle share one sample per cube of about its size (:func:`_small_face_groups`), so that the samples
+    do not grow with the face count of a fine mesh (deterministic)."""
     cell = spacing * spacing * math.sqrt(3) / 4
-    m = np.clip(np.ceil(np.sqrt(surface.areas / cell)), 1, 256).astype(np.int64)
+    # m² sub-triangles of 0.25 to 2.25 cells each (rounded: ceil would put up to 4 times as many)
+    m = np.clip(np.round(np.sqrt(surface.areas / cell)), 1, 256).astype(np.int64)
+    small = np.flatnonzero(surface.areas < 0.5 * cell)  # a sample each would stand for less than half a cell
+    carrier, carried = _small_face_groups(surface, small, cell) if len(small) > 1 else \
+        (np.arange(len(surface.faces)), surface.areas)
+    m[carrier != np.arange(len(carrier))] = 0  # carried by another face: no sample of its own
     points, normals, face, weight = [], [], [], []
-    tri = surface.vertices[surface.faces]  # (F, 3, 3)
-    for k in np.unique(m):
+    for k in np.unique(m[m > 0]):
         f = np.flatnonzero(m == k)
         bary = _subdivision(int(k))  # (k², 3)
-        points.append(np.einsum("sc,fcx->fsx", bary, tri[f]).reshape(-1, 3))
+        points.append(np.einsum("sc,fcx->fsx", bary, surface.vertices[surface.faces[f]]).reshape(-1, 3))
         normals.append(np.repeat(surface.normals[f], len(bary), axis=0))
         face.append(np.repeat(f, len(bary)))
-        weight.append(np.repeat(surface.areas[f] / len(bary), len(bary)))
+        weight.append(np.repeat(carried[f] / len(bary), len(bary)))
     order = np.argsort(np.concatenate(face), kind="stable")  # samples grouped by face, in order
     return Samples(points=np.concatenate(points)[order], normals=np.concatenate(normals)[order],
-                   face=np.concatenate(face)[order], weight=np.concatenate(weight)[order])
+                   face=np.concatenate(face)[order], weight=np.concatenate(weight)[order], carrier=carrier)
 
 
 def _sweep(path: ScanPath, step: float, mask: np.ndarray | None):
@@ -331,9 +364,10 @@ def _per_face(surface: Surface, samples: Samples, pairs: np.ndarray, sample_pass
         head = np.r_[True, ff[1:] != ff[:-1]]
         view_angle[ff[head]] = view[ok][order][head]
     klass = np.where(overlap, OVERLAP, np.where(covered, ONCE, MISSED))
+    c = samples.carrier  # a face carried by another has its summary
     return Coverage(samples=samples, sample_passes=sample_passes, reason=why, sample_pass_pairs=pairs,
-                    depth=depth, view=view, noise=noise, passes=digitized.sum(axis=0), distance=distance,
-                    view_angle=view_angle, klass=klass, face_noise=face_noise, digitized=digitized,
+                    depth=depth, view=view, noise=noise, passes=digitized.sum(axis=0)[c], distance=distance[c],
+                    view_angle=view_angle[c], klass=klass[c], face_noise=face_noise[c], digitized=digitized[:, c],
                     frames=frames, rays=rays)
 
 
