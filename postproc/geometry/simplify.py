@@ -10,9 +10,12 @@ so a body's distance to the part is at least its distance to the copy less δ (t
 checks subtract it; the planner keeps the housing δ farther).
 
 δ is bounded, not sampled: each vertex of the part gets an upper bound on its distance to the
-copy (the nearer of the points where the lines along its normal meet the copy, or the
-nearest vertex of the copy where they miss: at the outline, whose vertices the copy keeps), and any other point of a triangle is within the triangle's
-longest edge / √3 of one of its corners (the distance to a set is 1-Lipschitz).
+copy (the nearer of the points where the lines along its normal meet the copy, or its
+nearest point on the copy where those are not near).
+A point of a triangle whose three corners meet one face of the copy is as near as its
+farthest corner (the points they meet, combined alike, lie on that face); a point of any
+other triangle is within the triangle's longest edge / √3 of one of its corners (the
+distance to a set is 1-Lipschitz).
 """
 
 from __future__ import annotations
@@ -32,8 +35,9 @@ PLAN_FACES = 100_000
 PLAN_FACES_RANGE = (10_000, 10_000_000)
 #: a copy farther than this from the part (m) is not used: the part is planned as read
 DEVIATION_MAX = 0.001
-#: the lines along the vertex normals start this far (m) on either side of the vertex
-_PROBE = 0.002
+#: the lines along the vertex normals start this far (m) on either side of the vertex; a
+#: vertex whose lines meet the copy farther than _NEAR off gets its nearest point instead
+_PROBE, _NEAR = 0.002, 5e-5
 
 
 def simplified(vertices: np.ndarray, faces: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
@@ -45,7 +49,7 @@ def simplified(vertices: np.ndarray, faces: np.ndarray, target: int) -> tuple[np
 
     s = pyfqmr.Simplify()
     s.setMesh(np.array(vertices, dtype=np.float64) * 1e3, np.array(faces, dtype=np.int32))  # writable arrays
-    s.simplify_mesh(target_count=int(target), aggressiveness=7, preserve_border=True, verbose=False)
+    s.simplify_mesh(target_count=int(target), aggressiveness=7, max_iterations=30, preserve_border=True, verbose=False)
     v, f, _ = s.getMesh()
     return np.asarray(v, dtype=np.float64) * 1e-3, np.asarray(f, dtype=np.int64)
 
@@ -65,25 +69,42 @@ def vertex_normals(part: Part) -> np.ndarray:
 def deviation(part: Part, copy: Mesh) -> float:
     """An upper bound on the distance from any point of ``part``'s surface to ``copy``'s, m
     (module docstring)."""
-    from .rays import first_hits
+    from .rays import first_hit_faces
 
-    used = used_vertices(part.faces, len(part.vertices))
+    n_v = len(part.vertices)
+    used = np.flatnonzero(used_vertices(part.faces, n_v))
     p = part.vertices[used]
     n = vertex_normals(part)[used]
-    bound = np.abs(first_hits(copy, p + _PROBE * n, -n) - _PROBE)  # from outside, along −n
-    far = np.flatnonzero(~(bound <= _PROBE))
+    bound = np.zeros(n_v)  # per vertex: an upper bound on its distance to the copy
+    hit = np.full(n_v, -1, dtype=np.int64)  # and the copy's face where the bound was found
+    t, face = first_hit_faces(copy, p + _PROBE * n, -n)  # from outside, along −n
+    bound[used], hit[used] = np.abs(t - _PROBE), face
+    far = used[~(bound[used] <= _PROBE)]
     if len(far):  # from inside, along +n
-        bound[far] = np.minimum(bound[far], np.abs(first_hits(copy, p[far] - _PROBE * n[far], n[far]) - _PROBE))
-    far = np.flatnonzero(~(bound <= _PROBE))
-    if len(far):  # both lines miss (at the outline, which the copy keeps) or meet it far off
-        from scipy.spatial import cKDTree
+        m = vertex_normals(part)[far]
+        t, face = first_hit_faces(copy, part.vertices[far] - _PROBE * m, m)
+        better = np.abs(t - _PROBE) < bound[far]
+        bound[far[better]], hit[far[better]] = np.abs(t - _PROBE)[better], face[better]
+    far = used[~(bound[used] <= _NEAR)]
+    if len(far):  # both lines miss (at the outline) or meet the copy aslant (a noisy normal): its nearest point
+        import trimesh
 
-        near = cKDTree(copy.vertices).query(p[far])[0]  # the nearest vertex of the copy
-        bound[far] = np.minimum(bound[far], near)
+        tm = trimesh.Trimesh(copy.vertices, copy.faces, process=False, validate=False)
+        for a in range(0, len(far), 50_000):
+            some = far[a:a + 50_000]
+            _, d, tri = trimesh.proximity.closest_point(tm, part.vertices[some])
+            better = d < bound[some]
+            bound[some[better]], hit[some[better]] = d[better], tri[better]
+    # a point of a face: its corners' points on the copy, combined alike, lie on the copy where
+    # the three are on one face of it (convex); else within the longest edge / √3 of a corner
+    f = part.faces
+    corners = np.maximum(np.maximum(bound[f[:, 0]], bound[f[:, 1]]), bound[f[:, 2]])
     v = part.vertices
-    e = [np.linalg.norm(v[part.faces[:, (i + 1) % 3]] - v[part.faces[:, i]], axis=1) for i in range(3)]
-    longest = float(np.maximum(np.maximum(e[0], e[1]), e[2]).max())
-    return float(bound.max()) + longest / math.sqrt(3.0)
+    longest = np.maximum(np.maximum(np.linalg.norm(v[f[:, 1]] - v[f[:, 0]], axis=1),
+                                    np.linalg.norm(v[f[:, 2]] - v[f[:, 1]], axis=1)),
+                         np.linalg.norm(v[f[:, 0]] - v[f[:, 2]], axis=1))
+    one = (hit[f[:, 0]] >= 0) & (hit[f[:, 0]] == hit[f[:, 1]]) & (hit[f[:, 1]] == hit[f[:, 2]])
+    return float(np.where(one, corners, corners + longest / math.sqrt(3.0)).max())
 
 
 def planning_copy(part: Part, target: int = PLAN_FACES) -> Mesh | None:
