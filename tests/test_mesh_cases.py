@@ -67,6 +67,37 @@ def test_open_sheet_keeps_the_winding_of_most_of_its_area():
     np.testing.assert_allclose(surf.mean_normal, [0, 0, -1], atol=1e-12)
 
 
+def test_scrambled_winding_is_made_consistent_and_outward_on_every_piece():
+    """A closed solid, a sheet and a second solid, each with a random third of its faces
+    reversed: every shared edge is run through both ways after prepare (the winding
+    agrees), the solids' normals point out and the sheet keeps its majority side."""
+    from postproc.geometry.mesh import consistently_wound, prepare
+    from postproc.model import edge_topology
+
+    solid = closed_part()
+    sheet = plane(n=31, m=21)
+    v = np.vstack([solid.vertices, sheet.vertices + [0.5, 0.0, 0.0], solid.vertices + [0.0, 0.5, 0.0]])
+    f = np.vstack([solid.faces, sheet.faces + len(solid.vertices),
+                   solid.faces + len(solid.vertices) + len(sheet.vertices)])
+    rng = np.random.default_rng(3)
+    back = rng.random(len(f)) < 0.33
+    back[len(solid.faces)] = False  # the sheet's first face as read: most of it is reversed below
+    back[len(solid.faces) + 1:len(solid.faces) + len(sheet.faces)] = True
+    scrambled = f.copy()
+    scrambled[back] = scrambled[back][:, ::-1]
+    part = prepare(Mesh(v, scrambled))
+    assert len(part.faces) == len(f)
+    assert consistently_wound(part.faces, edge_topology(part.faces))
+    centre = part.vertices[part.faces].mean(axis=1)
+    for piece in np.unique(part.piece):
+        sel = part.piece == piece
+        if part.solid[piece]:  # outward: the normals point away from the piece's middle
+            out = centre[sel] - centre[sel].mean(axis=0)
+            assert (np.einsum("ij,ij->i", out, part.normals[sel]) > 0).mean() > 0.95
+        else:  # the side most of the sheet's area had: −z
+            assert (part.normals[sel][:, 2] < 0).all()
+
+
 def test_tube_is_refused_in_the_flatten_stage(cli, tmp_path):
     mesh = cylinder(radius=0.04, length=0.2, angle=2 * np.pi, n=21, m=65)  # seam welded on reading
     f = write_stl(mesh, tmp_path / "tube.stl")

@@ -240,33 +240,60 @@ def consistently_wound(faces: np.ndarray, topo: EdgeTopology) -> bool:
     return bool((runs[topo.edge_face_count == 2] == 1).all())
 
 
-def _orient(vertices: np.ndarray, faces: np.ndarray, closed: bool, topo: EdgeTopology
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _reversed_to_agree(faces: np.ndarray, topo: EdgeTopology, labels: np.ndarray) -> np.ndarray:
+    """(F,) bool, the faces to reverse so that the two faces on each edge run through it in
+    opposite directions: each piece (``labels``) keeps its first face as it is and the others
+    follow it across their shared edges (breadth first from it; a piece that cannot be
+    oriented, a Möbius band, keeps an edge that disagrees)."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import breadth_first_order
+
+    n = len(faces)
+    fe = topo.face_edges.reshape(-1)
+    forward = (faces < np.roll(faces, -1, axis=1)).reshape(-1)  # each half-edge: low → high
+    half = np.flatnonzero(topo.edge_face_count[fe] == 2)
+    half = half[np.argsort(fe[half], kind="stable")]
+    a, b = half[0::2], half[1::2]  # the two half-edges of each edge two faces share
+    disagree = forward[a] == forward[b]
+    first = np.unique(labels, return_index=True)[1]  # a root for each piece: node n links them all
+    rows, cols = np.r_[a // 3, np.full(len(first), n)], np.r_[b // 3, first]
+    graph = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n + 1, n + 1)).tocsr()
+    _, pred = breadth_first_order(graph, n, directed=False, return_predecessors=True)
+    pred[n] = n
+    # whether each face disagrees with its predecessor: look its edge up
+    lo, hi = np.minimum(rows, cols), np.maximum(rows, cols)
+    key = lo * (n + 1) + hi
+    order = np.argsort(key)
+    step_lo, step_hi = np.minimum(np.arange(n + 1), pred), np.maximum(np.arange(n + 1), pred)
+    at = np.searchsorted(key[order], step_lo * (n + 1) + step_hi)
+    parity = np.r_[disagree, np.zeros(len(first), dtype=bool)][order[np.minimum(at, len(key) - 1)]]
+    parity[n] = False
+    while True:  # pointer jumping: the parity of the whole path to the root, log(depth) steps
+        up = pred[pred]
+        if (up == pred).all():
+            break
+        parity, pred = parity ^ parity[pred], up
+    return parity[:n]
+
+
+def _orient(vertices: np.ndarray, faces: np.ndarray, closed: bool, topo: EdgeTopology, normals: np.ndarray,
+            areas: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Consistent winding, and per connected piece the side that faces out.
 
     A piece that is closed — or nearly: its boundary (a crack, a dropped sliver) is short
     next to its size, boundary length < 0.5·sqrt(area) — is turned so that its signed
     volume is positive (outward normals). An open sheet keeps the winding most of its area
-    had in the file. ``topo``: the faces' edges. Returns (faces, component label per face,
-    solid flag per component, unit normals, areas).
+    had in the file. ``topo``, ``normals``, ``areas``: the faces' edges, unit normals and
+    areas as read. Returns (faces, component label per face, solid flag per component, unit
+    normals).
     """
-    import warnings
-
-    import trimesh
-
-    before, areas = _face_geometry(vertices, faces)
-    normals = before
-    if not consistently_wound(faces, topo):
-        tm = trimesh.Trimesh(vertices=vertices, faces=faces, process=False, validate=False)
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore")
-            trimesh.repair.fix_winding(tm)
-        faces = np.asarray(tm.faces, dtype=np.int64).copy()
-        normals, areas = _face_geometry(vertices, faces)
-        topo = edge_topology(faces)
-    else:
-        faces = faces.copy()
+    before = normals
+    faces = faces.copy()
     labels = face_components(faces, topo)
+    if not consistently_wound(faces, topo):
+        back = _reversed_to_agree(faces, topo, labels)
+        faces[back] = faces[back][:, ::-1]
+        normals = np.where(back[:, None], -normals, normals)  # the edges stay: topo holds
     n_comp = int(labels.max()) + 1
     edge_len = np.linalg.norm(vertices[topo.edges[:, 0]] - vertices[topo.edges[:, 1]], axis=1)
     on_boundary = (topo.edge_face_count == 1)[topo.face_edges]  # (F, 3)
@@ -275,21 +302,18 @@ def _orient(vertices: np.ndarray, faces: np.ndarray, closed: bool, topo: EdgeTop
     area = np.bincount(labels, weights=areas, minlength=n_comp)
     solid = closed | (boundary < 0.5 * np.sqrt(area))
     agree = np.einsum("ij,ij->i", normals, before) >= 0
-    turned = np.zeros(n_comp, dtype=bool)
-    for c in range(n_comp):
-        sel = labels == c
-        if solid[c]:
-            centre = vertices[faces[sel]].reshape(-1, 3).mean(axis=0)
-            p0, p1, p2 = (vertices[faces[sel][:, k]] - centre for k in range(3))
-            flip = np.einsum("ij,ij->i", p0, np.cross(p1, p2)).sum() < 0
-        else:
-            flip = areas[sel][~agree[sel]].sum() > areas[sel][agree[sel]].sum()
-        turned[c] = flip
+    corners = np.bincount(labels, minlength=n_comp) * 3.0
+    centre = np.stack([np.bincount(labels, weights=vertices[faces, k].sum(axis=1), minlength=n_comp)
+                       for k in range(3)], 1) / corners[:, None]  # each piece's mean corner
+    p0, p1, p2 = (vertices[faces[:, k]] - centre[labels] for k in range(3))
+    volume = np.bincount(labels, weights=np.einsum("ij,ij->i", p0, np.cross(p1, p2)), minlength=n_comp)
+    against = np.bincount(labels, weights=areas * ~agree, minlength=n_comp)
+    turned = np.where(solid, volume < 0, against > area - against)
     if turned.any():
         sel = turned[labels]
         faces[sel] = faces[sel][:, ::-1]
         normals = np.where(sel[:, None], -normals, normals)
-    return faces, labels, solid, normals, areas
+    return faces, labels, solid, normals
 
 
 def _drop_duplicate_faces(faces: np.ndarray, n_vertices: int) -> np.ndarray:
@@ -325,11 +349,15 @@ def prepare(mesh: Mesh) -> Part:
     vertices, faces = mesh.vertices, mesh.faces
     face_ids = np.arange(len(faces))
 
+    normals = areas = None
+
     def drop(keep: np.ndarray, what: str) -> None:
-        nonlocal faces, face_ids
+        nonlocal faces, face_ids, normals, areas
         if not keep.all():
             log.warning("%s: select: %s", src, what)
             faces, face_ids = faces[keep], face_ids[keep]
+            if normals is not None:
+                normals, areas = normals[keep], areas[keep]
         if len(faces) == 0:
             raise InputError("no usable face is left after the repairs", file=src, stage="select")
 
@@ -338,7 +366,7 @@ def prepare(mesh: Mesh) -> Part:
     topo = edge_topology(faces)
     closed = bool((topo.edge_face_count == 2).all())  # before dropping slivers
 
-    _, areas = _face_geometry(vertices, faces)
+    normals, areas = _face_geometry(vertices, faces)
     scale = float(np.linalg.norm(np.ptp(vertices, axis=0)))
     degenerate = ~(areas > 1e-12 * scale * scale) | (faces[:, 0] == faces[:, 1]) | \
         (faces[:, 1] == faces[:, 2]) | (faces[:, 2] == faces[:, 0])
@@ -348,12 +376,12 @@ def prepare(mesh: Mesh) -> Part:
 
     n_bad = int((topo.edge_face_count > 2).sum())
     if n_bad:
-        keep = _manifold_faces(topo, _face_geometry(vertices, faces)[0])
+        keep = _manifold_faces(topo, normals)
         drop(keep, f"{n_bad} non-manifold edges (shared by more than two faces): dropped "
                    f"{int((~keep).sum())} faces to leave two on each")
         topo = edge_topology(faces)
 
-    faces, piece, solid, normals, areas = _orient(vertices, faces, closed, topo)
+    faces, piece, solid, normals = _orient(vertices, faces, closed, topo, normals, areas)
     piece_area = np.bincount(piece, weights=areas)
     tiny = piece_area < TINY_PIECE * piece_area.sum()
     if tiny.any():
