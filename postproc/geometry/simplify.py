@@ -33,8 +33,9 @@ log = logging.getLogger("scanpost")
 PLAN_FACES = 100_000
 #: the range of ``--plan-faces`` (0: plan on the part as read, whatever its size)
 PLAN_FACES_RANGE = (10_000, 10_000_000)
-#: a copy farther than this from the part (m) is not used: the part is planned as read
-DEVIATION_MAX = 0.001
+#: a copy farther than this from the part (m) is not used: the part is planned as read; nor
+#: is one tried where more than LONG_SHARE of the triangles are longer than √3 times it
+DEVIATION_MAX, LONG_SHARE = 0.001, 0.01
 #: the lines along the vertex normals start this far (m) on either side of the vertex; a
 #: vertex whose lines meet the copy farther than _NEAR off gets its nearest point instead
 _PROBE, _NEAR = 0.002, 5e-5
@@ -64,6 +65,14 @@ def vertex_normals(part: Part) -> np.ndarray:
             out[:, k] += np.bincount(part.faces[:, c], weights=w[:, k], minlength=n)
     norm = np.linalg.norm(out, axis=1)
     return np.divide(out, norm[:, None], out=np.zeros_like(out), where=norm[:, None] > 0)
+
+
+def longest_edges(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(F,) each triangle's longest edge, m."""
+    v, f = vertices, faces
+    return np.maximum(np.maximum(np.linalg.norm(v[f[:, 1]] - v[f[:, 0]], axis=1),
+                                 np.linalg.norm(v[f[:, 2]] - v[f[:, 1]], axis=1)),
+                      np.linalg.norm(v[f[:, 0]] - v[f[:, 2]], axis=1))
 
 
 def deviation(part: Part, copy: Mesh) -> float:
@@ -99,10 +108,7 @@ def deviation(part: Part, copy: Mesh) -> float:
     # the three are on one face of it (convex); else within the longest edge / √3 of a corner
     f = part.faces
     corners = np.maximum(np.maximum(bound[f[:, 0]], bound[f[:, 1]]), bound[f[:, 2]])
-    v = part.vertices
-    longest = np.maximum(np.maximum(np.linalg.norm(v[f[:, 1]] - v[f[:, 0]], axis=1),
-                                    np.linalg.norm(v[f[:, 2]] - v[f[:, 1]], axis=1)),
-                         np.linalg.norm(v[f[:, 0]] - v[f[:, 2]], axis=1))
+    longest = longest_edges(part.vertices, f)
     one = (hit[f[:, 0]] >= 0) & (hit[f[:, 0]] == hit[f[:, 1]]) & (hit[f[:, 1]] == hit[f[:, 2]])
     return float(np.where(one, corners, corners + longest / math.sqrt(3.0)).max())
 
@@ -113,6 +119,11 @@ def planning_copy(part: Part, target: int = PLAN_FACES) -> Mesh | None:
     comes from a CAD file (its CAD faces must be kept) or the copy would deviate more than
     ``DEVIATION_MAX``."""
     if target <= 0 or len(part.faces) <= target or part.cad_face is not None:
+        return None
+    long = np.mean(longest_edges(part.vertices, part.faces) / math.sqrt(3.0) > DEVIATION_MAX)
+    if long > LONG_SHARE:  # most of them would be bounded by their size: no use simplifying
+        log.info("%s: select: %.1f %% of the part's triangles are longer than %.2f mm: planned as "
+                 "read, not on a simplified copy", part.source, 100 * long, math.sqrt(3.0) * DEVIATION_MAX * 1e3)
         return None
     v, f = simplified(part.vertices, part.faces, target)
     copy = Mesh(v, f, part.source, faces_read=len(part.faces))

@@ -14,9 +14,13 @@ distance above the clearance wanted, nor by more than max(1 mm, 10 %) of its dis
 joint's turn times the body's reach from that joint's axis: conservative advancement), so no
 contact is stepped over and the smallest distance is found within that much (and where it is
 made exact, the samples next to it are searched for a nearer one). The distance of
-a body near the part is a lower bound within max(1 mm, 10 %) of it: the distance to the part's
-point found last, confirmed by a collision query with a margin (cheap where the margin is not
-close to the distance), an exact distance query where it is not confirmed.
+a body near the part is a lower bound within max(1 mm, 10 %) of it: the distance to the
+nearest of the points spread over the part less how far the part can be from them, where
+that is within the tolerance (a BVH distance query of a box over a finely meshed face visits
+thousands of triangles); else the distance to the part's point found last, confirmed by a
+collision query with a margin (cheap where the margin is not close to the distance), an exact
+distance query where it is not confirmed. A part planned on its simplified copy
+(:mod:`postproc.geometry.simplify`) has every distance to it less the copy's deviation.
 """
 
 from __future__ import annotations
@@ -163,6 +167,26 @@ def _surface_cloud(v: np.ndarray, f: np.ndarray, spacing: float = CLOUD_SPACING)
     return cKDTree(cloud), 0.6 * spread
 
 
+def _coarser_clouds(cloud, spread: float, edges: tuple[float, ...] = (0.002, 0.004, 0.008, 0.016, 0.032)):
+    """[(KD-tree, points, spread)] of the cloud and of one point per cube of each edge in
+    ``edges`` (m) — any point of the part within the cloud's spread plus the cube's diagonal
+    of one — finest first, those that thin the cloud by half or more."""
+    from scipy.spatial import cKDTree
+
+    points = np.asarray(cloud.data)
+    out = [(cloud, points, spread)]
+    lo = points.min(axis=0)
+    for edge in edges:
+        q = np.floor((points - lo) / edge).astype(np.int64)
+        key = (q[:, 0] * (q[:, 1].max() + 1) + q[:, 1]) * (q[:, 2].max() + 1) + q[:, 2]
+        first = np.unique(key, return_index=True)[1]
+        if 2 * len(first) > len(out[-1][1]):
+            continue
+        kept = points[np.sort(first)]
+        out.append((cKDTree(kept), kept, spread + math.sqrt(3.0) * edge))
+    return out
+
+
 def _translation(v) -> np.ndarray:
     out = np.eye(4)
     out[:3, 3] = v
@@ -233,7 +257,7 @@ class Scene:
         # a cheap lower bound: the nearest of points spread over the part (at most ``spread``
         # from any point of its surface) less that spread
         self.cloud, self.spread = _surface_cloud(v, f)
-        self._points = self.cloud.data
+        self.levels = _coarser_clouds(self.cloud, self.spread)
         frame, centre, size = table_box(v, up, rest)
         self.table_pose = np.eye(4)
         self.table_pose[:3, :3], self.table_pose[:3, 3] = frame, centre
@@ -345,15 +369,17 @@ class Scene:
         over = bool((np.abs(rel[:2]) <= self.table_half[:2]).all() and rel[2] > 0.0)
         return float((np.abs(rel) - self.table_half - support).max()), over
 
-    def _cloud_distance(self, k: int, pose: np.ndarray, within: float) -> tuple[float, np.ndarray | None]:
-        """(the distance from body k at ``pose`` to the nearest point of the cloud, that
-        point), looking at the points within ``within`` (m) of the body's bounding sphere;
-        (inf, None) where there is none."""
+    def _cloud_distance(self, k: int, pose: np.ndarray, within: float, level: int = 0
+                        ) -> tuple[float, np.ndarray | None]:
+        """(the distance from body k at ``pose`` to the nearest point of the cloud (its
+        coarser ``level``: :attr:`levels`), that point), looking at the points within
+        ``within`` (m) of the body's bounding sphere; (inf, None) where there is none."""
         b = self.bodies[k]
-        idx = self.cloud.query_ball_point(pose[:3, 3], b.radius + within)
+        tree, points, _ = self.levels[level]
+        idx = tree.query_ball_point(pose[:3, 3], b.radius + within, return_sorted=False)
         if not len(idx):
             return math.inf, None
-        p = self._points[np.asarray(idx)]
+        p = points[np.asarray(idx)]
         rel = (p - pose[:3, 3]) @ pose[:3, :3]  # the points in the body's frame
         if b.kind == "box":
             out = np.abs(rel) - 0.5 * np.asarray(b.dims)
@@ -379,10 +405,19 @@ class Scene:
         # point to the body's centre (inside the body)
         upper = self._point_distance(k, pose, witness) if witness is not None else \
             float(self.cloud.query(pose[:3, 3])[0])
-        d, point = self._cloud_distance(k, pose, upper)  # no BVH traversal: slow along a large face
-        if point is not None and self.spread <= tolerance(max(d - self.spread, 0.0)):
-            self.witness[k] = point
-            return d - self.spread - self.slack
+        # no BVH traversal (slow along a large finely meshed face): the coarsest cloud the
+        # tolerance allows, a finer one where the distance found is smaller than thought
+        for level in range(len(self.levels) - 1, -1, -1):
+            spread = self.levels[level][2]
+            if level and spread > tolerance(upper):
+                continue
+            d, point = self._cloud_distance(k, pose, upper, level)
+            if point is None:
+                break
+            if spread <= tolerance(max(d - spread, 0.0)):
+                self.witness[k] = point
+                return d - spread - self.slack
+            upper = min(upper, d)
         if witness is not None:
             margin = upper - tolerance(upper)
             if margin > 0:
