@@ -10,8 +10,8 @@ so a body's distance to the part is at least its distance to the copy less δ (t
 checks subtract it; the planner keeps the housing δ farther).
 
 δ is bounded, not sampled: each vertex of the part gets an upper bound on its distance to the
-copy (the nearer of the points where the lines along its normal meet the copy, or its
-nearest point on the copy where those are not near).
+copy (the nearer of the points where the lines along its normal meet the copy, or where
+those are not near, its nearest point on the faces round its nearest vertices of the copy).
 A point of a triangle whose three corners meet one face of the copy is as near as its
 farthest corner (the points they meet, combined alike, lie on that face); a point of any
 other triangle is within the triangle's longest edge / √3 of one of its corners (the
@@ -75,40 +75,64 @@ def longest_edges(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
                       np.linalg.norm(v[f[:, 0]] - v[f[:, 2]], axis=1))
 
 
-def deviation(part: Part, copy: Mesh) -> float:
+def _near_faces(copy: Mesh, points: np.ndarray, k: int = 12) -> tuple[np.ndarray, np.ndarray]:
+    """(distance (n,), face (n,)): for each point the nearest of the copy's faces round its
+    ``k`` nearest vertices — an upper bound on its distance to the copy (any of its faces
+    gives one)."""
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    _, near = cKDTree(copy.vertices).query(points, k=min(k, len(copy.vertices)))
+    near = near.reshape(len(points), -1)
+    corner = copy.faces.reshape(-1)
+    order = np.argsort(corner, kind="stable")
+    start = np.searchsorted(corner[order], np.arange(len(copy.vertices) + 1))
+    counts = (start[near + 1] - start[near]).reshape(-1)  # faces round each near vertex
+    owner = np.repeat(np.repeat(np.arange(len(points)), near.shape[1]), counts)
+    first = np.repeat(start[near.reshape(-1)], counts)
+    offset = np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
+    faces = order[first + offset] // 3
+    d = np.linalg.norm(trimesh.triangles.closest_point(copy.vertices[copy.faces[faces]], points[owner])
+                       - points[owner], axis=1)
+    best = np.full(len(points), np.inf)
+    np.minimum.at(best, owner, d)
+    face = np.full(len(points), -1, dtype=np.int64)
+    at = np.flatnonzero(d == best[owner])
+    face[owner[at]] = faces[at]
+    return best, face
+
+
+def deviation(part: Part, copy: Mesh, longest: np.ndarray | None = None) -> float:
     """An upper bound on the distance from any point of ``part``'s surface to ``copy``'s, m
-    (module docstring)."""
+    (module docstring). longest: (F,) the part's triangles' longest edges, if known."""
     from .rays import first_hit_faces
 
     n_v = len(part.vertices)
     used = np.flatnonzero(used_vertices(part.faces, n_v))
     p = part.vertices[used]
-    n = vertex_normals(part)[used]
+    normals = vertex_normals(part)
+    n = normals[used]
     bound = np.zeros(n_v)  # per vertex: an upper bound on its distance to the copy
     hit = np.full(n_v, -1, dtype=np.int64)  # and the copy's face where the bound was found
     t, face = first_hit_faces(copy, p + _PROBE * n, -n)  # from outside, along −n
     bound[used], hit[used] = np.abs(t - _PROBE), face
     far = used[~(bound[used] <= _PROBE)]
     if len(far):  # from inside, along +n
-        m = vertex_normals(part)[far]
+        m = normals[far]
         t, face = first_hit_faces(copy, part.vertices[far] - _PROBE * m, m)
         better = np.abs(t - _PROBE) < bound[far]
         bound[far[better]], hit[far[better]] = np.abs(t - _PROBE)[better], face[better]
     far = used[~(bound[used] <= _NEAR)]
-    if len(far):  # both lines miss (at the outline) or meet the copy aslant (a noisy normal): its nearest point
-        import trimesh
-
-        tm = trimesh.Trimesh(copy.vertices, copy.faces, process=False, validate=False)
-        for a in range(0, len(far), 50_000):
-            some = far[a:a + 50_000]
-            _, d, tri = trimesh.proximity.closest_point(tm, part.vertices[some])
-            better = d < bound[some]
-            bound[some[better]], hit[some[better]] = d[better], tri[better]
+    for a in range(0, len(far), 50_000):  # the lines miss (at the outline) or meet the copy aslant
+        some = far[a:a + 50_000]  # (a noisy normal): the nearest of the faces round it
+        d, tri = _near_faces(copy, part.vertices[some])
+        better = d < bound[some]
+        bound[some[better]], hit[some[better]] = d[better], tri[better]
     # a point of a face: its corners' points on the copy, combined alike, lie on the copy where
     # the three are on one face of it (convex); else within the longest edge / √3 of a corner
     f = part.faces
     corners = np.maximum(np.maximum(bound[f[:, 0]], bound[f[:, 1]]), bound[f[:, 2]])
-    longest = longest_edges(part.vertices, f)
+    longest = longest_edges(part.vertices, f) if longest is None else longest
     one = (hit[f[:, 0]] >= 0) & (hit[f[:, 0]] == hit[f[:, 1]]) & (hit[f[:, 1]] == hit[f[:, 2]])
     return float(np.where(one, corners, corners + longest / math.sqrt(3.0)).max())
 
@@ -120,14 +144,15 @@ def planning_copy(part: Part, target: int = PLAN_FACES) -> Mesh | None:
     ``DEVIATION_MAX``."""
     if target <= 0 or len(part.faces) <= target or part.cad_face is not None:
         return None
-    long = np.mean(longest_edges(part.vertices, part.faces) / math.sqrt(3.0) > DEVIATION_MAX)
+    longest = longest_edges(part.vertices, part.faces)
+    long = np.mean(longest / math.sqrt(3.0) > DEVIATION_MAX)
     if long > LONG_SHARE:  # most of them would be bounded by their size: no use simplifying
         log.info("%s: select: %.1f %% of the part's triangles are longer than %.2f mm: planned as "
                  "read, not on a simplified copy", part.source, 100 * long, math.sqrt(3.0) * DEVIATION_MAX * 1e3)
         return None
     v, f = simplified(part.vertices, part.faces, target)
     copy = Mesh(v, f, part.source, faces_read=len(part.faces))
-    delta = deviation(part, copy)
+    delta = deviation(part, copy, longest)
     if not delta <= DEVIATION_MAX:
         log.info("%s: select: the part's %d-face copy would lie up to %.3f mm off it (more than "
                  "%.3f mm): planned as read", part.source, len(f), delta * 1e3, DEVIATION_MAX * 1e3)
