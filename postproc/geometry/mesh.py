@@ -93,8 +93,8 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
                          file=name, stage="read")
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise InputError("faces refer to vertices that do not exist", file=name, stage="read")
-    bad = ~np.isfinite(vertices).all(axis=1)
-    used_bad = np.flatnonzero(bad[faces].any(axis=1))
+    bad = None if np.isfinite(vertices).all() else ~np.isfinite(vertices).all(axis=1)
+    used_bad = [] if bad is None else np.flatnonzero(bad[faces].any(axis=1))
     if len(used_bad):
         v = int(np.flatnonzero(bad)[0])
         raise InputError(f"{len(used_bad)} faces have NaN or infinite coordinates "
@@ -168,9 +168,10 @@ def _merge_vertices(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray
     """Weld vertices that fall in the same cell of a grid 2⁻²⁰ of the part size wide (about
     0.3 µm on a 300 mm part): STL stores a vertex per corner, and CAD exporters round the
     copies differently. Each kept vertex keeps the coordinates of its first copy."""
-    used = vertices[used_vertices(faces, len(vertices))]
-    lo = used.min(axis=0)
-    cell = float(np.linalg.norm(np.ptp(used, axis=0))) / 2**20 or 1.0
+    mask = used_vertices(faces, len(vertices))
+    used = vertices if mask.all() else vertices[mask]  # a binary STL's corners: all used
+    lo, hi = used.min(axis=0), used.max(axis=0)
+    cell = float(np.linalg.norm(hi - lo)) / 2**20 or 1.0
     q = np.clip(np.round((vertices - lo) / cell), 0, 2**21 - 1).astype(np.int64)
     key = (q[:, 0] << 42) | (q[:, 1] << 21) | q[:, 2]  # 21 bits a coordinate: one int64
     _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
@@ -302,13 +303,17 @@ def _orient(vertices: np.ndarray, faces: np.ndarray, closed: bool, topo: EdgeTop
     area = np.bincount(labels, weights=areas, minlength=n_comp)
     solid = closed | (boundary < 0.5 * np.sqrt(area))
     agree = np.einsum("ij,ij->i", normals, before) >= 0
-    corners = np.bincount(labels, minlength=n_comp) * 3.0
-    centre = np.stack([np.bincount(labels, weights=vertices[faces, k].sum(axis=1), minlength=n_comp)
-                       for k in range(3)], 1) / corners[:, None]  # each piece's mean corner
-    p0, p1, p2 = (vertices[faces[:, k]] - centre[labels] for k in range(3))
-    volume = np.bincount(labels, weights=np.einsum("ij,ij->i", p0, np.cross(p1, p2)), minlength=n_comp)
     against = np.bincount(labels, weights=areas * ~agree, minlength=n_comp)
-    turned = np.where(solid, volume < 0, against > area - against)
+    turned = ~solid & (against > area - against)
+    if solid.any():  # their signed volumes, about each piece's mean corner
+        sel = np.flatnonzero(solid[labels])
+        f, lab = faces[sel], labels[sel]
+        corners = np.bincount(lab, minlength=n_comp) * 3.0
+        centre = np.stack([np.bincount(lab, weights=vertices[f, k].sum(axis=1), minlength=n_comp)
+                           for k in range(3)], 1) / np.maximum(corners, 1.0)[:, None]
+        p0, p1, p2 = (vertices[f[:, k]] - centre[lab] for k in range(3))
+        volume = np.bincount(lab, weights=np.einsum("ij,ij->i", p0, np.cross(p1, p2)), minlength=n_comp)
+        turned |= solid & (volume < 0)
     if turned.any():
         sel = turned[labels]
         faces[sel] = faces[sel][:, ::-1]
