@@ -142,6 +142,8 @@ def tolerance(distance: float):
 #: point of the part is within 0.6 of it of one of them (when its triangles are not larger
 #: than 64 times this)
 CLOUD_SPACING = 4e-3
+#: a distance from the cloud looks at no more points than this
+CLOUD_MOST = 30_000
 
 
 def _surface_cloud(v: np.ndarray, f: np.ndarray, spacing: float = CLOUD_SPACING):
@@ -373,9 +375,12 @@ class Scene:
                         ) -> tuple[float, np.ndarray | None]:
         """(the distance from body k at ``pose`` to the nearest point of the cloud (its
         coarser ``level``: :attr:`levels`), that point), looking at the points within
-        ``within`` (m) of the body's bounding sphere; (inf, None) where there is none."""
+        ``within`` (m) of the body's bounding sphere; (inf, None) where there is none or more
+        than ``CLOUD_MOST`` (a BVH query is then the cheaper)."""
         b = self.bodies[k]
         tree, points, _ = self.levels[level]
+        if tree.query_ball_point(pose[:3, 3], b.radius + within, return_length=True) > CLOUD_MOST:
+            return math.inf, None
         idx = tree.query_ball_point(pose[:3, 3], b.radius + within, return_sorted=False)
         if not len(idx):
             return math.inf, None
