@@ -55,11 +55,12 @@ def conformal_energy(vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray) ->
     return float(np.vdot(r, r).real)
 
 
-def far_boundary_pair(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(2,) ids of two boundary vertices far apart (two farthest-point sweeps)."""
+def far_boundary_pair(vertices: np.ndarray, faces: np.ndarray, topo=None) -> np.ndarray:
+    """(2,) ids of two boundary vertices far apart (two farthest-point sweeps); ``topo`` the
+    faces' :class:`~postproc.model.EdgeTopology`, if known."""
     from .mesh import edge_topology, used_vertices
 
-    topo = edge_topology(faces)
+    topo = edge_topology(faces) if topo is None else topo
     boundary = np.flatnonzero(used_vertices(topo.edges[topo.edge_face_count == 1], len(vertices)))
     if len(boundary) < 2:
         raise InputError("the surface has no boundary to pin the flattening to", stage="flatten")
@@ -71,7 +72,7 @@ def far_boundary_pair(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def lscm(vertices: np.ndarray, faces: np.ndarray, pinned: np.ndarray | None = None,
-         pinned_uv: np.ndarray | None = None) -> np.ndarray:
+         pinned_uv: np.ndarray | None = None, topo=None) -> np.ndarray:
     """Least-squares conformal map of a triangle mesh with pinned vertices.
 
     Parameters
@@ -81,6 +82,7 @@ def lscm(vertices: np.ndarray, faces: np.ndarray, pinned: np.ndarray | None = No
     pinned: (P,) vertex ids to hold (P ≥ 2); by default two boundary vertices far apart.
     pinned_uv: (P, 2) their positions; by default the first at the origin and the second on
         the +u axis at their 3D distance, which gives the map a scale close to one.
+    topo: the faces' :class:`~postproc.model.EdgeTopology`, if known.
 
     Returns
     -------
@@ -93,7 +95,10 @@ def lscm(vertices: np.ndarray, faces: np.ndarray, pinned: np.ndarray | None = No
     faces = np.asarray(faces, dtype=np.int64)
     n_vert = len(vertices)
     if pinned is None:
-        pinned = far_boundary_pair(vertices, faces)
+        from .mesh import edge_topology
+
+        topo = edge_topology(faces) if topo is None else topo
+        pinned = far_boundary_pair(vertices, faces, topo)
     pinned = np.asarray(pinned, dtype=np.int64)
     if pinned_uv is None:
         if len(pinned) != 2:
@@ -115,22 +120,23 @@ def lscm(vertices: np.ndarray, faces: np.ndarray, pinned: np.ndarray | None = No
     # the unknowns in a nested-dissection order (any order gives the same solution; an edge
     # missed would only cost fill)
     if n_free > DISSECTION_ABOVE:
-        edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)  # inner edges twice: no matter
+        from .mesh import edge_topology
+
+        edges = (edge_topology(faces) if topo is None else topo).edges  # each once
         order = dissection_order(vertices[free], index[edges[free[edges[:, 0]] & free[edges[:, 1]]]])
     else:  # SuperLU's minimum degree is as good on small meshes
         order = np.arange(n_free)
-    rank = np.full(n_vert, -1, dtype=np.int64)  # each vertex's unknown, −1 where pinned
+    rank = np.empty(n_vert, dtype=np.int64)  # each vertex's unknown; the pinned ones last
     rank[np.flatnonzero(free)[order]] = np.arange(n_free)
+    rank[~free] = n_free + np.arange(n_vert - n_free)
     # C^H C, one 3 × 3 block per face; the pinned columns move to the right-hand side
     corner = rank[faces]
     rows = np.repeat(corner, 3, axis=1).ravel()
     cols = np.tile(corner, (1, 3)).ravel()
     vals = (np.conj(c)[:, :, None] * c[:, None, :]).ravel()
-    both = (rows >= 0) & (cols >= 0)
-    side = (rows >= 0) & (cols < 0)
-    contrib = -vals[side] * z_pin[np.tile(faces, (1, 3)).ravel()[side]]
-    rhs = (np.bincount(rows[side], contrib.real, n_free) + 1j * np.bincount(rows[side], contrib.imag, n_free))
-    normal = sp.csc_matrix((vals[both], (rows[both], cols[both])), shape=(n_free, n_free))
+    full = sp.csc_matrix((vals, (rows, cols)), shape=(n_vert, n_vert))
+    normal = full[:n_free, :n_free]
+    rhs = -(full[:n_free, n_free:] @ z_pin[~free])
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
@@ -161,46 +167,75 @@ def dissection_order(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
     part is cut at the median of its widest coordinate, the vertices of one side with a
     neighbour on the other (the separator) go after both sides, and each side is ordered the
     same way, down to ``DISSECTION_LEAF`` vertices. For a surface mesh the separators are
-    about √n long, which keeps the factor's fill near n log n."""
+    about √n long, which keeps the factor's fill near n log n. All the parts of a level are
+    cut at once: the vertices sorted by (part, rank along the part's axis)."""
     n = len(points)
-    coords = np.ascontiguousarray(np.asarray(points, dtype=np.float64).T)  # (3, n): rows reduce fast
+    coords = np.asarray(points, dtype=np.float64)
     edges = np.asarray(edges, dtype=np.int64)
+    rank = np.empty((3, n), dtype=np.int64)  # each vertex's rank along each axis
+    for a in range(3):
+        rank[a, np.argsort(coords[:, a], kind="stable")] = np.arange(n)
     out = np.empty(n, dtype=np.int64)
-    side = np.zeros(n, dtype=np.int8)  # scratch, reset after each part: 1 low, 2 high
+    side = np.zeros(n, dtype=np.int8)  # scratch: 1 low, 2 high
     cut = np.zeros(n, dtype=bool)  # scratch: the separator
-    # a part: its vertices, its edges, its place in out, its bounding box (the parent's, cut)
-    todo = [(np.arange(n), edges[:, 0].copy(), edges[:, 1].copy(), 0, n, coords.min(axis=1), coords.max(axis=1))]
-    while todo:
-        verts, e0, e1, lo, hi, box_lo, box_hi = todo.pop()
-        if len(verts) <= DISSECTION_LEAF:
-            out[lo:hi] = verts
-            continue
-        if len(verts) > BOX_BELOW:  # the true box: a better cut; the parent's, cut, below
-            p = coords[:, verts]
-            box_lo, box_hi = p.min(axis=1), p.max(axis=1)
-        axis = int(np.argmax(box_hi - box_lo))
-        x = coords[axis, verts]
-        half = len(verts) // 2
-        split = np.argpartition(x, half)
-        mid = x[split[half]]
-        side[verts[split[:half]]] = 1
-        side[verts[split[half:]]] = 2
+    alive = np.ones(n, dtype=bool)  # not yet placed
+    verts, part = np.arange(n), np.zeros(n, dtype=np.int64)  # grouped by part
+    lo, hi = np.array([0]), np.array([n])  # each part's place in out
+    box_lo, box_hi = coords.min(axis=0)[None], coords.max(axis=0)[None]  # the parent's box, cut
+    e0, e1 = edges[:, 0], edges[:, 1]
+    while len(verts):
+        size = np.bincount(part, minlength=len(lo))
+        start = np.cumsum(size) - size
+        leaf = size <= DISSECTION_LEAF
+        if leaf.any():  # small parts: placed as they are
+            m = leaf[part]
+            out[lo[part[m]] + (np.arange(len(verts)) - start[part])[m]] = verts[m]
+            alive[verts[m]] = False
+            keep = alive[e0] & alive[e1]
+            e0, e1 = e0[keep], e1[keep]
+            renumber = np.cumsum(~leaf) - 1
+            verts, part = verts[~m], renumber[part[~m]]
+            lo, hi, box_lo, box_hi, size = lo[~leaf], hi[~leaf], box_lo[~leaf], box_hi[~leaf], size[~leaf]
+            start = np.cumsum(size) - size
+            if not len(verts):
+                break
+        big = np.flatnonzero(size > BOX_BELOW)  # the true box: a better cut; the parent's, cut, below
+        if len(big):
+            p = coords[verts]
+            box_lo[big] = np.minimum.reduceat(p, start)[big]
+            box_hi[big] = np.maximum.reduceat(p, start)[big]
+        axis = np.argmax(box_hi - box_lo, axis=1)
+        order = np.argsort(part * n + rank[axis[part], verts])  # by part, then along its axis
+        verts = verts[order]
+        within = np.arange(len(verts)) - start[part]
+        half = size // 2
+        high = within >= half[part]
+        mid = coords[verts[start + half], axis]
+        side[verts] = np.where(high, 2, 1)
         a, b = side[e0], side[e1]
         across = a != b
         cut[np.where(a[across] == 1, e0[across], e1[across])] = True
-        low = verts[(side[verts] == 1) & ~cut[verts]]
-        high = verts[side[verts] == 2]
-        sep = verts[cut[verts]]
-        keep_low = (a == 1) & (b == 1)
-        keep_low &= ~(cut[e0] | cut[e1])
-        keep_high = (a == 2) & (b == 2)
+        sep = cut[verts]
+        n_sep = np.bincount(part[sep], minlength=len(lo))
+        sp = part[sep]
+        out[hi[sp] - n_sep[sp] + np.arange(len(sp)) - (np.cumsum(n_sep) - n_sep)[sp]] = verts[sep]
+        alive[verts[sep]] = False
+        keep = (a == b) & ~cut[e0] & ~cut[e1]
+        e0, e1 = e0[keep], e1[keep]
         side[verts] = 0
         cut[verts] = False
-        out[hi - len(sep):hi] = sep
+        rest = ~sep
+        n_low = np.bincount(part[rest & ~high], minlength=len(lo))
+        n_high = np.bincount(part[rest & high], minlength=len(lo))
+        # the children: low then high of each part, in the order the vertices already are
+        verts, part = verts[rest], 2 * part[rest] + high[rest]
+        lo = np.stack([lo, lo + n_low], 1).reshape(-1)
+        hi = np.stack([lo[0::2] + n_low, lo[0::2] + n_low + n_high], 1).reshape(-1)
         low_hi, high_lo = box_hi.copy(), box_lo.copy()
-        low_hi[axis] = high_lo[axis] = mid
-        todo.append((low, e0[keep_low], e1[keep_low], lo, lo + len(low), box_lo, low_hi))
-        todo.append((high, e0[keep_high], e1[keep_high], lo + len(low), lo + len(low) + len(high), high_lo, box_hi))
+        low_hi[np.arange(len(axis)), axis] = mid
+        high_lo[np.arange(len(axis)), axis] = mid
+        box_lo = np.stack([box_lo, high_lo], 1).reshape(-1, 3)
+        box_hi = np.stack([low_hi, box_hi], 1).reshape(-1, 3)
     return out
 
 
@@ -212,8 +247,8 @@ def signed_areas_2d(uv: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 def flatten(surface: Surface) -> Flattening:
     """LSCM flattening of ``surface`` with its scale factors and error (paper eq. 10–15)."""
-    pinned = far_boundary_pair(surface.vertices, surface.faces)
-    uv = lscm(surface.vertices, surface.faces, pinned)
+    pinned = far_boundary_pair(surface.vertices, surface.faces, surface.topology)
+    uv = lscm(surface.vertices, surface.faces, pinned, topo=surface.topology)
     area2d = signed_areas_2d(uv, surface.faces)
     flipped_mask = area2d <= 0
     flipped = int(flipped_mask.sum())
