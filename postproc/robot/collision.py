@@ -311,18 +311,17 @@ class Scene:
         out = np.linalg.norm(centres[:, None] - origins[None], axis=2) + self._radii[:, None]
         return np.where(self._moves, out, 0.0)
 
-    def _point_distance(self, k: int, pose: np.ndarray, p: np.ndarray) -> float:
-        """Distance from body k (at ``pose``) to the point p (3,): an upper bound on its
-        distance to anything containing p."""
+    def _point_distances(self, k: int, pose: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """(n,) signed distances from body k (at ``pose``) to the points p (n, 3): each an
+        upper bound on its distance to anything containing that point."""
         b = self.bodies[k]
-        rel = pose[:3, :3].T @ (p - pose[:3, 3])
+        rel = (p - pose[:3, 3]) @ pose[:3, :3]  # the points in the body's frame
         if b.kind == "box":
-            half = 0.5 * np.asarray(b.dims)
-            out = np.abs(rel) - half
-            return float(np.linalg.norm(np.maximum(out, 0.0))) + min(float(out.max()), 0.0)
+            out = np.abs(rel) - 0.5 * np.asarray(b.dims)
+            return np.linalg.norm(np.maximum(out, 0.0), axis=1) + np.minimum(out.max(axis=1), 0.0)
         r, length = b.dims
-        z = float(np.clip(rel[2], -0.5 * length, 0.5 * length))
-        return float(np.linalg.norm(rel - np.array([0.0, 0.0, z]))) - r
+        rel[:, 2] -= np.clip(rel[:, 2], -0.5 * length, 0.5 * length)
+        return np.linalg.norm(rel, axis=1) - r
 
     def _pair(self, q: np.ndarray, first: str, second: str):
         """(shape, transform) of two named bodies ("part" and "table" for the obstacles) at
@@ -385,14 +384,7 @@ class Scene:
         if not len(idx):
             return math.inf, None
         p = points[np.asarray(idx)]
-        rel = (p - pose[:3, 3]) @ pose[:3, :3]  # the points in the body's frame
-        if b.kind == "box":
-            out = np.abs(rel) - 0.5 * np.asarray(b.dims)
-            d = np.linalg.norm(np.maximum(out, 0.0), axis=1) + np.minimum(out.max(axis=1), 0.0)
-        else:
-            r, length = b.dims
-            rel[:, 2] -= np.clip(rel[:, 2], -0.5 * length, 0.5 * length)
-            d = np.linalg.norm(rel, axis=1) - r
+        d = self._point_distances(k, pose, p)
         i = int(np.argmin(d))
         return float(d[i]), p[i]
 
@@ -408,7 +400,7 @@ class Scene:
         witness = self.witness[k]
         # an upper bound on the distance: to the point found last, or to the cloud's nearest
         # point to the body's centre (inside the body)
-        upper = self._point_distance(k, pose, witness) if witness is not None else \
+        upper = float(self._point_distances(k, pose, witness[None])[0]) if witness is not None else \
             float(self.cloud.query(pose[:3, 3])[0])
         # no BVH traversal (slow along a large finely meshed face): the coarsest cloud the
         # tolerance allows, a finer one where the distance found is smaller than thought
