@@ -43,6 +43,19 @@ def write_sheet(path: Path, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
     return vertices, faces
 
 
+def best_read(part: Path, repeats: int = 3) -> float:
+    """The fastest of ``repeats`` reads of ``part``: the main job's read stage is its first,
+    whose page faults and cold caches vary by ±50 % here."""
+    from postproc.geometry.mesh import load_mesh
+
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        load_mesh(part)
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
 def main(argv: list[str] | None = None) -> int:
     from postproc.cli import main as cli
 
@@ -67,6 +80,7 @@ def main(argv: list[str] | None = None) -> int:
             for item in re.search(r"stages\s+(.*)", err.getvalue()).group(1).split(", "):
                 name, seconds, _ = item.rsplit(" ", 2)
                 stages[name] = float(seconds)
+            stages["read (best of 3)"] = best_read(part)
             rows.append((len(faces), total, peak_rss_mb(), stages))
             print(f"{len(faces):>8} faces: {total:6.2f} s, peak {peak_rss_mb():6.0f} MB; "
                   + ", ".join(f"{k} {v:.2f}" for k, v in stages.items()), flush=True)
@@ -81,10 +95,16 @@ def main(argv: list[str] | None = None) -> int:
         t_igl = time.perf_counter() - t0
     print(f"libigl LSCM at {len(faces)} faces: {t_igl:.2f} s")
     names = list(dict.fromkeys(k for *_, st in rows for k in st))
-    print("| stage | " + " | ".join(f"{n // 1000}k faces" for n, *_ in rows) + " |")
-    print("| --- |" + " ---: |" * len(rows))
+    (n0, *_, st0), (n1, *_, st1) = rows[-2:] if len(rows) > 1 else rows * 2
+    bound = n1 * np.log(n1) / (n0 * np.log(n0))
+    print("| stage | " + " | ".join(f"{n // 1000}k faces" for n, *_ in rows)
+          + f" | growth (n log n: {bound:.1f}×) |")
+    print("| --- |" + " ---: |" * (len(rows) + 1))
     for name in names:
-        print(f"| {name} | " + " | ".join(f"{st.get(name, 0.0):.2f}" for *_, st in rows) + " |")
+        a, b = st0.get(name, 0.0), st1.get(name, 0.0)
+        growth = f"{b / a:.1f}×" if a >= 0.02 else "—"  # below 0.02 s the ratio is noise
+        print(f"| {name} | " + " | ".join(f"{st.get(name, 0.0):.3f}" for *_, st in rows)
+              + f" | {growth} |")
     print("| total s | " + " | ".join(f"{t:.2f}" for _, t, _, _ in rows) + " |")
     print("| peak MB | " + " | ".join(f"{m:.0f}" for _, _, m, _ in rows) + " |")
     print(f"ratio={rows[-1][1] / t_igl:.3f}")

@@ -187,3 +187,23 @@ def test_binary_stl_is_read_as_trimesh_reads_it():
     ref = trimesh.load(part, file_type="stl", force="mesh", process=False)
     assert np.array_equal(vertices, np.asarray(ref.vertices, dtype=np.float64))
     assert np.array_equal(faces, np.asarray(ref.faces))
+
+
+def test_float32_corners_weld_as_float64_ones():
+    """A binary STL's corners are welded in float32, as stored: the same vertices and faces
+    as welding them in float64, on a real part and on a sheet whose corners touch cell edges."""
+    from postproc.geometry.mesh import _merge_vertices, _read_binary_stl
+    from postproc.model import bounds
+
+    corners, faces = _read_binary_stl(str(REPO / "examples" / "parts" / "half_tube.stl"))
+    assert corners.dtype == np.float32
+    rng = np.random.default_rng(3)
+    grid = (rng.integers(0, 50, (3000, 3)) * 0.25).astype(np.float32)  # on cell-aligned values
+    for pts, tri in ((corners, faces), (grid, np.arange(3000).reshape(-1, 3))):
+        v32, f32 = _merge_vertices(pts, tri)
+        v64, f64 = _merge_vertices(pts.astype(np.float64), tri)
+        assert v32.dtype == np.float64
+        assert np.array_equal(v32, v64) and np.array_equal(f32, f64)
+        assert len(v32) < len(pts)  # copies were welded
+        lo, hi = bounds(pts)
+        assert np.array_equal(lo, pts.min(axis=0)) and np.array_equal(hi, pts.max(axis=0))

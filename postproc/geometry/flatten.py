@@ -24,7 +24,7 @@ import logging
 import numpy as np
 
 from ..errors import InputError
-from ..model import Flattening, Surface
+from ..model import Flattening, Surface, bounds
 
 log = logging.getLogger("scanpost")
 
@@ -181,7 +181,8 @@ def dissection_order(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
     alive = np.ones(n, dtype=bool)  # not yet placed
     verts, part = np.arange(n), np.zeros(n, dtype=np.int64)  # grouped by part
     lo, hi = np.array([0]), np.array([n])  # each part's place in out
-    box_lo, box_hi = coords.min(axis=0)[None], coords.max(axis=0)[None]  # the parent's box, cut
+    box_lo, box_hi = bounds(coords)  # the parent's box, cut
+    box_lo, box_hi = box_lo[None], box_hi[None]
     e0, e1 = edges[:, 0], edges[:, 1]
     while len(verts):
         size = np.bincount(part, minlength=len(lo))

@@ -17,7 +17,7 @@ import os
 import numpy as np
 
 from ..errors import InputError
-from ..model import EdgeTopology, Mesh, Part, Surface, edge_topology, used_vertices
+from ..model import EdgeTopology, Mesh, Part, Surface, bounds, edge_topology, used_vertices
 
 log = logging.getLogger("scanpost")
 
@@ -103,9 +103,10 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
 
     vertices, faces = _merge_vertices(vertices, faces)
     used = used_vertices(faces, len(vertices))
-    _check_size(vertices[used] * UNITS[units], units, name)
+    used = vertices if used.all() else vertices[used]
+    _check_size(used * UNITS[units], units, name)
     if single:
-        _check_float32(vertices[used], units, name)
+        _check_float32(used, units, name)
     vertices = vertices * UNITS[units]
     return Mesh(vertices=vertices, faces=faces, source=name)
 
@@ -121,7 +122,8 @@ def _check_float32(vertices: np.ndarray, units: str, name: str) -> None:
     """Refuse a file whose 32-bit coordinates are coarser than the part's detail: far from
     the origin neighbouring float32 values are far apart (64 mm at 10⁹ mm)."""
     far = float(np.abs(vertices).max())
-    extent = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    lo, hi = bounds(vertices)
+    extent = float(np.linalg.norm(hi - lo))
     gap = float(np.spacing(np.float32(far)))
     if gap * UNITS[units] > min(1e-5, 1e-4 * extent * UNITS[units]):  # 0.01 mm, or 1e-4 of the part
         raise InputError(
@@ -157,29 +159,40 @@ _STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("a
 
 
 def _read_binary_stl(name: str) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices (3n, 3) float64, a vertex per corner; faces (n, 3)) of a binary STL file
-    whose size :func:`_check_stl` has checked."""
+    """(vertices (3n, 3) float32 as stored, a vertex per corner; faces (n, 3)) of a binary
+    STL file whose size :func:`_check_stl` has checked. :func:`_merge_vertices` welds them
+    before they become float64: 3M corners in float64 are 72 MB of fresh pages a copy."""
     records = np.fromfile(name, dtype=_STL_RECORD, offset=84)
-    vertices = records["corners"].reshape(-1, 3).astype(np.float64)
+    vertices = records["corners"].reshape(-1, 3)
     return vertices, np.arange(len(vertices), dtype=np.int64).reshape(-1, 3)
 
 
 def _merge_vertices(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Weld vertices that fall in the same cell of a grid 2⁻²⁰ of the part size wide (about
     0.3 µm on a 300 mm part): STL stores a vertex per corner, and CAD exporters round the
-    copies differently. Each kept vertex keeps the coordinates of its first copy."""
+    copies differently. Each kept vertex keeps the coordinates of its first copy, in float64.
+
+    ``vertices`` may be float32 (a binary STL's corners): the grid is then computed in float32,
+    exact to 1/8 of a cell, and the same stored corner always falls in the same cell."""
     mask = used_vertices(faces, len(vertices))
     used = vertices if mask.all() else vertices[mask]  # a binary STL's corners: all used
-    lo, hi = used.min(axis=0), used.max(axis=0)
-    cell = float(np.linalg.norm(hi - lo)) / 2**20 or 1.0
-    q = np.clip(np.round((vertices - lo) / cell), 0, 2**21 - 1).astype(np.int64)
-    key = (q[:, 0] << 42) | (q[:, 1] << 21) | q[:, 2]  # 21 bits a coordinate: one int64
+    lo, hi = bounds(used)
+    cell = float(np.linalg.norm(hi.astype(np.float64) - lo)) / 2**20 or 1.0
+    q = vertices - lo  # in place from here: each temporary of 3M corners costs 10-20 ms
+    q *= vertices.dtype.type(1.0 / cell)
+    np.rint(q, out=q)
+    np.clip(q, 0, 2**21 - 1, out=q)
+    key = q[:, 0].astype(np.int64)  # 21 bits a coordinate: one int64
+    for axis in (1, 2):
+        key <<= 21
+        key |= q[:, axis].astype(np.int64)
     _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    return vertices[first], inverse.reshape(-1)[faces]
+    return vertices[first].astype(np.float64), inverse.reshape(-1)[faces]
 
 
 def _check_size(vertices: np.ndarray, units: str, name: str) -> None:
-    diag = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    low, high = bounds(vertices)
+    diag = float(np.linalg.norm(high - low))
     lo, hi = SIZE_RANGE
     if lo <= diag <= hi:
         return
@@ -372,7 +385,8 @@ def prepare(mesh: Mesh) -> Part:
     closed = bool((topo.edge_face_count == 2).all())  # before dropping slivers
 
     normals, areas = _face_geometry(vertices, faces)
-    scale = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    lo, hi = bounds(vertices)
+    scale = float(np.linalg.norm(hi - lo))
     degenerate = ~(areas > 1e-12 * scale * scale) | (faces[:, 0] == faces[:, 1]) | \
         (faces[:, 1] == faces[:, 2]) | (faces[:, 2] == faces[:, 0])
     if degenerate.any():

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..model import Part, used_vertices
+from ..model import Part, bounds, used_vertices
 from .mesh import face_components
 
 
@@ -95,7 +95,8 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0)) -> Segmentati
     idx = np.flatnonzero(scannable)
     centre = part.vertices[part.faces[idx]].mean(axis=1)
     n = part.normals[idx]
-    scale = float(np.linalg.norm(np.ptp(part.vertices[used], axis=0)))
+    lo, hi = bounds(part.vertices[used])
+    scale = float(np.linalg.norm(hi - lo))
     start = centre + 1e-6 * scale * n  # just off the face itself
     mesh = Mesh(part.vertices, part.faces, part.source)
     occluded = np.zeros(len(part.faces), dtype=bool)  # open: a ray straight up or along the normal escapes

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..model import used_vertices
+from ..model import bounds, used_vertices
 
 log = logging.getLogger("scanpost")
 _WARNED: set[str] = set()
@@ -177,7 +177,7 @@ def _coarser_clouds(cloud, spread: float, edges: tuple[float, ...] = (0.002, 0.0
 
     points = np.asarray(cloud.data)
     out = [(cloud, points, spread)]
-    lo = points.min(axis=0)
+    lo = bounds(points)[0]
     for edge in edges:
         q = np.floor((points - lo) / edge).astype(np.int64)
         key = (q[:, 0] * (q[:, 1].max() + 1) + q[:, 1]) * (q[:, 2].max() + 1) + q[:, 2]
@@ -255,7 +255,7 @@ class Scene:
         bvh.addTriangles(np.ascontiguousarray(f, dtype=np.int64))
         bvh.endModel()
         self.part = bvh
-        self.part_box = (v.min(axis=0), v.max(axis=0))
+        self.part_box = bounds(v)
         # a cheap lower bound: the nearest of points spread over the part (at most ``spread``
         # from any point of its surface) less that spread
         self.cloud, self.spread = _surface_cloud(v, f)

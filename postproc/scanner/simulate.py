@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry.rays import first_hits
-from ..model import Mesh, Scanner, ScanPath, Surface
+from ..model import Mesh, Scanner, ScanPath, Surface, bounds
 
 MISSED, ONCE, OVERLAP = 0, 1, 2
 #: why a sample was not digitized (index 0: it was)
@@ -140,7 +140,7 @@ def _small_face_groups(surface: Surface, small: np.ndarray, cell: float) -> tupl
     n = len(surface.faces)
     carrier, area = np.arange(n), surface.areas.copy()
     corner = surface.vertices[surface.faces[small, 0]]  # the cube a face's first corner is in
-    lo, hi = corner.min(axis=0), corner.max(axis=0)
+    lo, hi = bounds(corner)
     edge = max(math.sqrt(cell), float((hi - lo).max()) / (2**18 - 1))  # 18 bits a coordinate
     q = ((corner - lo) * (1.0 / edge)).astype(np.int64)
     octant = (surface.normals[small] > 0).astype(np.int64) @ np.array([1, 2, 4])
