@@ -89,6 +89,9 @@ def parser() -> argparse.ArgumentParser:
                    help="timed trajectory: " + ",".join(TRAJECTORY_COLUMNS[:8]) + ",... "
                         "(s, rad, 0/1; then velocities, accelerations, jerks, TCP speed in m/s)")
     g.add_argument("--report", metavar="FILE.json", help="figures of the plan, the IK and the timing")
+    g.add_argument("--html", metavar="FILE.html",
+                   help="the scan report page: the part coloured by coverage, the passes, the robot "
+                        "replaying the trajectory, joint plots, the figures (one self-contained file)")
     g.add_argument("--save-cell", metavar="FILE.toml",
                    help="the work cell used, with the part fixed where the placement put it "
                         "([part] place = \"fixed\"), for check, simulate and later runs")
@@ -117,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     from ..robot.cell import load_cell
 
     outputs = {"-o": args.output, "--trajectory": args.trajectory, "--report": args.report,
-               "--save-cell": args.save_cell, "--fmu": args.fmu}
+               "--save-cell": args.save_cell, "--fmu": args.fmu, "--html": args.html}
     if args.output and args.robot == "kuka":
         outputs["-o (its .dat)"] = os.path.splitext(args.output)[0] + ".dat"
     check_targets(outputs, input_files(args))
@@ -129,6 +132,9 @@ def run(args: argparse.Namespace) -> int:
     if args.trajectory and os.path.splitext(args.trajectory)[1].lower() != ".csv":
         raise InputError("the trajectory is written as CSV: give a .csv file name",
                          file=args.trajectory, stage="settings")
+    if args.html and os.path.splitext(args.html)[1].lower() not in (".html", ".htm"):
+        raise InputError("the page is written as HTML: give a .html file name", file=args.html,
+                         stage="settings")
     if args.save_cell and os.path.splitext(args.save_cell)[1].lower() != ".toml":
         raise InputError("the cell is written as TOML: give a .toml file name", file=args.save_cell,
                          stage="settings")
@@ -155,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
     model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot
     _check_robot(args.robot, model, args.trigger_delay)
     oriented = args.orientation == "visibility" and args.strategy != "zigzag"
-    with _progress_bar(args.quiet > 0, len(STAGES) - (not oriented) + bool(args.fmu)):
+    with _progress_bar(args.quiet > 0, len(STAGES) - (not oriented) + bool(args.fmu) + bool(args.html)):
         return _run(args, settings, cell, model)
 
 
@@ -237,7 +243,7 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
     plan = tp.robot_plan.plan  # as solved: beam axes turned or passes left out to reach them
     pitch = tp.timing.scan_speed / plan.settings.scanner.frame_rate  # laser lines this far apart
     with stage("simulate", plan.timings, args.part):
-        _, coverage = simulation_report(plan, tp.toolpath.path, tp.toolpath.scanning,
+        cov, coverage = simulation_report(plan, tp.toolpath.path, tp.toolpath.scanning,
                                         frame_spacing=pitch if pitch > plan.settings.scanner.line_pitch else None)
     with stage("compare", plan.timings, args.part):  # the other orientation, planned and simulated
         orientations = orientation_report(plan)
@@ -298,6 +304,11 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
         with stage("fmu", plan.timings):
             files[args.fmu] = build_trajectory_fmu(TrajectorySamples.from_trajectory(
                 tp.trajectory, tp.robot_plan.robot, tp.robot_plan.joints.tool, args.rate))
+    if args.html:
+        from ..page import scan_page
+
+        with stage("page", plan.timings, args.html):
+            files[args.html] = scan_page(plan, cov, report, tp.toolpath.path, tp.toolpath.scanning, tp)
     lines = summary(report, plan.timings)
     write_all(files)
     if not args.output:

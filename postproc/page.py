@@ -1,0 +1,504 @@
+"""The scan report page (``--html``): one self-contained HTML file to look at before running
+the robot.
+
+It holds a 3D view of the part coloured by the simulated coverage (missed, once, twice or
+more; the predicted noise and the patches as other layers), the passes with the laser line
+drawn every ``LASER_STEP`` and the beam axis, and — for the main job — the robot replaying
+its trajectory (links from forward kinematics, the scanner housing, a time slider and a play
+button, the pose of the smallest clearance marked), the joints' positions, velocities and
+accelerations against time as fractions of their limits, the TCP speed against the scan
+speed, the scanner trigger, the cycle-time breakdown, and the report's figures as a table.
+
+The figures are drawn by plotly.js, embedded in the page (from the ``plotly`` package), so
+the page opens with no network. The library and the figures' JSON are gzip-compressed and
+base64-encoded, and unpacked by the browser's ``DecompressionStream`` (plotly.js: 2.0 MB
+instead of 4.8 MB). Lengths on the page are mm, in the robot's base
+frame (the part's frame without a robot). :func:`scan_page` returns the text and does no I/O;
+the same inputs give the same bytes.
+"""
+
+from __future__ import annotations
+
+import base64
+import functools
+import gzip
+import html
+import json
+
+import numpy as np
+
+#: a part with more faces than this is shown simplified to this many (said on the page)
+DISPLAY_FACES = 60_000
+#: the laser line and the beam axis are drawn every LASER_STEP of each pass, m
+LASER_STEP = 0.03
+#: the robot replay's frames, and the most samples a time plot keeps (its peaks kept)
+FRAMES, PLOT_POINTS = 150, 1500
+
+_CLASS_NAMES = ("missed", "digitized once", "digitized twice or more", "not scannable")
+_CLASS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4", "#b0b0b0")
+_JOINT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
+
+
+def _packed(text: str, level: int = 6) -> str:
+    """Base64 of ``text`` gzip-compressed (no time stamp: the same text, the same bytes)."""
+    return base64.b64encode(gzip.compress(text.encode(), compresslevel=level, mtime=0)).decode("ascii")
+
+
+@functools.cache
+def _packed_plotly() -> tuple[str, str]:
+    """(version, :func:`_packed` plotly.js bundle), compressed once a process."""
+    import plotly
+    from plotly.offline import get_plotlyjs
+
+    return plotly.__version__, _packed(get_plotlyjs(), 9)
+
+
+def _mm(points: np.ndarray) -> list:
+    """Points (…, 3) m as nested lists of mm to 0.01 mm."""
+    return (np.round(np.asarray(points, float) * 1e3, 2) + 0.0).tolist()
+
+
+def _polylines(pieces: list[np.ndarray]) -> dict[str, list]:
+    """x, y, z lists (mm) of line pieces (each (n, 3) m) separated by gaps (None)."""
+    out: dict[str, list] = {"x": [], "y": [], "z": []}
+    for piece in pieces:
+        for axis, values in zip("xyz", np.asarray(piece, float).T):
+            out[axis] += (np.round(values * 1e3, 2) + 0.0).tolist() + [None]
+    return out
+
+
+def _display_mesh(plan, cov) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+    """The part as shown: (vertices (V, 3) m, faces (F, 3), class (F,) index into
+    ``_CLASS_NAMES``, noise (F,) m or NaN, patch (F,) or -1, faces of the part), simplified to
+    ``DISPLAY_FACES`` faces above that, each shown face taking the values of the part's face
+    nearest its centre."""
+    mesh, surface = plan.mesh, plan.surface
+    n = len(mesh.faces)
+    klass = np.full(n, 3, dtype=np.int64)
+    klass[surface.face_ids] = cov.klass
+    noise = np.full(n, np.nan)
+    noise[surface.face_ids] = cov.face_noise
+    patch = np.full(n, -1, dtype=np.int64)
+    for i, p in enumerate(plan.patches):
+        if p.passes and not p.fill:
+            patch[p.surface.face_ids] = i
+    v, f = mesh.vertices, mesh.faces
+    if n > DISPLAY_FACES:
+        from scipy.spatial import cKDTree
+
+        from .geometry.simplify import simplified
+
+        v, f = simplified(mesh.vertices, mesh.faces, DISPLAY_FACES)
+        _, nearest = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(v[f].mean(axis=1))
+        klass, noise, patch = klass[nearest], noise[nearest], patch[nearest]
+    return v, f, klass, noise, patch, n
+
+
+def _mesh_trace(v: np.ndarray, f: np.ndarray, name: str, **style) -> dict:
+    """A plotly mesh3d trace of the faces f (indices into v, m), with only the vertices they use."""
+    used, inverse = np.unique(f, return_inverse=True)
+    p = _mm(v[used])
+    i, j, k = inverse.reshape(-1, 3).T.tolist() if len(f) else ([], [], [])
+    return {"type": "mesh3d", "name": name, "x": [a[0] for a in p], "y": [a[1] for a in p],
+            "z": [a[2] for a in p], "i": i, "j": j, "k": k, "flatshading": True, "showlegend": True,
+            "hoverinfo": "name", "lighting": {"ambient": 0.55, "diffuse": 0.6, "specular": 0.05},
+            **style}
+
+
+def _part_traces(plan, cov, to_world: np.ndarray) -> tuple[list[dict], str]:
+    """The part's traces (by coverage class; the noise and the patches as hidden layers) and a
+    note on its display."""
+    v, f, klass, noise, patch, n = _display_mesh(plan, cov)
+    v = v @ to_world[:3, :3].T + to_world[:3, 3]
+    area = np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+    traces = []
+    for c, (name, colour) in enumerate(zip(_CLASS_NAMES, _CLASS_COLOURS)):
+        sel = klass == c
+        if sel.any():
+            share = 100.0 * area[sel].sum() / area.sum()
+            traces.append(_mesh_trace(v, f[sel], f"{name} ({share:.1f} % of the area shown)",
+                                      color=colour, legendgroup="coverage"))
+    finite = np.isfinite(noise)
+    if finite.any():
+        traces.append(_mesh_trace(v, f[finite], "predicted noise (mm)", intensity=np.round(
+            noise[finite] * 1e3, 4).tolist(), intensitymode="cell", colorscale="Viridis",
+            visible="legendonly", colorbar={"title": {"text": "noise mm"}, "len": 0.5, "x": 1.0},
+            hoverinfo="skip"))
+    if (patch >= 0).any() and len(plan.patches) > 1:
+        sel = patch >= 0
+        traces.append(_mesh_trace(v, f[sel], "patches", intensity=patch[sel].astype(float).tolist(),
+                                  intensitymode="cell", colorscale="Rainbow", showscale=False,
+                                  visible="legendonly", hoverinfo="skip"))
+    shown = len(f)
+    note = (f"The part has {n:,} faces; it is shown simplified to {shown:,} (each shown face "
+            "coloured as the part's face nearest its centre)." if shown < n else
+            f"The part: {n:,} faces, all shown.")
+    return traces, note
+
+
+def _runs(path, mask: np.ndarray | None = None) -> list[np.ndarray]:
+    """Index arrays of the path's runs (pass and segment), each cut where ``mask`` is False."""
+    key = path.pass_index * 10_000 + path.segment_index
+    keep = np.ones(len(key), dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    breaks = np.flatnonzero((np.diff(key) != 0) | (np.diff(keep.astype(np.int8)) != 0)) + 1
+    return [r for r in np.split(np.arange(len(key)), breaks) if len(r) and keep[r[0]]]
+
+
+def _path_traces(path, scanning: np.ndarray | None, to_world: np.ndarray) -> list[dict]:
+    """The passes (laser on), the laser line every LASER_STEP and the beam axis there."""
+    def world(p: np.ndarray) -> np.ndarray:
+        return p @ to_world[:3, :3].T + to_world[:3, 3]
+
+    runs = _runs(path, scanning)
+    lines, beams = [], []
+    for r in runs:
+        p = path.position[r]
+        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
+        at = np.unique(np.searchsorted(s, np.arange(0.0, s[-1] + 1e-9, LASER_STEP)).clip(0, len(r) - 1))
+        for i in r[at]:
+            c, half = path.position[i], 0.5 * path.laser_width * path.laser_dir[i]
+            lines.append(world(np.stack([c - half, c + half])))
+            beams.append(world(np.stack([c - path.standoff * path.beam_axis[i], c])))
+    passes = [world(path.position[r]) for r in runs]
+    return [
+        {"type": "scatter3d", "mode": "lines", "name": f"passes ({path.n_passes}, laser on)",
+         **_polylines(passes), "line": {"color": "#111111", "width": 3}, "hoverinfo": "name"},
+        {"type": "scatter3d", "mode": "lines", "name": f"laser line every {LASER_STEP * 1e3:g} mm",
+         **_polylines(lines), "line": {"color": "#ff7f0e", "width": 4}, "hoverinfo": "name"},
+        {"type": "scatter3d", "mode": "lines", "name": "beam axis (scanner → part)",
+         **_polylines(beams), "line": {"color": "#7f7f7f", "width": 2}, "visible": "legendonly",
+         "hoverinfo": "name"},
+    ]
+
+
+def _box_edges(pose: np.ndarray, size) -> list[np.ndarray]:
+    """The 12 edges of a box (centre pose (4, 4), sizes (3,), m), each (2, 3)."""
+    corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
+    w = (corners * np.asarray(size)) @ pose[:3, :3].T + pose[:3, 3]
+    pairs = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
+    return [w[[a, b]] for a, b in pairs]
+
+
+class _Replay:
+    """Forward kinematics of the robot's links, the scanner housing and the beam at joint values."""
+
+    def __init__(self, tp) -> None:
+        from .robot.collision import _translation, tool_bodies
+
+        rp = tp.robot_plan
+        self.robot, self.tool = rp.robot, rp.tool
+        scanner = rp.plan.settings.scanner
+        self.standoff = scanner.standoff
+        self.to_scanner = rp.tool @ _translation((0.0, 0.0, -scanner.standoff))
+        self.boxes = [(b.pose, b.dims) for b in tool_bodies(self.to_scanner, scanner) if b.kind == "box"]
+        self.model = rp.robot.model
+        self.data = self.model.createData()
+        self.flange = self.model.getFrameId("flange")
+
+    def at(self, q: np.ndarray, laser_on: bool) -> list[dict]:
+        """The robot's traces at joint values q: the links, the housing, the beam."""
+        import pinocchio as pin
+
+        pin.forwardKinematics(self.model, self.data, np.asarray(q, float))
+        pin.updateFramePlacements(self.model, self.data)
+        joints = [np.zeros(3)] + [self.data.oMi[j].translation.copy() for j in range(1, 7)]
+        flange = self.data.oMf[self.flange].homogeneous
+        c0 = (flange @ self.to_scanner)[:3, 3]
+        tcp = (flange @ self.tool)[:3, 3]
+        arm = np.array(joints + [flange[:3, 3], c0])
+        edges = [e for pose, size in self.boxes for e in _box_edges(flange @ pose, size)]
+        beam = [np.stack([c0, tcp])] if laser_on else [np.stack([c0, c0])]
+        return [
+            {"type": "scatter3d", "mode": "lines+markers", "name": "robot (links from FK)",
+             **_polylines([arm]), "line": {"color": "#e6a000", "width": 10},
+             "marker": {"size": 4, "color": "#444444"}, "hoverinfo": "name"},
+            {"type": "scatter3d", "mode": "lines", "name": "scanner housing", **_polylines(edges),
+             "line": {"color": "#5b2c83", "width": 5}, "hoverinfo": "name"},
+            {"type": "scatter3d", "mode": "lines", "name": "laser on", **_polylines(beam),
+             "line": {"color": "#ff0000", "width": 6}, "hoverinfo": "name"},
+        ]
+
+
+def _scene_figure(plan, cov, path, scanning, tp, report: dict) -> tuple[dict, str]:
+    """The 3D figure (part, passes, and with ``tp`` the robot's replay) and the part's note."""
+    to_world = np.eye(4) if tp is None else np.asarray(tp.robot_plan.joints.part_pose, float)
+    traces, note = _part_traces(plan, cov, to_world)
+    traces += _path_traces(path, scanning, to_world)
+    layout = {
+        "scene": {"aspectmode": "data", "xaxis": {"title": {"text": "x mm"}},
+                  "yaxis": {"title": {"text": "y mm"}}, "zaxis": {"title": {"text": "z mm"}}},
+        "margin": {"l": 0, "r": 0, "t": 30, "b": 0}, "height": 720,
+        "legend": {"x": 0.0, "y": 1.0, "bgcolor": "rgba(255,255,255,0.7)"},
+        "title": {"text": "the part " + ("in the robot's base frame" if tp is not None else "in its own frame")
+                  + ", coloured by the simulated coverage", "font": {"size": 14}},
+    }
+    fig = {"data": traces, "layout": layout, "config": {"displaylogo": False, "responsive": True}}
+    if tp is None:
+        return fig, note
+    traj = tp.trajectory
+    replay = _Replay(tp)
+    index = np.unique(np.searchsorted(traj.t, np.linspace(0.0, traj.t[-1], FRAMES)).clip(0, len(traj.t) - 1))
+    first = len(traces)
+    robot_ids = [first, first + 1, first + 2]
+    fig["data"] += replay.at(traj.q[index[0]], bool(traj.scan[index[0]]))
+    at = report.get("min_clearance_at")
+    if at is not None:
+        k = int(np.argmin(np.abs(traj.t - at["t_s"])))
+        ghost = replay.at(traj.q[k], bool(traj.scan[k]))[0]
+        ghost.update(name=f"pose of the smallest clearance: {report['min_clearance_mm']:.1f} mm "
+                          f"({' and '.join(at['bodies'])}, t = {at['t_s']:.2f} s)",
+                     line={"color": "#ff00aa", "width": 6, "dash": "dash"}, visible="legendonly")
+        tcp = (replay.robot.fk(traj.q[k][None])[0] @ replay.tool)[:3, 3]
+        fig["data"] += [ghost, {"type": "scatter3d", "mode": "markers+text", "name": "smallest clearance",
+                                "x": [round(float(tcp[0]) * 1e3, 2)], "y": [round(float(tcp[1]) * 1e3, 2)],
+                                "z": [round(float(tcp[2]) * 1e3, 2)], "text": [f"{report['min_clearance_mm']:.1f} mm"],
+                                "marker": {"size": 7, "color": "#ff00aa", "symbol": "diamond"},
+                                "textposition": "top center", "hoverinfo": "name+text"}]
+    frames, steps = [], []
+    for n, i in enumerate(index):
+        name = f"{traj.t[i]:.2f}"
+        frames.append({"name": name, "data": replay.at(traj.q[i], bool(traj.scan[i])), "traces": robot_ids})
+        steps.append({"label": name, "method": "animate",
+                      "args": [[name], {"mode": "immediate", "frame": {"duration": 0, "redraw": True},
+                                        "transition": {"duration": 0}}]})
+    fig["frames"] = frames
+    layout["sliders"] = [{"active": 0, "steps": steps, "x": 0.08, "len": 0.9, "y": 0.02,
+                          "currentvalue": {"prefix": "t = ", "suffix": " s"}, "pad": {"t": 10}}]
+    layout["updatemenus"] = [{"type": "buttons", "x": 0.0, "y": 0.02, "xanchor": "left", "yanchor": "top",
+                              "showactive": False, "buttons": [
+                                  {"label": "▶ play", "method": "animate",
+                                   "args": [None, {"frame": {"duration": 60, "redraw": True},
+                                                   "fromcurrent": True, "transition": {"duration": 0}}]},
+                                  {"label": "❚❚", "method": "animate",
+                                   "args": [[None], {"mode": "immediate", "frame": {"duration": 0, "redraw": True},
+                                                     "transition": {"duration": 0}}]}]}]
+    layout["margin"]["b"] = 60
+    return fig, note
+
+
+def _peaks(t: np.ndarray, y: np.ndarray, most: int = PLOT_POINTS) -> tuple[list, list]:
+    """(t, y) thinned to about ``most`` samples: in each bin the one farthest from zero."""
+    if len(t) <= most:
+        keep = np.arange(len(t))
+    else:
+        edges = np.linspace(0, len(t), most + 1).astype(np.int64)
+        keep = np.array([a + int(np.argmax(np.abs(y[a:b]))) for a, b in zip(edges[:-1], edges[1:]) if b > a])
+    return (np.round(t[keep], 4) + 0.0).tolist(), (np.round(y[keep], 4) + 0.0).tolist()
+
+
+def _time_figure(tp, report: dict) -> dict:
+    """Joint positions, velocities and accelerations as fractions of their limits, the TCP
+    speed against the scan speed and the trigger, against time."""
+    traj, lim = tp.trajectory, tp.robot_plan.robot.limits
+    override = float(report.get("override", 1.0))
+    rows = [
+        ("position (−1, +1: the limits)", (traj.q - 0.5 * (lim.upper + lim.lower)) / (0.5 * (lim.upper - lim.lower))),
+        ("velocity / limit", traj.qd / lim.velocity),
+        ("acceleration / limit", traj.qdd / lim.acceleration),
+    ]
+    n_rows, gap = 5, 0.04
+    height = (1.0 - gap * (n_rows - 1)) / n_rows
+    layout: dict = {"height": 1000, "margin": {"l": 70, "r": 20, "t": 40, "b": 50}, "hovermode": "x",
+                    "legend": {"orientation": "h", "y": 1.04, "x": 0.0}}
+    data = []
+    for r in range(n_rows):
+        axis = "" if r == 0 else str(r + 1)
+        top = 1.0 - r * (height + gap)
+        layout[f"yaxis{axis}"] = {"domain": [top - height, top], "anchor": f"x{axis}", "zeroline": True}
+        layout[f"xaxis{axis}"] = {"anchor": f"y{axis}", "showticklabels": r == n_rows - 1,
+                                  **({"matches": "x"} if r else {})}
+        if r == n_rows - 1:
+            layout[f"xaxis{axis}"]["title"] = {"text": "t s"}
+    for r, (title, values) in enumerate(rows):
+        axis = "" if r == 0 else str(r + 1)
+        layout[f"yaxis{axis}"]["title"] = {"text": title, "font": {"size": 11}}
+        layout[f"yaxis{axis}"]["range"] = [-1.1, 1.1]
+        for j in range(values.shape[1]):
+            x, y = _peaks(traj.t, values[:, j])
+            data.append({"type": "scatter", "mode": "lines", "x": x, "y": y, "name": f"J{j + 1}",
+                         "legendgroup": f"J{j + 1}", "showlegend": r == 0, "xaxis": f"x{axis}",
+                         "yaxis": f"y{axis}", "line": {"color": _JOINT_COLOURS[j], "width": 1.5}})
+        if r and override < 1.0:
+            for sign in (-1, 1):
+                data.append({"type": "scatter", "mode": "lines", "x": [0.0, float(traj.t[-1])],
+                             "y": [sign * override] * 2, "name": "override", "showlegend": False,
+                             "xaxis": f"x{axis}", "yaxis": f"y{axis}", "hoverinfo": "skip",
+                             "line": {"color": "#999999", "dash": "dot", "width": 1}})
+    x, y = _peaks(traj.t, traj.tcp_speed * 1e3)
+    data.append({"type": "scatter", "mode": "lines", "x": x, "y": y, "name": "TCP speed", "xaxis": "x4",
+                 "yaxis": "y4", "line": {"color": "#333333", "width": 1.5}})
+    v_scan = tp.timing.scan_speed * 1e3
+    data.append({"type": "scatter", "mode": "lines", "x": [0.0, float(traj.t[-1])], "y": [v_scan, v_scan],
+                 "name": f"scan speed {v_scan:g} mm/s", "xaxis": "x4", "yaxis": "y4",
+                 "line": {"color": "#d62728", "dash": "dash", "width": 1.5}})
+    layout["yaxis4"].update(title={"text": "TCP speed mm/s", "font": {"size": 11}}, range=[0.0, 2.0 * v_scan])
+    on = traj.scan.astype(float)
+    change = np.flatnonzero(np.diff(on) != 0)
+    keep = np.unique(np.r_[0, change, change + 1, len(on) - 1])  # the trigger's steps, exactly
+    data.append({"type": "scatter", "mode": "lines", "x": (np.round(traj.t[keep], 4) + 0.0).tolist(),
+                 "y": on[keep].tolist(), "name": "scanner trigger", "line": {"shape": "hv", "color": "#ff0000"},
+                 "xaxis": "x5", "yaxis": "y5", "fill": "tozeroy"})
+    layout["yaxis5"].update(title={"text": "trigger", "font": {"size": 11}}, range=[-0.1, 1.1],
+                            tickvals=[0, 1], ticktext=["off", "on"])
+    return {"data": data, "layout": layout, "config": {"displaylogo": False, "responsive": True}}
+
+
+def cycle_breakdown(traj) -> dict[str, float]:
+    """The cycle time by what the robot does, s: scanning (laser on), run-in and run-out (the
+    rest of the scanning moves), linking (between runs), approach and return (from and to home)."""
+    out = {"scanning": 0.0, "run-in and run-out": 0.0, "linking": 0.0, "approach and return": 0.0}
+    for m in traj.moves:
+        if m.kind == "scan":
+            on = m.duration if m.scan_window is None else m.scan_window[1] - m.scan_window[0]
+            out["scanning"] += on
+            out["run-in and run-out"] += m.duration - on
+        elif m.pass_no == 0:
+            out["approach and return"] += m.duration
+        else:
+            out["linking"] += m.duration
+    return out
+
+
+def _cycle_figure(traj) -> dict:
+    parts = cycle_breakdown(traj)
+    colours = ("#2ca02c", "#98df8a", "#1f77b4", "#aec7e8")
+    data = [{"type": "bar", "orientation": "h", "y": ["cycle"], "x": [round(v, 3)], "name": f"{k} {v:.2f} s",
+             "marker": {"color": c}, "hovertemplate": f"{k}: %{{x:.2f}} s<extra></extra>"}
+            for (k, v), c in zip(parts.items(), colours)]
+    layout = {"barmode": "stack", "height": 190, "margin": {"l": 60, "r": 20, "t": 40, "b": 40},
+              "title": {"text": f"cycle time {traj.cycle_time:.2f} s", "font": {"size": 14}},
+              "xaxis": {"title": {"text": "s"}},
+              "legend": {"orientation": "h", "y": -0.5, "traceorder": "normal"}}
+    return {"data": data, "layout": layout, "config": {"displaylogo": False, "responsive": True}}
+
+
+def _pct(x) -> str:
+    return "–" if x is None else f"{100.0 * x:.2f} %"
+
+
+def figure_rows(report: dict) -> list[tuple[str, str]]:
+    """The report's figures as (what, value) rows of the page's table."""
+    r = report
+    rows = [("part", str(r.get("part", ""))), ("strategy, scanner", f"{r.get('strategy')}, {r.get('scanner')}"),
+            ("passes", f"{r.get('passes')} ({r.get('path_length_mm', 0):.0f} mm scanned)"),
+            ("coverage (simulated)", _pct(r.get("coverage"))),
+            ("within the noise threshold", _pct(r.get("quality_coverage"))),
+            ("digitized twice or more", _pct(r.get("overlap_fraction")))]
+    if r.get("overlap_obtained") is not None:
+        rows.append(("overlap obtained (asked)", f"{_pct(r['overlap_obtained'])} ({_pct(r.get('overlap'))})"))
+    missed = {k: v for k, v in (r.get("uncovered_area_mm2") or {}).items() if v}
+    if missed:
+        rows.append(("area not digitized, by reason", ", ".join(f"{k} {v:.0f} mm²" for k, v in missed.items())))
+    if "cycle_time_s" in r:
+        rows += [("robot", f"{r.get('robot_model')}; {r.get('placement', '')}"),
+                 ("cycle time (lower bound)", f"{r['cycle_time_s']:.2f} s ({r['cycle_time_lower_bound_s']:.2f} s)"),
+                 ("scan speed, override", f"{r['scan_speed_mm_s']:g} mm/s, {100 * r['override']:g} %")]
+    if "min_clearance_mm" in r:
+        at = r["min_clearance_at"]
+        rows.append(("smallest clearance (held to)", f"{r['min_clearance_mm']:.1f} mm, {' and '.join(at['bodies'])} "
+                     f"at t = {at['t_s']:.2f} s ({r['clearance_mm']:g} mm)"))
+    if "joint_limit_margin_deg" in r:
+        rows.append(("joint limit margins", ", ".join(f"J{i + 1} {m:.1f}°" for i, m in enumerate(r["joint_limit_margin_deg"]))))
+        rows.append(("wrist singularity margin", f"{r['wrist_singularity_margin_deg']:.1f}°"))
+    for key, what in (("peak_velocity_fraction", "peak velocity"), ("peak_acceleration_fraction", "peak acceleration"),
+                      ("peak_jerk_fraction", "peak jerk")):
+        if key in r:
+            rows.append((f"{what} / limit", ", ".join(f"J{i + 1} {100 * v:.0f} %" for i, v in enumerate(r[key]))))
+    return rows
+
+
+def warnings_of(report: dict) -> list[str]:
+    """What an engineer should look at before running the program, from the report."""
+    r, out = report, []
+    if r.get("slow_scanning"):
+        out.append(f"{len(r['slow_scanning'])} stretch(es) scanned slower than the scan speed (joint limits)")
+    if r.get("unreachable_passes"):
+        out.append(f"passes left out as unreachable: {r['unreachable_passes']}")
+    for k, v in (r.get("uncovered_area_mm2") or {}).items():
+        if k in ("unreachable", "collision") and v:
+            out.append(f"{v:.0f} mm² not digitized: {k}")
+    if r.get("coverage") is not None and r["coverage"] < 0.95:
+        out.append(f"the simulated coverage is {_pct(r['coverage'])}")
+    return out
+
+
+_STYLE = """body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:0 auto;max-width:1200px;
+padding:12px 20px;color:#222}h1{font-size:20px;margin:8px 0}h2{font-size:16px;margin:18px 0 6px}
+table{border-collapse:collapse;font-size:13px}td{border-bottom:1px solid #ddd;padding:3px 12px 3px 0;
+vertical-align:top}td:first-child{color:#555;white-space:nowrap}.note{font-size:12px;color:#666}
+.warn{color:#a33}#error{color:#b00;font-weight:bold}.plot{width:100%}"""
+
+_LOADER = """(async () => {
+  const fail = (e) => { document.getElementById("error").textContent = "The figures could not be drawn: " + e;
+                        console.error(e); };
+  try {
+    if (typeof DecompressionStream === "undefined")
+      throw new Error("this browser cannot unpack the page's plotting library (no DecompressionStream); "
+                      + "open the page in a current Chrome, Edge, Firefox or Safari");
+    const unpack = async (id) => {
+      const bytes = Uint8Array.from(atob(document.getElementById(id).textContent.trim()), (c) => c.charCodeAt(0));
+      return await new Response(new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"))).text();
+    };
+    const lib = document.createElement("script");
+    lib.text = await unpack("plotly-gz");
+    document.head.appendChild(lib);
+    const figures = JSON.parse(await unpack("figures-gz"));
+    for (const [id, fig] of Object.entries(figures)) {
+      await Plotly.newPlot(id, fig.data, fig.layout, fig.config);
+      if (fig.frames) await Plotly.addFrames(id, fig.frames);
+    }
+    document.body.dataset.ready = "1";
+  } catch (e) { fail(e); }
+})();"""
+
+
+def scan_page(plan, cov, report: dict, path=None, scanning: np.ndarray | None = None, tp=None) -> str:
+    """The page's HTML text.
+
+    plan: the :class:`~postproc.pipeline.stages.Plan`; cov: its simulated
+    :class:`~postproc.scanner.simulate.Coverage`; report: the job's report dict (figures for the
+    table). path, scanning: the path drawn and where the laser is on (default: the plan's path,
+    on throughout). tp: the :class:`~postproc.pipeline.robot.TimedPlan` of the main job (the
+    robot replay and the time plots), or None (``scanpost simulate``: no robot).
+    """
+    path = plan.path if path is None else path
+    scene, note = _scene_figure(plan, cov, path, scanning, tp, report)
+    figures = {"scene": scene}
+    if tp is not None:
+        figures["cycle"] = _cycle_figure(tp.trajectory)
+        figures["time"] = _time_figure(tp, report)
+    version, packed = _packed_plotly()
+    data = _packed(json.dumps(figures, separators=(",", ":"), allow_nan=False))
+    esc = html.escape
+    rows = "".join(f"<tr><td>{esc(k)}</td><td>{esc(v)}</td></tr>" for k, v in figure_rows(report))
+    warns = warnings_of(report)
+    warn_html = ("<ul class='warn'>" + "".join(f"<li>{esc(w)}</li>" for w in warns) + "</ul>") if warns else \
+        "<p>No warnings.</p>"
+    robot_html = ("<h2>Cycle time</h2><div id='cycle' class='plot'></div><h2>Joints, TCP speed and trigger</h2>"
+                  "<p class='note'>Positions as a fraction of the joint range (±1 at the limits), velocities and "
+                  "accelerations as fractions of the limits; each curve thinned to its largest value in each of "
+                  f"{PLOT_POINTS} bins.</p><div id='time' class='plot'></div>") if tp is not None else \
+        ("<p class='note'>No robot in this job (<code>scanpost simulate</code> plans and simulates the path): "
+         "the main command's page adds the robot replay, the joint plots and the cycle time.</p>")
+    title = f"scanpost: {report.get('part', '')}"
+    replay = (" The slider and the play button replay the robot's trajectory "
+              f"({FRAMES} frames).") if tp is not None else ""
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width">
+<meta name="generator" content="scanpost (plotly.js from plotly {esc(version)})">
+<title>{esc(title)}</title><style>{_STYLE}</style></head>
+<body>
+<h1>{esc(title)}</h1>
+<p id="error"></p>
+<h2>Figures</h2><table>{rows}</table>
+<h2>Warnings</h2>{warn_html}
+<h2>Part, passes{' and robot' if tp is not None else ''}</h2>
+<p class="note">{esc(note)} Click a legend entry to show or hide a layer (the predicted noise, the
+patches, the beam axis).{replay} Lengths in mm.</p>
+<div id="scene" class="plot"></div>
+{robot_html}
+<script type="application/octet-stream" id="figures-gz">{data}</script>
+<script type="application/octet-stream" id="plotly-gz">{packed}</script>
+<script>{_LOADER}</script>
+</body></html>
+"""
