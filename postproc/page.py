@@ -101,7 +101,7 @@ def _mesh_trace(v: np.ndarray, f: np.ndarray, name: str, **style) -> dict:
     i, j, k = inverse.reshape(-1, 3).T.tolist() if len(f) else ([], [], [])
     return {"type": "mesh3d", "name": name, "x": [a[0] for a in p], "y": [a[1] for a in p],
             "z": [a[2] for a in p], "i": i, "j": j, "k": k, "flatshading": True, "showlegend": True,
-            "hoverinfo": "name", "lighting": {"ambient": 0.55, "diffuse": 0.6, "specular": 0.05},
+            "hoverinfo": "name", "lighting": {"ambient": 0.75, "diffuse": 0.5, "specular": 0.05},
             **style}
 
 

@@ -34,6 +34,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--report", metavar="FILE.json", help="the metrics as JSON")
     g.add_argument("--coverage-mesh", metavar="FILE.ply", help="the part with a colour per face")
     g.add_argument("--figure", metavar="FILE.png", help="passes and coverage map")
+    g.add_argument("--html", metavar="FILE.html",
+                   help="the scan report page: the part coloured by coverage, the passes, the figures")
     add_verbosity(p)
     p.set_defaults(run=run)
 
@@ -53,11 +55,13 @@ def run(args: argparse.Namespace) -> int:
         stage,
     )
 
-    for name, suffix in ((args.report, ".json"), (args.coverage_mesh, ".ply"), (args.figure, ".png")):
+    for name, suffix in ((args.report, ".json"), (args.coverage_mesh, ".ply"), (args.figure, ".png"),
+                         (args.html, ".html")):
         if name and os.path.splitext(name)[1].lower() != suffix:
             raise InputError(f"give a {suffix} file name", file=name, stage="settings")
     check_ranges(args, {"max_view_angle": (0.1, 90.0, "°")})
-    check_targets({"--report": args.report, "--coverage-mesh": args.coverage_mesh, "--figure": args.figure},
+    check_targets({"--report": args.report, "--coverage-mesh": args.coverage_mesh, "--figure": args.figure,
+                   "--html": args.html},
                   input_files(args))
     settings = settings_from_args(args)
     plan = plan_file(args.part, settings)
@@ -73,6 +77,11 @@ def run(args: argparse.Namespace) -> int:
         files[args.coverage_mesh] = coverage_ply(plan.mesh, plan.surface, cov.klass, cov.face_noise)
     if args.figure:
         files[args.figure] = plan_figure(plan, cov, f"{report['part']}: {report['strategy']}")
+    if args.html:
+        from ..page import scan_page
+
+        with stage("page", plan.timings, args.html):
+            files[args.html] = scan_page(plan, cov, report)
     write_all(files)
     if args.quiet == 0:
         w = report["overlap_width_mean_mm"]
