@@ -262,6 +262,7 @@ def _scene_figure(plan, cov, path, scanning, tp, report: dict) -> tuple[dict, st
                       "args": [[name], {"mode": "immediate", "frame": {"duration": 0, "redraw": True},
                                         "transition": {"duration": 0}}]})
     fig["frames"] = frames
+    _fix_view(layout, fig["data"] + [t for f in frames for t in f["data"]], fig["data"][:first])
     layout["sliders"] = [{"active": 0, "steps": steps, "x": 0.08, "len": 0.9, "y": 0.02,
                           "currentvalue": {"prefix": "t = ", "suffix": " s"}, "pad": {"t": 10}}]
     layout["updatemenus"] = [{"type": "buttons", "x": 0.0, "y": 0.02, "xanchor": "left", "yanchor": "top",
@@ -272,8 +273,44 @@ def _scene_figure(plan, cov, path, scanning, tp, report: dict) -> tuple[dict, st
                                   {"label": "❚❚", "method": "animate",
                                    "args": [[None], {"mode": "immediate", "frame": {"duration": 0, "redraw": True},
                                                      "transition": {"duration": 0}}]}]}]
+    layout["updatemenus"].append(
+        {"type": "buttons", "direction": "right", "x": 0.97, "y": 0.97, "xanchor": "right", "yanchor": "top",
+         "showactive": False, "buttons": [
+             {"label": "view the part", "method": "relayout", "args": [{"scene.camera": layout["scene"]["camera"]}]},
+             {"label": "view the cell", "method": "relayout",
+              "args": [{"scene.camera": {"eye": {"x": 1.25, "y": 1.25, "z": 1.25}, "center": {"x": 0, "y": 0, "z": 0},
+                                         "up": {"x": 0, "y": 0, "z": 1}}}]}]})
     layout["margin"]["b"] = 60
     return fig, note
+
+
+def _points_of(traces: list[dict]) -> np.ndarray:
+    """(N, 3) the points of traces' x, y, z lists (gaps dropped), mm."""
+    cols = [np.array([v for v in np.concatenate([t[a] for t in traces]) if v is not None], float) for a in "xyz"]
+    return np.stack(cols, axis=1)
+
+
+def _fix_view(layout: dict, everything: list[dict], part: list[dict]) -> None:
+    """Axes fixed round all the replay's frames (so that they do not jump as the robot moves)
+    and the camera on the part (``part``: its traces), which the robot's size would dwarf."""
+    pts = _points_of(everything)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.03 * float((hi - lo).max())
+    lo, hi = lo - pad, hi + pad
+    span = hi - lo
+    ratio = span / span.max()
+    scene = layout["scene"]
+    scene["aspectmode"] = "manual"
+    scene["aspectratio"] = dict(zip("xyz", np.round(ratio, 4).tolist()))
+    for axis, a, b in zip("xyz", lo, hi):
+        scene[f"{axis}axis"]["range"] = [round(float(a), 1), round(float(b), 1)]
+    q = _points_of(part)
+    p_lo, p_hi = q.min(axis=0), q.max(axis=0)
+    centre = ((0.5 * (p_lo + p_hi) - lo) / span - 0.5) * ratio  # the scene's box spans ±ratio / 2
+    size = float(np.linalg.norm((p_hi - p_lo) / span * ratio))
+    eye = centre + np.array([1.1, -1.1, 0.9]) * size
+    scene["camera"] = {"center": dict(zip("xyz", np.round(centre, 4).tolist())),
+                       "eye": dict(zip("xyz", np.round(eye, 4).tolist())), "up": {"x": 0, "y": 0, "z": 1}}
 
 
 def _peaks(t: np.ndarray, y: np.ndarray, most: int = PLOT_POINTS) -> tuple[list, list]:
@@ -431,6 +468,11 @@ vertical-align:top}td:first-child{color:#555;white-space:nowrap}.note{font-size:
 _LOADER = """(async () => {
   const fail = (e) => { document.getElementById("error").textContent = "The figures could not be drawn: " + e;
                         console.error(e); };
+  // plotly.js reads back from 2D canvases: say so when they are made, or Chromium warns on the console
+  const getContext = HTMLCanvasElement.prototype.getContext;
+  HTMLCanvasElement.prototype.getContext = function (kind, options) {
+    return getContext.call(this, kind, kind === "2d" ? { willReadFrequently: true, ...options } : options);
+  };
   try {
     if (typeof DecompressionStream === "undefined")
       throw new Error("this browser cannot unpack the page's plotting library (no DecompressionStream); "

@@ -143,6 +143,12 @@ def _open(driver, page: Path) -> list[dict]:
     return driver.get_log("browser")
 
 
+def _complaints(log: list[dict]) -> list[str]:
+    """The console's errors and warnings, but for the software GL driver's own performance notes
+    (SwiftShader's "GPU stall due to ReadPixels": not the page's)."""
+    return [m["message"] for m in log if m["level"] in ("SEVERE", "WARNING") and "GL Driver Message" not in m["message"]]
+
+
 def _picture(driver, element_id: str) -> np.ndarray:
     """(H, W, 3) pixels of an element's screenshot."""
     from PIL import Image
@@ -159,9 +165,7 @@ def _drawn(pixels: np.ndarray) -> float:
 
 @needs_browser
 def test_main_page_renders_offline_with_no_console_error(browser, main_page):
-    log = _open(browser, main_page)
-    errors = [m for m in log if m["level"] == "SEVERE"]
-    assert errors == []
+    assert _complaints(_open(browser, main_page)) == []
     assert browser.find_elements("css selector", "#scene canvas"), "no WebGL canvas in the 3D view"
     scene = _picture(browser, "scene")
     assert _drawn(scene) > 0.05
@@ -185,7 +189,22 @@ def test_main_page_renders_offline_with_no_console_error(browser, main_page):
 
 @needs_browser
 def test_simulate_page_renders_with_no_console_error(browser, simulate_page):
-    log = _open(browser, simulate_page)
-    assert [m for m in log if m["level"] == "SEVERE"] == []
+    assert _complaints(_open(browser, simulate_page)) == []
     assert browser.find_elements("css selector", "#scene canvas")
     assert _drawn(_picture(browser, "scene")) > 0.05
+
+
+@needs_browser
+def test_a_page_that_cannot_draw_says_so(browser, simulate_page, tmp_path):
+    """The harness can fail: figures that do not unpack leave the error on the page and the console."""
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    page = simulate_page.read_text()
+    broken = tmp_path / "broken.html"
+    not_json = base64.b64encode(gzip.compress(b"{not json")).decode()
+    broken.write_text(re.sub(r'(id="figures-gz">)[^<]*<', rf"\g<1>{not_json}<", page))
+    browser.get_log("browser")
+    browser.get(broken.as_uri())
+    WebDriverWait(browser, 120).until(lambda d: d.find_element("id", "error").text != "")
+    assert "could not be drawn" in browser.find_element("id", "error").text
+    assert any(m["level"] == "SEVERE" for m in browser.get_log("browser"))
