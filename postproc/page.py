@@ -333,6 +333,7 @@ def _time_figure(tp, report: dict) -> dict:
         ("velocity / limit", traj.qd / lim.velocity),
         ("acceleration / limit", traj.qdd / lim.acceleration),
     ]
+    rows = [(title, np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0)) for title, v in rows]  # no limit: 0
     n_rows, gap = 5, 0.04
     height = (1.0 - gap * (n_rows - 1)) / n_rows
     layout: dict = {"height": 1000, "margin": {"l": 70, "r": 20, "t": 40, "b": 50}, "hovermode": "x",

@@ -32,7 +32,7 @@ def main_page(tmp_path_factory) -> Path:
     """The page of the main job on test_surface.stl (MELFA), with its report beside it."""
     tmp = tmp_path_factory.mktemp("page")
     code = main([str(PART), "--robot", "melfa", "-q", "-o", str(tmp / "P.prg"), "--html", str(tmp / "page.html"),
-                 "--report", str(tmp / "report.json")])
+                 "--report", str(tmp / "report.json"), "--trajectory", str(tmp / "traj.csv")])
     assert code == 0
     return tmp / "page.html"
 
@@ -70,6 +70,16 @@ def test_main_page_holds_the_part_passes_robot_and_plots(main_page):
         assert max(abs(v) for v in t["y"]) <= 1.0 + 1e-9
     peak_v = max(max(abs(v) for v in t["y"]) for t in joints if t["yaxis"] == "y2")
     assert peak_v == pytest.approx(max(report["peak_velocity_fraction"]), abs=0.01)
+    # the robot drawn is Pinocchio's FK of the trajectory: its flange, mm, in the base frame
+    from postproc.robot.arm import load_robot
+
+    q = np.loadtxt(main_page.parent / "traj.csv", delimiter=",", skiprows=1, usecols=range(1, 7))
+    flange = load_robot(report["robot_model"]).fk(q[[0, -1]])[:, :3, 3] * 1e3
+    for frame, want in zip((frames[0], frames[-1]), flange):
+        arm = frame["data"][0]
+        assert arm["name"].startswith("robot")
+        got = np.array([arm[a][7] for a in "xyz"])  # base, six joints, the flange, the scanner
+        assert np.allclose(got, want, atol=0.01)
     cycle = figs["cycle"]["data"]
     assert sum(t["x"][0] for t in cycle) == pytest.approx(report["cycle_time_s"], abs=0.01)
     assert "smallest clearance (held to)" in page and f"{report['min_clearance_mm']:.1f} mm" in page
