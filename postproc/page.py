@@ -486,7 +486,14 @@ _LOADER = """(async () => {
     lib.text = await unpack("plotly-gz");
     document.head.appendChild(lib);
     const figures = JSON.parse(await unpack("figures-gz"));
+    const canvas = document.createElement("canvas");
+    const webgl = !!(canvas.getContext("webgl2") || canvas.getContext("webgl"));
     for (const [id, fig] of Object.entries(figures)) {
+      if (id === "scene" && !webgl) {
+        document.getElementById("error").textContent = "This browser has no WebGL: the 3D view cannot be "
+          + "drawn; the rest of the page is.";
+        continue;
+      }
       await Plotly.newPlot(id, fig.data, fig.layout, fig.config);
       if (fig.frames) await Plotly.addFrames(id, fig.frames);
     }
