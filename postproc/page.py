@@ -69,9 +69,10 @@ def _polylines(pieces: list[np.ndarray]) -> dict[str, list]:
 
 def _display_mesh(plan, cov) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
     """The part as shown: (vertices (V, 3) m, faces (F, 3), class (F,) index into
-    ``_CLASS_NAMES``, noise (F,) m or NaN, patch (F,) or -1, faces of the part), simplified to
-    ``DISPLAY_FACES`` faces above that, each shown face taking the values of the part's face
-    nearest its centre."""
+    ``_CLASS_NAMES``, noise (F,) m or NaN, patch (F,) or -1, faces of the mesh planned on),
+    simplified to about ``DISPLAY_FACES`` faces above that (pyfqmr's target), each shown face
+    taking the values of the nearest of the mesh's faces round its centre that faces its way
+    (a thin wall's two sides stay apart)."""
     mesh, surface = plan.mesh, plan.surface
     n = len(mesh.faces)
     klass = np.full(n, 3, dtype=np.int64)
@@ -89,9 +90,16 @@ def _display_mesh(plan, cov) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nda
         from .geometry.simplify import simplified
 
         v, f = simplified(mesh.vertices, mesh.faces, DISPLAY_FACES)
-        _, nearest = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(v[f].mean(axis=1))
+        _, near = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(v[f].mean(axis=1), k=8)
+        agree = np.einsum("nkj,nj->nk", _face_normals(mesh.vertices, mesh.faces)[near], _face_normals(v, f)) > 0
+        nearest = np.where(agree.any(axis=1), near[np.arange(len(near)), agree.argmax(axis=1)], near[:, 0])
         klass, noise, patch = klass[nearest], noise[nearest], patch[nearest]
     return v, f, klass, noise, patch, n
+
+
+def _face_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """(F, 3) area-weighted normals of the faces f of v."""
+    return np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
 
 
 def _mesh_trace(v: np.ndarray, f: np.ndarray, name: str, **style) -> dict:
@@ -110,7 +118,7 @@ def _part_traces(plan, cov, to_world: np.ndarray) -> tuple[list[dict], str]:
     note on its display."""
     v, f, klass, noise, patch, n = _display_mesh(plan, cov)
     v = v @ to_world[:3, :3].T + to_world[:3, 3]
-    area = np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+    area = np.linalg.norm(_face_normals(v, f), axis=1)
     traces = []
     for c, (name, colour) in enumerate(zip(_CLASS_NAMES, _CLASS_COLOURS)):
         sel = klass == c
@@ -129,10 +137,14 @@ def _part_traces(plan, cov, to_world: np.ndarray) -> tuple[list[dict], str]:
         traces.append(_mesh_trace(v, f[sel], "patches", intensity=patch[sel].astype(float).tolist(),
                                   intensitymode="cell", colorscale="Rainbow", showscale=False,
                                   visible="legendonly", hoverinfo="skip"))
-    shown = len(f)
-    note = (f"The part has {n:,} faces; it is shown simplified to {shown:,} (each shown face "
-            "coloured as the part's face nearest its centre)." if shown < n else
-            f"The part: {n:,} faces, all shown.")
+    shown, read = len(f), max(plan.mesh.faces_read, n)
+    simplified = (f"shown simplified to {shown:,} (each shown face coloured as the nearest face round "
+                  "its centre that faces its way)")
+    if read > n:
+        note = (f"The part has {read:,} faces; it was planned on its {n:,}-face copy, "
+                + (f"{simplified}." if shown < n else "which is shown."))
+    else:
+        note = f"The part has {n:,} faces, {simplified}." if shown < n else f"The part: {n:,} faces, all shown."
     return traces, note
 
 
@@ -256,9 +268,9 @@ def _scene_figure(plan, cov, path, scanning, tp, report: dict) -> tuple[dict, st
                                 "textposition": "top center", "hoverinfo": "name+text"}]
     frames, steps = [], []
     for n, i in enumerate(index):
-        name = f"{traj.t[i]:.2f}"
+        name = f"frame {n}"  # unique, where the times would round alike (a cycle under 1.5 s)
         frames.append({"name": name, "data": replay.at(traj.q[i], bool(traj.scan[i])), "traces": robot_ids})
-        steps.append({"label": name, "method": "animate",
+        steps.append({"label": f"{traj.t[i]:.2f}", "method": "animate",
                       "args": [[name], {"mode": "immediate", "frame": {"duration": 0, "redraw": True},
                                         "transition": {"duration": 0}}]})
     fig["frames"] = frames
@@ -383,14 +395,16 @@ def _time_figure(tp, report: dict) -> dict:
 
 def cycle_breakdown(traj) -> dict[str, float]:
     """The cycle time by what the robot does, s: scanning (laser on), run-in and run-out (the
-    rest of the scanning moves), linking (between runs), approach and return (from and to home)."""
+    rest of the scanning moves), linking (the moves between two runs), approach and return
+    (the moves before the first run and after the last: from and to home)."""
     out = {"scanning": 0.0, "run-in and run-out": 0.0, "linking": 0.0, "approach and return": 0.0}
-    for m in traj.moves:
+    scans = [i for i, m in enumerate(traj.moves) if m.kind == "scan"]
+    for i, m in enumerate(traj.moves):
         if m.kind == "scan":
             on = m.duration if m.scan_window is None else m.scan_window[1] - m.scan_window[0]
             out["scanning"] += on
             out["run-in and run-out"] += m.duration - on
-        elif m.pass_no == 0:
+        elif not scans or i < scans[0] or i > scans[-1]:
             out["approach and return"] += m.duration
         else:
             out["linking"] += m.duration
@@ -467,8 +481,11 @@ vertical-align:top}td:first-child{color:#555;white-space:nowrap}.note{font-size:
 .warn{color:#a33}#error{color:#b00;font-weight:bold}.plot{width:100%}"""
 
 _LOADER = """(async () => {
-  const fail = (e) => { document.getElementById("error").textContent = "The figures could not be drawn: " + e;
-                        console.error(e); };
+  const say = (text) => {
+    const error = document.getElementById("error");
+    error.textContent = (error.textContent ? error.textContent + " " : "") + text;
+  };
+  const fail = (e, what) => { say(`The ${what} could not be drawn: ${e}.`); console.error(e); };
   // plotly.js reads back from 2D canvases: say so when they are made, or Chromium warns on the console
   const getContext = HTMLCanvasElement.prototype.getContext;
   HTMLCanvasElement.prototype.getContext = function (kind, options) {
@@ -490,15 +507,16 @@ _LOADER = """(async () => {
     const webgl = !!(canvas.getContext("webgl2") || canvas.getContext("webgl"));
     for (const [id, fig] of Object.entries(figures)) {
       if (id === "scene" && !webgl) {
-        document.getElementById("error").textContent = "This browser has no WebGL: the 3D view cannot be "
-          + "drawn; the rest of the page is.";
+        say("This browser has no WebGL: the 3D view cannot be drawn; the rest of the page is.");
         continue;
       }
-      await Plotly.newPlot(id, fig.data, fig.layout, fig.config);
-      if (fig.frames) await Plotly.addFrames(id, fig.frames);
+      try {
+        await Plotly.newPlot(id, fig.data, fig.layout, fig.config);
+        if (fig.frames) await Plotly.addFrames(id, fig.frames);
+      } catch (e) { fail(e, `figure '${id}'`); }
     }
     document.body.dataset.ready = "1";
-  } catch (e) { fail(e); }
+  } catch (e) { fail(e, "figures"); }
 })();"""
 
 

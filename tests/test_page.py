@@ -59,7 +59,9 @@ def test_main_page_holds_the_part_passes_robot_and_plots(main_page):
     frames = figs["scene"]["frames"]
     assert 100 <= len(frames) <= 150 and all(len(f["data"]) == 3 for f in frames)
     # the replay's last frame is the end of the trajectory, its labels the times
-    assert float(frames[-1]["name"]) == pytest.approx(report["cycle_time_s"], abs=0.01)
+    steps = figs["scene"]["layout"]["sliders"][0]["steps"]
+    assert float(steps[-1]["label"]) == pytest.approx(report["cycle_time_s"], abs=0.01)
+    assert len({f["name"] for f in frames}) == len(frames)
     # the part's faces: every one of the 19,200 shown, in the classes' traces
     part = [t for t in figs["scene"]["data"] if t["type"] == "mesh3d" and t.get("legendgroup") == "coverage"]
     assert sum(len(t["i"]) for t in part) == 19_200
@@ -80,9 +82,67 @@ def test_main_page_holds_the_part_passes_robot_and_plots(main_page):
         assert arm["name"].startswith("robot")
         got = np.array([arm[a][7] for a in "xyz"])  # base, six joints, the flange, the scanner
         assert np.allclose(got, want, atol=0.01)
+    # while the laser is on, the TCP drawn lies on the pass drawn (the part placed by part_pose)
+    passes = next(t for t in figs["scene"]["data"] if t["name"].startswith("passes"))
+    drawn = np.array([[x, y, z] for x, y, z in zip(passes["x"], passes["y"], passes["z"]) if x is not None])
+    on = [f["data"][2] for f in frames if f["data"][2]["x"][0] != f["data"][2]["x"][1]]
+    assert len(on) > 50
+    for beam in on:
+        tcp = np.array([beam[a][1] for a in "xyz"])
+        assert np.linalg.norm(drawn - tcp, axis=1).min() < 2.0  # mm: the drawn points' spacing
     cycle = figs["cycle"]["data"]
     assert sum(t["x"][0] for t in cycle) == pytest.approx(report["cycle_time_s"], abs=0.01)
     assert "smallest clearance (held to)" in page and f"{report['min_clearance_mm']:.1f} mm" in page
+
+
+def test_main_page_is_the_same_for_the_same_inputs(main_page, tmp_path):
+    import postproc.page as page_module
+
+    page_module._packed_plotly.cache_clear()  # packed again, as in a new process
+    again = tmp_path / "again.html"
+    assert main([str(PART), "--robot", "melfa", "-q", "-o", str(tmp_path / "P.prg"), "--html", str(again)]) == 0
+    assert again.read_bytes() == main_page.read_bytes()
+
+
+def test_cycle_breakdown_puts_the_moves_before_the_first_run_and_after_the_last_apart():
+    from types import SimpleNamespace as Move
+
+    from postproc.page import cycle_breakdown
+
+    moves = [Move(kind="link", pass_no=1, duration=0.3), Move(kind="link", pass_no=1, duration=0.2),  # from home
+             Move(kind="scan", pass_no=1, duration=5.0, scan_window=(0.5, 4.5)),
+             Move(kind="link", pass_no=1, duration=0.4), Move(kind="link", pass_no=2, duration=0.6),  # between
+             Move(kind="scan", pass_no=2, duration=4.0, scan_window=None),
+             Move(kind="link", pass_no=2, duration=0.1), Move(kind="link", pass_no=0, duration=0.7)]  # home
+    out = cycle_breakdown(Move(moves=moves))
+    assert out == pytest.approx({"scanning": 8.0, "run-in and run-out": 1.0, "linking": 1.0,
+                                 "approach and return": 1.3})
+
+
+def test_a_thin_wall_shown_simplified_keeps_its_sides_apart(monkeypatch):
+    """A closed 1 mm plate: the top (scanned) and the bottom (not scannable) lie 1 mm apart, and
+    each face of the display copy takes the class of a face that faces its way."""
+    from types import SimpleNamespace
+
+    import trimesh
+
+    import postproc.page as page_module
+    from postproc.model import Mesh
+
+    box = trimesh.creation.box((0.2, 0.15, 0.001))
+    for _ in range(4):
+        box = box.subdivide()
+    v, f = np.asarray(box.vertices), np.asarray(box.faces)
+    up = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])[:, 2]
+    top = np.flatnonzero(up > 0)
+    plan = SimpleNamespace(mesh=Mesh(v, f), surface=SimpleNamespace(face_ids=top), patches=())
+    cov = SimpleNamespace(klass=np.ones(len(top), dtype=np.int64), face_noise=np.full(len(top), 1e-5))
+    monkeypatch.setattr(page_module, "DISPLAY_FACES", 600)
+    dv, df, klass, noise, _, n = page_module._display_mesh(plan, cov)
+    assert n == len(f) and len(df) < 0.8 * len(f)  # pyfqmr stops short of the target on a thin box
+    facing = np.cross(dv[df[:, 1]] - dv[df[:, 0]], dv[df[:, 2]] - dv[df[:, 0]])[:, 2]
+    assert (klass[facing > 0] == 1).all() and (klass[facing < 0] == 3).all()
+    assert np.isnan(noise[facing < 0]).all()
 
 
 def test_page_text_is_the_same_for_the_same_inputs(simulate_page, tmp_path):
@@ -100,7 +160,7 @@ def test_large_parts_are_shown_simplified_and_say_so(monkeypatch, tmp_path):
     target = tmp_path / "p.html"
     assert main(["simulate", str(PART), "-q", "--html", str(target)]) == 0
     page = target.read_text()
-    assert "The part has 19,200 faces; it is shown simplified to" in page
+    assert "The part has 19,200 faces, shown simplified to" in page
     part = [t for t in figures_of(page)["scene"]["data"] if t.get("legendgroup") == "coverage"]
     assert 3000 <= sum(len(t["i"]) for t in part) <= 4000
 

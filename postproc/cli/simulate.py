@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
 
     for name, suffix in ((args.report, ".json"), (args.coverage_mesh, ".ply"), (args.figure, ".png"),
                          (args.html, ".html")):
-        if name and os.path.splitext(name)[1].lower() != suffix:
+        if name and os.path.splitext(name)[1].lower() not in (suffix, ".htm" if suffix == ".html" else suffix):
             raise InputError(f"give a {suffix} file name", file=name, stage="settings")
     check_ranges(args, {"max_view_angle": (0.1, 90.0, "°")})
     check_targets({"--report": args.report, "--coverage-mesh": args.coverage_mesh, "--figure": args.figure,
