@@ -450,7 +450,8 @@ def figure_rows(report: dict) -> list[tuple[str, str]]:
         rows.append(("smallest clearance (held to)", f"{r['min_clearance_mm']:.1f} mm, {' and '.join(at['bodies'])} "
                      f"at t = {at['t_s']:.2f} s ({r['clearance_mm']:g} mm)"))
     if "joint_limit_margin_deg" in r:
-        rows.append(("joint limit margins", ", ".join(f"J{i + 1} {m:.1f}°" for i, m in enumerate(r["joint_limit_margin_deg"]))))
+        margins = r["joint_limit_margin_deg"]
+        rows.append(("joint limit margins", ", ".join(f"J{i + 1} {m:.1f}°" for i, m in enumerate(margins))))
         rows.append(("wrist singularity margin", f"{r['wrist_singularity_margin_deg']:.1f}°"))
     for key, what in (("peak_velocity_fraction", "peak velocity"), ("peak_acceleration_fraction", "peak acceleration"),
                       ("peak_jerk_fraction", "peak jerk")):

@@ -216,7 +216,8 @@ def _open(driver, page: Path) -> list[dict]:
 def _complaints(log: list[dict]) -> list[str]:
     """The console's errors and warnings, but for the software GL driver's own performance notes
     (SwiftShader's "GPU stall due to ReadPixels": not the page's)."""
-    return [m["message"] for m in log if m["level"] in ("SEVERE", "WARNING") and "GL Driver Message" not in m["message"]]
+    return [m["message"] for m in log
+            if m["level"] in ("SEVERE", "WARNING") and "GL Driver Message" not in m["message"]]
 
 
 def _picture(driver, element_id: str) -> np.ndarray:
