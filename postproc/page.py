@@ -195,13 +195,13 @@ class _Replay:
     """Forward kinematics of the robot's links, the scanner housing and the beam at joint values."""
 
     def __init__(self, tp) -> None:
-        from .robot.collision import _translation, tool_bodies
+        from .robot.cell import translation
+        from .robot.collision import tool_bodies
 
         rp = tp.robot_plan
         self.robot, self.tool = rp.robot, rp.tool
         scanner = rp.plan.settings.scanner
-        self.standoff = scanner.standoff
-        self.to_scanner = rp.tool @ _translation((0.0, 0.0, -scanner.standoff))
+        self.to_scanner = rp.tool @ translation(0.0, 0.0, -scanner.standoff)  # flange → scanner origin
         self.boxes = [(b.pose, b.dims) for b in tool_bodies(self.to_scanner, scanner) if b.kind == "box"]
         self.model = rp.robot.model
         self.data = self.model.createData()
