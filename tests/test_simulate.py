@@ -34,6 +34,26 @@ def test_plate_is_fully_covered_with_the_planned_overlap():
     assert plan.path.pass_interval == pytest.approx(0.077 * 0.85)  # the paper's interval kept
 
 
+def test_the_overlap_obtained_is_between_passes_of_one_patch():
+    """Passes of two patches are not neighbours: on the plate's three passes, with the last in a
+    patch of its own, only the first two strips' overlap counts; with each pass in its own patch
+    there is no overlap to measure (None, not 0)."""
+    import dataclasses
+
+    from postproc.scanner.simulate import overlap_obtained, overlap_widths, simulate
+
+    plan = plan_mesh(plane(width=0.3, height=0.2, n=121, m=81), PlanSettings())
+    path = plan.path
+    cov = simulate(plan.mesh, plan.surface, path, plan.settings.scanner)
+    every = overlap_widths(path, cov)
+    split = dataclasses.replace(path, patch_index=(path.pass_index == 2).astype(np.int64))
+    first = overlap_widths(split, cov)
+    assert 0 < len(first) < len(every) and np.array_equal(first, every[:len(first)])
+    assert overlap_obtained(split, cov) == pytest.approx(0.15, abs=0.02)
+    alone = dataclasses.replace(path, patch_index=path.pass_index.copy())
+    assert len(overlap_widths(alone, cov)) == 0 and overlap_obtained(alone, cov) is None
+
+
 def test_view_angle_and_depth_limits_cut_the_laser_line():
     import dataclasses
 

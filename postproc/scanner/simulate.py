@@ -375,7 +375,8 @@ def _strip_bins(path: ScanPath, cov: Coverage, bin_length: float):
     """Per strip (:func:`~postproc.planning.metrics.pass_strips`: a pass with its tilted
     twin), along the first run of its pass in ``bin_length`` stretches (the end stretches,
     which the outline cuts, left out): (S, each (n,)) the width the strip digitizes, m, and
-    (S − 1, each (n,)) the width it and the next strip both digitize, m."""
+    (S − 1, each (n,)) the width it and the next strip both digitize, m — none where the next
+    strip is in another patch (whole-part plans): passes of two patches are not neighbours."""
     from scipy.spatial import cKDTree
 
     from ..planning.metrics import pass_strips
@@ -411,7 +412,9 @@ def _strip_bins(path: ScanPath, cov: Coverage, bin_length: float):
             return width[1:-1] if n_bins > 2 else width
 
         own.append(widths(np.flatnonzero(mine[p])))
-        both.append(widths(np.flatnonzero(mine[p] & mine[p + 1])) if p + 1 < n_strip else np.zeros(0))
+        neighbour = p + 1 < n_strip and (path.patch_index is None or bool(
+            (path.patch_index[strip[path.pass_index] == p + 1] == path.patch_index[rows[0]]).all()))
+        both.append(widths(np.flatnonzero(mine[p] & mine[p + 1])) if neighbour else np.zeros(0))
     return own, both[:-1]
 
 
