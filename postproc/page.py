@@ -253,19 +253,8 @@ def _scene_figure(plan, cov, path, scanning, tp, report: dict) -> tuple[dict, st
     first = len(traces)
     robot_ids = [first, first + 1, first + 2]
     fig["data"] += replay.at(traj.q[index[0]], bool(traj.scan[index[0]]))
-    at = report.get("min_clearance_at")
-    if at is not None:
-        k = int(np.argmin(np.abs(traj.t - at["t_s"])))
-        ghost = replay.at(traj.q[k], bool(traj.scan[k]))[0]
-        ghost.update(name=f"pose of the smallest clearance: {report['min_clearance_mm']:.1f} mm "
-                          f"({' and '.join(at['bodies'])}, t = {at['t_s']:.2f} s)",
-                     line={"color": "#ff00aa", "width": 6, "dash": "dash"}, visible="legendonly")
-        tcp = (replay.robot.fk(traj.q[k][None])[0] @ replay.tool)[:3, 3]
-        fig["data"] += [ghost, {"type": "scatter3d", "mode": "markers+text", "name": "smallest clearance",
-                                "x": [round(float(tcp[0]) * 1e3, 2)], "y": [round(float(tcp[1]) * 1e3, 2)],
-                                "z": [round(float(tcp[2]) * 1e3, 2)], "text": [f"{report['min_clearance_mm']:.1f} mm"],
-                                "marker": {"size": 7, "color": "#ff00aa", "symbol": "diamond"},
-                                "textposition": "top center", "hoverinfo": "name+text"}]
+    if tp.clearance is not None:
+        fig["data"] += _clearance_traces(tp, replay)
     frames, steps = [], []
     for n, i in enumerate(index):
         name = f"frame {n}"  # unique, where the times would round alike (a cycle under 1.5 s)
@@ -294,6 +283,26 @@ def _scene_figure(plan, cov, path, scanning, tp, report: dict) -> tuple[dict, st
                                          "up": {"x": 0, "y": 0, "z": 1}}}]}]})
     layout["margin"]["b"] = 60
     return fig, note
+
+
+def _clearance_traces(tp, replay: _Replay) -> list[dict]:
+    """The pose where the collision check found its smallest clearance (a hidden layer) and
+    the two bodies' nearest points there, joined, with their exact distance."""
+    from .pipeline.robot import collision_scene
+
+    c, traj = tp.clearance.smallest, tp.trajectory
+    q = traj.q[c.index]
+    exact, p1, p2 = collision_scene(tp.robot_plan).nearest_points(q, c.first, c.second)
+    ghost = replay.at(q, bool(traj.scan[c.index]))[0]
+    ghost.update(name=f"pose of the smallest clearance (t = {traj.t[c.index]:.2f} s)",
+                 line={"color": "#ff00aa", "width": 6, "dash": "dash"}, visible="legendonly")
+    label = f"{exact * 1e3:.1f} mm"
+    return [ghost, {"type": "scatter3d", "mode": "lines+markers+text", "name":
+                    f"smallest clearance: {c.first} to {c.second}, {label} at t = {traj.t[c.index]:.2f} s "
+                    f"(the check's bound {c.distance * 1e3:.1f} mm)",
+                    **_polylines([np.stack([p1, p2])]), "text": [label, "", ""],
+                    "marker": {"size": 5, "color": "#ff00aa"}, "line": {"color": "#ff00aa", "width": 6},
+                    "textposition": "top center", "hoverinfo": "name"}]
 
 
 def _points_of(traces: list[dict]) -> np.ndarray:

@@ -90,6 +90,19 @@ def test_main_page_holds_the_part_passes_robot_and_plots(main_page):
     for beam in on:
         tcp = np.array([beam[a][1] for a in "xyz"])
         assert np.linalg.norm(drawn - tcp, axis=1).min() < 2.0  # mm: the drawn points' spacing
+    # the smallest clearance: the two nearest points, the second on the part where it is placed
+    near = next(t for t in figs["scene"]["data"] if t["name"].startswith("smallest clearance"))
+    p1, p2 = (np.array([near[a][i] for a in "xyz"]) for i in (0, 1))
+    assert float(near["text"][0].removesuffix(" mm")) == pytest.approx(np.linalg.norm(p1 - p2), abs=0.06)
+    assert np.linalg.norm(p1 - p2) >= report["min_clearance_mm"] - 0.01  # the check's is a lower bound
+    import trimesh
+
+    from postproc.geometry.mesh import load_mesh
+
+    mesh = load_mesh(PART)
+    pose = np.array(report["part_pose"])
+    placed = trimesh.Trimesh(mesh.vertices * 1e3 @ pose[:3, :3].T + pose[:3, 3], mesh.faces, process=False)
+    assert abs(float(trimesh.proximity.closest_point(placed, p2[None])[1][0])) < 0.05  # mm
     cycle = figs["cycle"]["data"]
     assert sum(t["x"][0] for t in cycle) == pytest.approx(report["cycle_time_s"], abs=0.01)
     assert "smallest clearance (held to)" in page and f"{report['min_clearance_mm']:.1f} mm" in page

@@ -345,6 +345,11 @@ class Scene:
         slack = self.slack if second == "part" else 0.0
         return float(coal.distance(a, ta, b, tb, self.request, self.result)) - slack
 
+    def nearest_points(self, q: np.ndarray, first: str, second: str) -> tuple[float, np.ndarray, np.ndarray]:
+        """:meth:`exact`'s distance and the nearest point of each body, (3,) each, base frame, m."""
+        d = self.exact(q, first, second)
+        return d, np.array(self.result.getNearestPoint1(), float), np.array(self.result.getNearestPoint2(), float)
+
     def nearer(self, q: np.ndarray, first: str, second: str, than: float) -> bool:
         """True where two named bodies come nearer than ``than`` (m) at joint values q (a
         collision query with that margin)."""
