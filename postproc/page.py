@@ -335,12 +335,15 @@ def _fix_view(layout: dict, everything: list[dict], part: list[dict]) -> None:
 
 
 def _peaks(t: np.ndarray, y: np.ndarray, most: int = PLOT_POINTS) -> tuple[list, list]:
-    """(t, y) thinned to about ``most`` samples: in each bin the one farthest from zero."""
+    """(t, y) thinned to at most ``most`` samples: in each bin of equal length the one
+    farthest from zero (the first of equals)."""
     if len(t) <= most:
         keep = np.arange(len(t))
     else:
-        edges = np.linspace(0, len(t), most + 1).astype(np.int64)
-        keep = np.array([a + int(np.argmax(np.abs(y[a:b]))) for a, b in zip(edges[:-1], edges[1:]) if b > a])
+        size = -(-len(t) // most)  # samples a bin
+        padded = np.zeros(size * most)  # the padding, zeros, comes after the samples of its bin
+        padded[:len(y)] = np.abs(y)
+        keep = np.unique(np.minimum(np.arange(most) * size + padded.reshape(most, size).argmax(axis=1), len(t) - 1))
     return (np.round(t[keep], 4) + 0.0).tolist(), (np.round(y[keep], 4) + 0.0).tolist()
 
 
@@ -555,7 +558,7 @@ def scan_page(plan, cov, report: dict, path=None, scanning: np.ndarray | None = 
     robot_html = ("<h2>Cycle time</h2><div id='cycle' class='plot'></div><h2>Joints, TCP speed and trigger</h2>"
                   "<p class='note'>Positions as a fraction of the joint range (±1 at the limits), velocities and "
                   "accelerations as fractions of the limits; each curve thinned to its largest value in each of "
-                  f"{PLOT_POINTS} bins.</p><div id='time' class='plot'></div>") if tp is not None else \
+                  f"at most {PLOT_POINTS} bins.</p><div id='time' class='plot'></div>") if tp is not None else \
         ("<p class='note'>No robot in this job (<code>scanpost simulate</code> plans and simulates the path): "
          "the main command's page adds the robot replay, the joint plots and the cycle time.</p>")
     title = f"scanpost: {report.get('part', '')}"
