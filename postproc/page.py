@@ -58,6 +58,11 @@ def _mm(points: np.ndarray) -> list:
     return (np.round(np.asarray(points, float) * 1e3, 2) + 0.0).tolist()
 
 
+def _placed(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """Points (N, 3) moved by the pose (4, 4)."""
+    return points @ pose[:3, :3].T + pose[:3, 3]
+
+
 def _polylines(pieces: list[np.ndarray]) -> dict[str, list]:
     """x, y, z lists (mm) of line pieces (each (n, 3) m) separated by gaps (None)."""
     out: dict[str, list] = {"x": [], "y": [], "z": []}
@@ -117,7 +122,7 @@ def _part_traces(plan, cov, to_world: np.ndarray) -> tuple[list[dict], str]:
     """The part's traces (by coverage class; the noise and the patches as hidden layers) and a
     note on its display."""
     v, f, klass, noise, patch, n = _display_mesh(plan, cov)
-    v = v @ to_world[:3, :3].T + to_world[:3, 3]
+    v = _placed(v, to_world)
     area = np.linalg.norm(_face_normals(v, f), axis=1)
     traces = []
     for c, (name, colour) in enumerate(zip(_CLASS_NAMES, _CLASS_COLOURS)):
@@ -158,20 +163,18 @@ def _runs(path, mask: np.ndarray | None = None) -> list[np.ndarray]:
 
 def _path_traces(path, scanning: np.ndarray | None, to_world: np.ndarray) -> list[dict]:
     """The passes (laser on), the laser line every LASER_STEP and the beam axis there."""
-    def world(p: np.ndarray) -> np.ndarray:
-        return p @ to_world[:3, :3].T + to_world[:3, 3]
-
+    pos = _placed(path.position, to_world)
+    laser, beam = path.laser_dir @ to_world[:3, :3].T, path.beam_axis @ to_world[:3, :3].T
     runs = _runs(path, scanning)
     lines, beams = [], []
     for r in runs:
-        p = path.position[r]
-        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
+        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pos[r], axis=0), axis=1))]
         at = np.unique(np.searchsorted(s, np.arange(0.0, s[-1] + 1e-9, LASER_STEP)).clip(0, len(r) - 1))
         for i in r[at]:
-            c, half = path.position[i], 0.5 * path.laser_width * path.laser_dir[i]
-            lines.append(world(np.stack([c - half, c + half])))
-            beams.append(world(np.stack([c - path.standoff * path.beam_axis[i], c])))
-    passes = [world(path.position[r]) for r in runs]
+            half = 0.5 * path.laser_width * laser[i]
+            lines.append(np.stack([pos[i] - half, pos[i] + half]))
+            beams.append(np.stack([pos[i] - path.standoff * beam[i], pos[i]]))
+    passes = [pos[r] for r in runs]
     return [
         {"type": "scatter3d", "mode": "lines", "name": f"passes ({path.n_passes}, laser on)",
          **_polylines(passes), "line": {"color": "#111111", "width": 3}, "hoverinfo": "name"},
