@@ -177,6 +177,17 @@ def edge_topology(faces: np.ndarray) -> EdgeTopology:
                         edge_face_count=counts)
 
 
+def face_pairs(topo: EdgeTopology) -> tuple[np.ndarray, np.ndarray]:
+    """(u, v): the faces on either side of each edge two faces share (for a non-manifold edge,
+    each face with the next one round it)."""
+    edge_of = topo.face_edges.reshape(-1)
+    face_of = np.repeat(np.arange(len(topo.face_edges)), 3)
+    order = np.argsort(edge_of, kind="stable")
+    e_sorted, f_sorted = edge_of[order], face_of[order]
+    pair = np.flatnonzero(e_sorted[1:] == e_sorted[:-1])
+    return f_sorted[pair], f_sorted[pair + 1]
+
+
 @dataclasses.dataclass(frozen=True)
 class Flattening:
     """The least-squares conformal map of a :class:`Surface` onto the plane.

@@ -36,6 +36,9 @@ FRAMES, PLOT_POINTS = 150, 1500
 
 _CLASS_NAMES = ("missed", "digitized once", "digitized twice or more", "not scannable")
 _CLASS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4", "#b0b0b0")
+#: the missed area by reason: shades of red, orange and purple
+_REASON_COLOURS = ("#d62728", "#ff7f0e", "#8c2d04", "#e377c2", "#9467bd", "#bcbd22", "#7f3b08", "#f4a582",
+                   "#67001f", "#fdae61")
 _JOINT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 
 
@@ -72,12 +75,13 @@ def _polylines(pieces: list[np.ndarray]) -> dict[str, list]:
     return out
 
 
-def _display_mesh(plan, cov) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+def _display_mesh(plan, cov, extra: np.ndarray | None = None) -> tuple:
     """The part as shown: (vertices (V, 3) m, faces (F, 3), class (F,) index into
     ``_CLASS_NAMES``, noise (F,) m or NaN, patch (F,) or -1, faces of the mesh planned on),
     simplified to about ``DISPLAY_FACES`` faces above that (pyfqmr's target), each shown face
     taking the values of the nearest of the mesh's faces round its centre that faces its way
-    (a thin wall's two sides stay apart)."""
+    (a thin wall's two sides stay apart). extra: (F,) more values per face of the mesh, taken
+    the same way and returned seventh."""
     mesh, surface = plan.mesh, plan.surface
     n = len(mesh.faces)
     klass = np.full(n, 3, dtype=np.int64)
@@ -99,7 +103,25 @@ def _display_mesh(plan, cov) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nda
         agree = np.einsum("nkj,nj->nk", _face_normals(mesh.vertices, mesh.faces)[near], _face_normals(v, f)) > 0
         nearest = np.where(agree.any(axis=1), near[np.arange(len(near)), agree.argmax(axis=1)], near[:, 0])
         klass, noise, patch = klass[nearest], noise[nearest], patch[nearest]
-    return v, f, klass, noise, patch, n
+        extra = None if extra is None else extra[nearest]
+    return (v, f, klass, noise, patch, n) + (() if extra is None else (extra,))
+
+
+def _missed_reasons(plan, cov, n_mesh: int) -> tuple[list[str], np.ndarray | None]:
+    """(the reasons, (F,) per face of the mesh the index of the reason of most of its missed
+    area) from ``cov.why``; None where the coverage has no reasons."""
+    why = getattr(cov, "why", None)
+    if why is None:
+        return [], None
+    missed = why != ""
+    reasons = sorted(set(why[missed].tolist()))
+    if not reasons:
+        return [], None
+    code = np.array([reasons.index(w) if w else -1 for w in why.tolist()])
+    face = plan.surface.face_ids[cov.samples.face]
+    weight = np.zeros((n_mesh, len(reasons)))
+    np.add.at(weight, (face[missed], code[missed]), cov.samples.weight[missed])
+    return reasons, np.argmax(weight, axis=1)
 
 
 def _face_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
@@ -121,16 +143,25 @@ def _mesh_trace(v: np.ndarray, f: np.ndarray, name: str, **style) -> dict:
 def _part_traces(plan, cov, to_world: np.ndarray) -> tuple[list[dict], str]:
     """The part's traces (by coverage class; the noise and the patches as hidden layers) and a
     note on its display."""
-    v, f, klass, noise, patch, n = _display_mesh(plan, cov)
+    reasons, reason = _missed_reasons(plan, cov, len(plan.mesh.faces))
+    v, f, klass, noise, patch, n, *more = _display_mesh(plan, cov, reason)
+    reason = more[0] if more else None
     v = _placed(v, to_world)
     area = np.linalg.norm(_face_normals(v, f), axis=1)
     traces = []
     for c, (name, colour) in enumerate(zip(_CLASS_NAMES, _CLASS_COLOURS)):
         sel = klass == c
-        if sel.any():
-            share = 100.0 * area[sel].sum() / area.sum()
-            traces.append(_mesh_trace(v, f[sel], f"{name} ({share:.1f} % of the area shown)",
-                                      color=colour, legendgroup="coverage"))
+        if not sel.any():
+            continue
+        groups = [(name, sel, colour)]
+        if c == 0 and reason is not None:  # the missed faces by their reason
+            groups = [(f"missed: {why}", sel & (reason == k), _REASON_COLOURS[k % len(_REASON_COLOURS)])
+                      for k, why in enumerate(reasons)]
+        for label, part, col in groups:
+            if part.any():
+                share = 100.0 * area[part].sum() / area.sum()
+                traces.append(_mesh_trace(v, f[part], f"{label} ({share:.1f} % of the area shown)",
+                                          color=col, legendgroup="coverage"))
     finite = np.isfinite(noise)
     if finite.any():
         traces.append(_mesh_trace(v, f[finite], "predicted noise (mm)", intensity=np.round(

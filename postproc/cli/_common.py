@@ -74,6 +74,10 @@ def add_planning(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--view", type=_vector, metavar="X,Y,Z",
                    help="scan only the faces that look towards this direction (part frame, from "
                         "the part to the scanner): one patch")
+    g.add_argument("--views", choices=("all", "up"), default="all",
+                   help="a whole part's views: all (default: every side the scanner can reach, each "
+                        "patch scanned from its own view, walls and flanks too) or up (only the faces "
+                        "within --max-angle of up, from above)")
     g.add_argument("--max-angle", type=_number, default=60.0, metavar="DEG",
                    help="largest angle between a face normal and up (or --view) for a face to be "
                         "scanned (default 60)")
@@ -135,7 +139,7 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
         scanner=scanner, strategy=args.strategy,
         pass_interval=None if args.pass_interval is None else args.pass_interval * 1e-3,
         view=args.view, max_angle=math.radians(args.max_angle), units=args.units,
-        orientation=args.orientation,
+        orientation=args.orientation, views=getattr(args, "views", "all"),
         bridge=None if args.bridge is None else args.bridge * 1e-3,
         tessellation=None if args.tessellation is None else args.tessellation * 1e-3,
         plan_faces=getattr(args, "plan_faces", PLAN_FACES),
@@ -221,6 +225,18 @@ def overlap_line(r: dict) -> list[str]:
         return []
     return [f"  overlap   {100 * r['overlap_obtained']:.1f} % obtained (asked {100 * r['overlap']:g} %) of the "
             f"{r['effective_width_mm']:.1f} mm the strips digitize, passes {r['pass_interval_mm']:.2f} mm apart"]
+
+
+def denominator_line(r: dict) -> list[str]:
+    """The coverage of each area it is given of (plans with view planning), one line."""
+    if r.get("coverage_accessible") is None and r.get("coverage_sides") is None:
+        return []
+
+    def share(key: str, name: str) -> str:
+        v = r.get(f"coverage_{key}")
+        return f"{'-' if v is None else f'{100 * v:.1f} %'} of the {r[f'{key}_area_mm2']:.0f} mm² {name}"
+    return [f"  of areas  {share('up', 'up-facing')}, {share('sides', 'not facing the table')}, "
+            f"{share('accessible', 'accessible')}"]
 
 
 def uncovered_line(r: dict) -> list[str]:

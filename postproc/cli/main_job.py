@@ -19,12 +19,14 @@ from ..config import SCAN_SPEED_RANGE
 from ..errors import InputError
 from ._common import (
     _number,
+    _vector,
     add_planning,
     add_robot,
     add_verbosity,
     cad_lines,
     check_ranges,
     copy_lines,
+    denominator_line,
     input_files,
     orientation_lines,
     overlap_line,
@@ -51,6 +53,7 @@ MAIN_RANGES = {
     "trigger_delay": (0.0, 1000.0, "ms"),
     "max_positions": (10, 100000, ""),
     "program_tolerance": (0.001, 10.0, "mm"),
+    "setups": (1, 2, ""),
 }
 
 
@@ -77,6 +80,12 @@ def parser() -> argparse.ArgumentParser:
                    help="controller output that switches the scanner on (default 1)")
     g.add_argument("--trigger-delay", type=_number, default=0.0, metavar="MS",
                    help="delay of the scanner trigger (KRL TRIGGER DELAY; MELFA needs 0)")
+    g.add_argument("--setups", type=int, default=1, metavar="N",
+                   help="1 (default) or 2: a second set-up with the part turned (over, or on a side: "
+                        "the one under which the scanner reaches the most of what the first left), "
+                        "planned on what the first left; its program and trajectory beside the first's")
+    g.add_argument("--second-up", type=_vector, metavar="X,Y,Z",
+                   help="the part's up in the second set-up (part frame; default: chosen)")
     g.add_argument("--max-positions", type=int, default=5000, metavar="N",
                    help="more positions than this: sub-programs (MELFA CallP, KRL modules)")
     g.add_argument("--program-tolerance", type=_number, default=0.01, metavar="MM",
@@ -129,6 +138,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"a {args.robot} program is written as {suffix}: give a {suffix} file name",
                          file=args.output, stage="settings")
     check_ranges(args, MAIN_RANGES)
+    if args.setups == 2 and not args.output:
+        raise InputError("--setups 2 writes a program per set-up: give -o FILE", stage="settings")
+    if args.second_up is not None and args.setups != 2:
+        raise InputError("--second-up is the second set-up's up: give --setups 2 with it", stage="settings")
     if args.trajectory and os.path.splitext(args.trajectory)[1].lower() != ".csv":
         raise InputError("the trajectory is written as CSV: give a .csv file name",
                          file=args.trajectory, stage="settings")
@@ -212,18 +225,49 @@ def _progress_bar(quiet: bool, total: int = len(STAGES)):
 
 
 def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
+    from ..export import report_json
+    from ..fileio import write_all
+    from ..pipeline import plan_file, stage
+
+    one = _one_setup(args, settings, cell, model, plan_file(args.part, settings), args.output)
+    report, files, texts = one["report"], one["files"], one["texts"]
+    plan = one["plan"]
+    if args.setups == 2:
+        report, more = _second_setup(args, cell, model, one)
+        files.update(more)
+    if args.report:
+        files[args.report] = report_json(report)
+    if args.html:
+        from ..page import scan_page
+
+        tp, cov = one["tp"], one["cov"]
+        with stage("page", plan.timings, args.html):
+            files[args.html] = scan_page(plan, cov, report, tp.toolpath.path, tp.toolpath.scanning, tp)
+    lines = summary(report, plan.timings)
+    write_all(files)
+    if not args.output:
+        sys.stdout.write(next(iter(texts.values())))
+        sys.stdout.flush()
+    if args.quiet == 0:
+        print(lines, file=sys.stderr)
+    return 0
+
+
+def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, output: str | None,
+               trajectory: str | None = None, first: bool = True, compare: bool = True) -> dict:
+    """One set-up of the main job: the plan timed on the robot, simulated, its program and its
+    report; {"plan", "tp", "cov", "report", "files" (path → text, the report and page not
+    yet), "texts" (the program's files), "output", "trajectory"}. first: the first set-up
+    (it alone writes --save-cell and --fmu); compare: plan the other orientation too."""
     import dataclasses
     import math
 
     from ..emit.dialects import dialect
     from ..emit.program import ProgramSettings, build_program
-    from ..export import report_json
-    from ..fileio import write_all
     from ..motion.conditioning import Conditioning
     from ..pipeline import (
         collision_report,
         orientation_report,
-        plan_file,
         plan_report,
         plan_timed,
         report_with_coverage,
@@ -233,7 +277,7 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
         timing_report,
     )
 
-    plan = plan_file(args.part, settings)
+    trajectory = args.trajectory if first else trajectory
     cond = dataclasses.replace(Conditioning(), run_in=None,
                                position_tolerance=args.position_tolerance * 1e-3,
                                angle_tolerance=math.radians(args.angle_tolerance))
@@ -246,19 +290,20 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
         cov, coverage = simulation_report(plan, tp.toolpath.path, tp.toolpath.scanning,
                                         frame_spacing=pitch if pitch > plan.settings.scanner.line_pitch else None)
     with stage("compare", plan.timings, args.part):  # the other orientation, planned and simulated
-        orientations = orientation_report(plan)
+        orientations = orientation_report(plan) if compare else None
     report = report_with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp),
                                    **collision_report(tp)}, coverage)
-    report["orientations"] = orientations
+    if orientations is not None:
+        report["orientations"] = orientations
     psettings = ProgramSettings(output=args.output_port, delay_on=args.trigger_delay * 1e-3,
                                 delay_off=args.trigger_delay * 1e-3,
                                 tolerance=args.program_tolerance * 1e-3,
                                 max_positions=args.max_positions)
     with stage("program", plan.timings, args.part):
-        program = build_program(tp, args.part, psettings, name=args.output)
+        program = build_program(tp, args.part, psettings, name=output)
         module = dialect(args.robot)
         robot = tp.robot_plan.robot
-        if args.robot == "kuka" and not args.output:
+        if args.robot == "kuka" and not output:
             if len(program.targets) > psettings.max_positions:
                 raise InputError(f"the program has {len(program.targets)} positions, more than "
                                  f"--max-positions {psettings.max_positions}: give -o FILE.src to "
@@ -275,20 +320,18 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
                     math.degrees(tp.toolpath.deviation_angle), args.position_tolerance,
                     args.angle_tolerance)
     files = {}
-    if args.output:
-        folder = os.path.dirname(args.output)
+    if output:
+        folder = os.path.dirname(output)
         for i, (name, text) in enumerate(texts.items()):
             if i == 0:  # the main program: exactly the file asked for
-                name = os.path.basename(args.output)
+                name = os.path.basename(output)
             files[os.path.join(folder, name)] = text
     elif len(texts) > 1:
         raise InputError(f"the program needs {len(texts)} files ({', '.join(texts)}); give -o FILE "
                          "to write them", stage="program")
-    if args.trajectory:
-        files[args.trajectory] = trajectory_csv(tp.trajectory)
-    if args.report:
-        files[args.report] = report_json(report)
-    if args.save_cell:
+    if trajectory:
+        files[trajectory] = trajectory_csv(tp.trajectory)
+    if args.save_cell and first:
         from ..pipeline.stages import mean_beam
         from ..robot.cell import Cell, cell_toml, translation
 
@@ -298,25 +341,79 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
                                           rp.joints.part_pose,
                                           rp.tool @ translation(0.0, 0.0, -plan.settings.scanner.standoff),
                                           plan.up, table_up)
-    if args.fmu:
+    if args.fmu and first:
         from ..offline.fmu import TrajectorySamples, build_trajectory_fmu
 
         with stage("fmu", plan.timings):
             files[args.fmu] = build_trajectory_fmu(TrajectorySamples.from_trajectory(
                 tp.trajectory, tp.robot_plan.robot, tp.robot_plan.joints.tool, args.rate))
-    if args.html:
-        from ..page import scan_page
+    return {"plan": plan, "tp": tp, "cov": cov, "report": report, "files": files, "texts": texts,
+            "output": output, "trajectory": trajectory}
 
-        with stage("page", plan.timings, args.html):
-            files[args.html] = scan_page(plan, cov, report, tp.toolpath.path, tp.toolpath.scanning, tp)
-    lines = summary(report, plan.timings)
-    write_all(files)
-    if not args.output:
-        sys.stdout.write(next(iter(texts.values())))
-        sys.stdout.flush()
-    if args.quiet == 0:
-        print(lines, file=sys.stderr)
-    return 0
+
+def _second_setup(args: argparse.Namespace, cell, model: str, one: dict) -> tuple[dict, dict]:
+    """The second set-up (``--setups 2``): the part turned (``--second-up``, or chosen), planned
+    on what the first left, timed, its program beside the first's; the report with the
+    ``setups`` list and the coverage merged on the whole part. Returns (report, its files)."""
+    from ..pipeline import stage
+    from ..pipeline.plan import plan_mesh
+    from ..pipeline.setups import (choose_second_up, describe_up, digitized_samples, merged_report,
+                                   second_settings, setup_name, whole_surface)
+
+    plan1, tp1 = one["plan"], one["tp"]
+    if plan1.segmentation is None:
+        raise InputError("--setups 2 turns a whole part over; this part is planned as one surface "
+                         "(give --up to plan it whole)", file=args.part, stage="setups")
+    with stage("setups", plan1.timings, args.part):
+        whole = whole_surface(plan1)
+        done1, samples = digitized_samples(plan1, whole, tp1.toolpath.path, tp1.toolpath.scanning)
+        if args.second_up is not None:
+            from ..geometry.segment import unit_up
+
+            up2, chosen = unit_up(args.second_up), "given (--second-up)"
+        else:
+            up2, gain = choose_second_up(plan1, whole, done1, samples)
+            chosen = f"chosen: {gain * 1e6:.0f} mm² the first left is accessible so"
+        settings2 = second_settings(plan1, up2, whole, done1, samples)
+    stem, ext = os.path.splitext(os.path.basename(args.output))
+    output2 = os.path.join(os.path.dirname(args.output), setup_name(args.robot, stem, 2) + ext)
+    traj2 = None
+    if args.trajectory:
+        t_stem, t_ext = os.path.splitext(args.trajectory)
+        traj2 = f"{t_stem}_setup2{t_ext}"
+    two = _one_setup(args, settings2, cell, model, plan_mesh(plan1.mesh, settings2, plan1.timings), output2,
+                     traj2, first=False, compare=False)
+    with stage("setups", plan1.timings, args.part):
+        done2, _ = digitized_samples(plan1, whole, two["tp"].toolpath.path, two["tp"].toolpath.scanning)
+    report = dict(one["report"])
+    entries = []
+    for k, (run, up, why) in enumerate(((one, plan1.up, "as the part rests"), (two, up2, chosen)), start=1):
+        r = run["report"]
+        entries.append({"setup": k, "up": [round(float(x), 6) for x in up], "up_chosen": why,
+                        "robot_model": r["robot_model"], "part_pose": r["part_pose"], "tool_pose": r["tool_pose"],
+                        "trajectory": run["trajectory"],
+                        "program_files": sorted(p for p in run["files"] if p != run["trajectory"]),
+                        "passes": r["passes"], "cycle_time_s": r["cycle_time_s"], "coverage": r["coverage"],
+                        "coverage_of": r["coverage_of"], "min_clearance_mm": r.get("min_clearance_mm"),
+                        "uncovered_area_mm2": r.get("uncovered_area_mm2")})
+    report["setups"] = entries
+    report.update(merged_report(whole, samples, [done1, done2]))
+    log.info("second set-up: up %s (%s)", describe_up(up2), chosen)
+    return report, two["files"]
+
+
+def setup_lines(r: dict) -> list[str]:
+    """The set-ups and their merged coverage (``--setups 2``)."""
+    if not r.get("setups"):
+        return []
+    lines = [f"  setups    {len(r['setups'])}: {100 * r['coverage_whole']:.1f} % of the whole part "
+             f"({r['whole_area_mm2']:.0f} mm²) digitized in either, "
+             + ", ".join(f"{100 * c:.1f} %" for c in r["coverage_whole_by_setup"]) + " alone"]
+    for e in r["setups"]:
+        up = ", ".join(f"{x:.3g}" for x in e["up"])
+        lines.append(f"    {e['setup']}  up ({up}) {e['up_chosen']}; {e['passes']} passes, cycle "
+                     f"{e['cycle_time_s']:.2f} s, {', '.join(os.path.basename(f) for f in e['program_files'])}")
+    return lines
 
 
 def summary(r: dict, timings: dict[str, float]) -> str:
@@ -334,9 +431,10 @@ def summary(r: dict, timings: dict[str, float]) -> str:
         f"  peaks     velocity {max(r['peak_velocity_fraction']):.0%}, acceleration "
         f"{max(r['peak_acceleration_fraction']):.0%}, jerk {max(r['peak_jerk_fraction']):.0%} of the limits",
         f"  scanning  {'at scan speed throughout' if not slow else f'{len(slow)} stretch(es) slower than the scan speed (see the report)'}",
-        f"  coverage  {100 * r['coverage']:.2f} % of the {'scannable ' if r['up'] is not None else ''}surface "
-        f"digitized (simulated), {100 * r['overlap_fraction']:.1f} % twice or more, "
+        f"  coverage  {100 * r['coverage']:.2f} % of {r['coverage_of']} digitized (simulated), "
+        f"{100 * r['overlap_fraction']:.1f} % twice or more, "
         f"{100 * r['quality_coverage']:.2f} % within the noise threshold",
+        *denominator_line(r),
         *overlap_line(r),
         *orientation_lines(r),
         *uncovered_line(r),
@@ -344,5 +442,6 @@ def summary(r: dict, timings: dict[str, float]) -> str:
         f"  clearance {r['min_clearance_mm']:.1f} mm at the closest ({' and '.join(r['min_clearance_at']['bodies'])}, "
         f"t = {r['min_clearance_at']['t_s']:.2f} s); held to {r['clearance_mm']:g} mm",
         f"  program   {r['program_positions']} positions in {', '.join(r['program_files'])}",
+        *setup_lines(r),
         f"  stages    {stages}",
     ])

@@ -14,6 +14,7 @@ from ._common import (
     cad_lines,
     check_ranges,
     copy_lines,
+    denominator_line,
     input_files,
     orientation_lines,
     overlap_line,
@@ -89,10 +90,11 @@ def run(args: argparse.Namespace) -> int:
             f"scanpost simulate: {report['part']} ({report['strategy']}, {report['scanner']})", *cad_lines(report), *copy_lines(report),
             f"  passes    {report['passes']}, {report['path_length_mm']:.0f} mm, spacing "
             f"{report['pass_spacing_mean_mm']} mm (CV {100 * (report['pass_spacing_cv'] or 0):.2f} %)",
-            f"  coverage  {100 * report['coverage']:.2f} % digitized, {100 * report['overlap_fraction']:.2f} % "
+            f"  coverage  {100 * report['coverage']:.2f} % of {report['coverage_of']} digitized, {100 * report['overlap_fraction']:.2f} % "
             f"twice or more, {100 * report['missed_fraction']:.2f} % missed; "
             f"{100 * report['quality_coverage']:.2f} % with the noise at most "
             f"{plan.settings.scanner.noise_threshold * 1e3:g} mm",
+            *denominator_line(report),
             *orientation_lines(report),
             f"  overlap   width {w if w is None else round(w, 2)} mm mean, "
             f"{report['overlap_width_std_mm'] if w is None else round(report['overlap_width_std_mm'], 2)} mm std",

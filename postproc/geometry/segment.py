@@ -37,6 +37,9 @@ class Segmentation:
     to the scanner. patches: face index arrays (into the part's faces), largest area first.
     rest: lowest height of the part along up, m (it rests there); top: highest, m.
     face_ids: (F,) the index of each of the part's faces in the mesh as read.
+    views: with view planning (:func:`segment_views`), the
+    :class:`~postproc.planning.views.Views`, and patch_view: the view of each patch (index
+    into ``views.directions``); else None and ().
     """
 
     up: np.ndarray
@@ -46,6 +49,8 @@ class Segmentation:
     rest: float
     top: float
     face_ids: np.ndarray
+    views: object | None = None
+    patch_view: tuple[int, ...] = ()
 
 
 def unit_up(up) -> np.ndarray:
@@ -112,6 +117,37 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0)) -> Segmentati
                         rest=rest, top=top, face_ids=part.face_ids)
 
 
+def segment_views(part: Part, mesh, up, scanner, keep: float, merge: float = 0.0,
+                  skip: np.ndarray | None = None) -> Segmentation:
+    """Every side of ``part`` that a scanner can reach, in patches with a view each
+    (:func:`~postproc.planning.views.choose_views`). The surface the plan is judged on
+    (``scannable``) is every face not facing the table; ``occluded``: those of them that are
+    not accessible; the patches: the connected pieces of the faces given one view, largest
+    first. mesh: the part wound outwards; keep: how far the housing keeps above the table, m;
+    merge: pieces smaller than this (m²) join a neighbour's view where it sees them; skip: (F,)
+    bool, faces not to plan (digitized in an earlier set-up)."""
+    from ..planning.views import choose_views
+
+    up = unit_up(up)
+    height = part.vertices @ up
+    used = used_vertices(part.faces, len(part.vertices))
+    rest, top = float(height[used].min()), float(height[used].max())
+    views = choose_views(part, mesh, up, scanner, keep, merge, skip)
+    if not views.sides.any():
+        raise InputError(f"every face of the part faces the table (up = ({', '.join(f'{x:g}' for x in up)})); "
+                         "is --up right?", file=part.source, stage="select")
+    found: list[tuple[np.ndarray, int]] = []
+    for k in range(len(views.directions)):
+        sel = np.flatnonzero(views.label == k)
+        if len(sel):
+            labels = face_components(part.faces[sel])
+            found += [(sel[labels == c], k) for c in range(int(labels.max()) + 1)]
+    order = sorted(range(len(found)), key=lambda i: (-float(part.areas[found[i][0]].sum()), i))
+    return Segmentation(up=up, scannable=views.sides.copy(), occluded=views.sides & ~views.accessible,
+                        patches=[found[i][0] for i in order], rest=rest, top=top, face_ids=part.face_ids,
+                        views=views, patch_view=tuple(found[i][1] for i in order))
+
+
 def split_by_normals(part: Part, faces: np.ndarray, k: int = 2, iterations: int = 10) -> list[np.ndarray]:
     """Split a patch into ``k`` connected regions of similar normals: variational shape
     approximation with normal proxies (Cohen-Steiner, Alliez, Desbrun 2004, the L²,¹ metric).
@@ -128,19 +164,13 @@ def split_by_normals(part: Part, faces: np.ndarray, k: int = 2, iterations: int 
     Returns the face index arrays (into the part's faces) of the regions, largest first; the
     patch itself when it cannot be split.
     """
-    from ..model import edge_topology
+    from ..model import edge_topology, face_pairs
 
     n, a = part.normals[faces], part.areas[faces]
     if len(faces) < 2 * k:
         return [faces]
-    topo = edge_topology(part.faces[faces])
     # neighbouring faces: the two faces of each interior edge of the patch
-    edge_of = topo.face_edges.reshape(-1)
-    face_of = np.repeat(np.arange(len(faces)), 3)
-    order = np.argsort(edge_of, kind="stable")
-    e_sorted, f_sorted = edge_of[order], face_of[order]
-    pair = np.flatnonzero(e_sorted[1:] == e_sorted[:-1])
-    u, v = f_sorted[pair], f_sorted[pair + 1]
+    u, v = face_pairs(edge_topology(part.faces[faces]))
     if part.cad_face is not None:
         ids, element = np.unique(part.cad_face[faces], return_inverse=True)
         if len(ids) >= k:

@@ -143,14 +143,19 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float):
     moves are checked on the timed trajectory)."""
     from ..robot.collision import check_samples
 
+    from ..robot.placement import PlacementError
+
     def collides(part_pose: np.ndarray, jp: JointPath):
         scene = collision_scene(None, robot=robot, tool=tool, plan=plan, part_pose=part_pose)
         found = check_samples(scene, jp.q[::5], clearance)
         if not found.below:
             return None
         _, c = min(found.below, key=lambda b: b[1].distance)
-        return CheckError(f"the {c.first} would come within {max(c.distance, 0.0) * 1e3:.1f} mm of the {c.second}",
-                          stage="placement")
+        passes = sorted({int(jp.pass_index[::5][i]) for i, _ in found.below})
+        return PlacementError(f"the {c.first} would come within {max(c.distance, 0.0) * 1e3:.1f} mm of the "
+                              f"{c.second} (pass{'es' if len(passes) > 1 else ''} "
+                              f"{', '.join(str(p + 1) for p in passes[:8])}{' …' if len(passes) > 8 else ''})",
+                              unreachable=tuple(passes), stage="placement")
     return collides
 
 
@@ -221,7 +226,8 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     to_path = to_path or (lambda p: (p.path, None))
     up = plan.up if plan.up is not None else -mean_beam(plan.path, plan.surface)
     failure = None
-    caps = (None,) + TILT_CAPS
+    viewed = plan.segmentation is not None and getattr(plan.segmentation, "views", None) is not None
+    caps = (None,) if viewed else (None,) + TILT_CAPS  # a view's beam is not leaned back towards up
     margin = (cell.motion.collision if cell is not None else 0.005)
     clear = [k for k, cap in enumerate(caps) if _housing_above_table(
         plan, plan.path if cap is None else tilt_towards(plan.path, up, cap), up, margin)]
@@ -236,15 +242,56 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
             failure = failure or exc
             last = (tried, exc)
     tried, exc = last
-    left = sorted(set(exc.unreachable))
-    if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
-        raise failure
-    kept = _drop_passes(tried, left)
-    log.log(logging.WARNING if warn else logging.INFO, "%s: placement: %s; leaving %d of %d passes out (their "
-            "area is reported as unreachable)", os.path.basename(plan.surface.source), exc.problem, len(left),
-            tried.path.n_passes)
-    path, extra = to_path(kept)
-    return kept, extra, plan_robot(kept, robot_model, cell, timings, path=path)
+    if viewed and exc.unreachable:  # the passes out of reach, leaned over the part (the rest kept)
+        rows = np.isin(tried.path.pass_index, sorted(set(exc.unreachable)))
+        for cap in TILT_CAPS[1:]:
+            turned = tilt_towards(tried.path, up, cap)
+            leaned = dataclasses.replace(tried.path, beam_axis=np.where(rows[:, None], turned.beam_axis,
+                                                                        tried.path.beam_axis),
+                                         laser_dir=np.where(rows[:, None], turned.laser_dir, tried.path.laser_dir))
+            if not _housing_above_table(plan, leaned, up, margin):
+                continue
+            again = dataclasses.replace(tried, path=leaned)
+            path, extra = to_path(again)
+            try:
+                solved = again, extra, plan_robot(again, robot_model, cell, timings, path=path)
+                log.info("%s: placement: passes %s leaned to %.0f° from straight down to be reached",
+                         os.path.basename(plan.surface.source), ", ".join(str(p + 1) for p in exc.unreachable[:8]),
+                         math.degrees(cap))
+                return solved
+            except PlacementError as other:
+                log.debug("the passes out of reach leaned to %.0f°: %s", math.degrees(cap), other)
+    for attempt in range(DROP_ROUNDS):
+        left = sorted(set(exc.unreachable))
+        if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
+            raise failure
+        kept = _drop_passes(tried, left)
+        log.log(logging.WARNING if warn else logging.INFO, "%s: placement: %s; leaving %d of %d passes out "
+                "(their area is reported as unreachable)%s", os.path.basename(plan.surface.source), exc.problem,
+                len(left), tried.path.n_passes, "; " + "; ".join(_lost_patches(tried, kept)) if viewed else "")
+        path, extra = to_path(kept)
+        try:
+            return kept, extra, plan_robot(kept, robot_model, cell, timings, path=path)
+        except PlacementError as again:
+            if attempt == DROP_ROUNDS - 1:
+                raise
+            tried, exc = kept, again
+    raise failure
+
+
+#: how many times the passes that no placement reaches are left out before the job fails
+DROP_ROUNDS = 3
+
+
+def _lost_patches(before: Plan, after: Plan) -> list[str]:
+    """The patches that lost passes between two plans, each with its view and area."""
+    out = []
+    for i, (a, b) in enumerate(zip(before.patches, after.patches)):
+        if b.passes < a.passes:
+            view = ", ".join(f"{-x:.2f}" for x in a.view)
+            out.append(f"patch {i + 1} ({a.surface.area * 1e6:.0f} mm², view ({view})) "
+                       f"{'left out' if b.passes == 0 else f'keeps {b.passes} of {a.passes} passes'}")
+    return out
 
 
 def paper_plan(plan: Plan) -> Plan | None:
@@ -357,7 +404,27 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
                rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
     """:func:`timed_plan`; where a plan with the whole-line orientation fails a check on the
     robot (a collision, the reach), the paper's orientation's plan is timed instead (its own
-    failure, if it fails too, is the one raised)."""
+    failure, if it fails too, is the one raised); where a plan of every side (view planning)
+    fails so, the plan of the faces within the view cone of up (``views="up"``), with a
+    warning."""
+    try:
+        return _plan_timed(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+    except CheckError as exc:
+        if plan.settings.views != "all" or plan.segmentation is None or plan.mesh is None:
+            raise
+        from .plan import plan_mesh
+
+        log.warning("%s: the plan of every side fails on the robot (%s); only the faces within %.0f° of up are "
+                    "scanned (as --views up)", os.path.basename(plan.surface.source), exc.problem,
+                    math.degrees(plan.settings.max_angle))
+        top = plan_mesh(plan.mesh, dataclasses.replace(plan.settings, views="up"), plan.timings)
+        return _plan_timed(top, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+
+
+def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
+                scan_speed: float | None = None, override: float = 1.0,
+                rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
+    """:func:`plan_timed` without the fallback to ``views="up"``."""
     s = plan.settings
     if s.orientation != "visibility" or s.strategy == "zigzag" or plan.mesh is None:
         return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)

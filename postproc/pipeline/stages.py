@@ -19,6 +19,7 @@ from ..geometry.simplify import PLAN_FACES
 from ..model import Flattening, Mesh, Patch, Scanner, ScanPath, Surface
 
 STRATEGIES = ("isovscan", "zigzag", "adaptive")
+VIEWS = ("all", "up")
 
 #: the planner keeps the housing this much farther from the part than the clearance checked
 #: on the timed trajectory, m: the smoothing and the run-in and run-out move it a little
@@ -50,6 +51,11 @@ class PlanSettings:
     trajectory still comes too near).
     plan_faces: a mesh of more faces is planned on a copy simplified to this many
     (:mod:`~postproc.geometry.simplify`); 0: on the mesh as read.
+    views: a whole-part plan's views (``VIEWS``): "all" (every side the scanner can reach,
+    each patch from its own view, :mod:`~postproc.planning.views`) or "up" (only the faces
+    within ``max_angle`` of up, seen from above). skip_faces: faces of the mesh as read (their
+    indices) that no view is planned for: digitized in an earlier set-up
+    (:mod:`~postproc.pipeline.setups`).
     orientation: "visibility" (the scanner turned to see the most of its whole laser line,
     :mod:`~postproc.planning.orientation`; ISOvScan and adaptive) or "normal" (the paper's:
     the beam along the surface normal at the driven point). The zigzag keeps its constant
@@ -70,6 +76,8 @@ class PlanSettings:
     margin: float = PLAN_MARGIN
     orientation: str = "visibility"
     plan_faces: int = PLAN_FACES
+    views: str = "all"
+    skip_faces: tuple[int, ...] = ()
 
     def validate(self) -> PlanSettings:
         from ..geometry.cad import TESSELLATION_RANGE
@@ -87,6 +95,8 @@ class PlanSettings:
         if self.orientation not in MODES:
             raise InputError(f"unknown orientation {self.orientation!r}; choose one of {', '.join(MODES)}",
                              stage="settings")
+        if self.views not in VIEWS:
+            raise InputError(f"unknown views {self.views!r}; choose one of {', '.join(VIEWS)}", stage="settings")
         if self.strategy not in STRATEGIES:
             raise InputError(f"unknown strategy {self.strategy!r}; choose one of "
                              f"{', '.join(STRATEGIES)}", stage="settings")
@@ -186,7 +196,8 @@ def stage(name: str, timings: dict[str, float] | None = None, file: str | None =
 
 
 def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
-                  timings: dict[str, float], run_on: bool = False, up: np.ndarray | None = None
+                  timings: dict[str, float], run_on: bool = False, up: np.ndarray | None = None,
+                  view: tuple[np.ndarray, float] | None = None
                   ) -> tuple[Flattening | None, ScanPath, ScanPath | None, bool]:
     """Flatten one surface if the strategy needs it and plan its passes (gaps bridged).
     run_on: prolong the pass ends over the outline where the surface beside them reaches on
@@ -196,7 +207,9 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     (:func:`~postproc.planning.passes.lean_clear`); the points no lean clears are left out,
     the runs split there, and returned third (None where there are none). up: a whole part's
     up as it rests on the table, which the housing keeps clear of too; None (one surface, the
-    paper's case): the part only. With ``settings.orientation`` "visibility" (ISOvScan and
+    paper's case): the part only. view: (direction part → scanner (3,), cap rad): the beam
+    axes are turned to lean at most the cap from the view (0: held along it) before anything
+    is judged (:func:`~postproc.planning.passes.tilt_towards`). With ``settings.orientation`` "visibility" (ISOvScan and
     adaptive; the zigzag keeps its constant orientation) the paper's plan, the same passes
     turned to see their whole line (:func:`~postproc.planning.orientation.orient`) and both
     again with the passes across the flattened outline's long side are simulated: the one that
@@ -207,7 +220,8 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     narrowed to give it (:func:`corrected_intervals`), where that digitizes as much. The
     fourth value is True where the plan returned is the paper's orientation's plan."""
     from ..geometry.flatten import flatten
-    from ..planning.passes import adaptive, bridge_gaps, clear_housing, isovscan, keep_clear, overscan, zigzag
+    from ..planning.passes import (adaptive, bridge_gaps, clear_housing, isovscan, keep_clear, overscan, tilt_towards,
+                                   zigzag)
     from ..robot.collision import housing_clear, with_table
 
     src = mesh.source
@@ -234,6 +248,8 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
                                 band=band)
             else:
                 path = zigzag(surface, settings.scanner, interval)
+            if view is not None:
+                path = tilt_towards(path, view[0], view[1])
             path = keep_clear(path, clear, step=2e-3)
             path = bridge_gaps(path, settings.max_bridge, clear=clear)
             if settings.strategy == "adaptive" or run_on:  # passes that meet the outline at a slant

@@ -18,6 +18,9 @@ SMALL_PATCH = 1.0
 #: footprints (a counterbore ring, a facet of scan noise)
 COVERED_BY_OTHERS = 0.9
 MIN_PATCH = 0.02
+#: with view planning, a piece of the faces of one view smaller than this many footprints
+#: joins a neighbouring piece's view where that view sees all of it
+MERGE = 0.5
 #: the view cone of a whole-part plan is at most this wide (a face looking sideways or down
 #: is not seen from above), rad
 MAX_CONE = math.radians(89.0)
@@ -32,12 +35,12 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
     linking moves (:mod:`postproc.planning.ordering`). mesh: the part as read; solid: the
     part with its faces wound outwards (where the scanner may be is judged on it)."""
     from ..geometry.mesh import surface_of
-    from ..geometry.segment import facing_up, segment, unit_up
+    from ..geometry.segment import facing_up, segment, segment_views, unit_up
     from ..planning.ordering import concatenate, order_patches, travel
 
     src, read = mesh.source, mesh
     s = settings
-    if s.max_angle > MAX_CONE:
+    if s.views == "up" and s.max_angle > MAX_CONE:
         raise InputError(f"--max-angle {math.degrees(s.max_angle):g}° is too wide for a whole-part plan: a face "
                          f"more than {math.degrees(MAX_CONE):g}° from up is not seen from above (give --view "
                          "to plan one surface)", file=src, stage="select")
@@ -45,19 +48,29 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
         up = unit_up(s.up if s.up is not None else (0.0, 0.0, 1.0))
         part = facing_up(part, up)
         solid = Mesh(part.vertices, part.faces, src, deviation=read.deviation, faces_read=read.faces_read)
-        seg = segment(part, up, s.max_angle)
+        if s.views == "up":
+            seg = segment(part, up, s.max_angle)
+        else:
+            skip = None
+            if s.skip_faces:
+                done = np.zeros(max(int(part.face_ids.max()), max(s.skip_faces)) + 1, dtype=bool)
+                done[list(s.skip_faces)] = True
+                skip = done[part.face_ids]
+            seg = segment_views(part, solid, up, s.scanner, s.clearance + s.margin + read.deviation,
+                                merge=MERGE * s.scanner.laser_width * s.interval, skip=skip)
         scannable = surface_of(part, np.flatnonzero(seg.scannable))
     mesh = solid  # the planning judges clearance and visibility on the oriented part
     footprint = s.scanner.laser_width * s.interval
     area = [float(part.areas[f].sum()) for f in seg.patches]
-    big = [f for f, x in zip(seg.patches, area) if x >= SMALL_PATCH * footprint] or seg.patches[:1]
-    small = seg.patches[len(big):]
+    views = [_view_of(seg, i, part) for i in range(len(seg.patches))]
+    n_big = sum(x >= SMALL_PATCH * footprint for x in area) or min(1, len(area))
+    big, small = list(zip(seg.patches[:n_big], views[:n_big])), list(zip(seg.patches[n_big:], views[n_big:]))
     planned: list[tuple[Surface, Flattening | None, ScanPath]] = []
     notes: list[tuple[Surface, str]] = []
     hits: list[ScanPath] = []  # what the scanner's housing would hit
     turned: list[bool] = []  # a patch planned otherwise than with the paper's orientation
-    for faces in big:
-        _plan_patch(part, faces, mesh, s, timings, planned, notes, hits, turned)
+    for faces, view in big:
+        _plan_patch(part, faces, mesh, s, timings, planned, notes, hits, turned, view=view)
     if small:
         with stage("passes", timings, src):
             _plan_small(part, small, mesh, s, timings, planned, notes, MIN_PATCH * footprint, hits, turned)
@@ -82,13 +95,27 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
                 paper=not turned or s.orientation == "normal")
 
 
+def _view_of(seg, i: int, part) -> tuple[np.ndarray, float] | None:
+    """(view direction, cap) of patch ``i`` for :func:`~.stages.plan_surface`: the beam held
+    along the view where the patch's normals are not open (0), else within the view angle of
+    it; None without view planning."""
+    from ..planning.views import ACCESS_ANGLE
+
+    if seg.views is None:
+        return None
+    faces = seg.patches[i]
+    hold = seg.views.hold(faces, part.areas)
+    return seg.views.directions[seg.patch_view[i]], 0.0 if hold else ACCESS_ANGLE
+
+
 def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: dict[str, float],
-                planned: list, notes: list, hits: list, turned: list, depth: int = 0) -> bool:
+                planned: list, notes: list, hits: list, turned: list, depth: int = 0,
+                view: tuple[np.ndarray, float] | None = None) -> bool:
     """Plan one patch into ``planned`` (surface, flattening, path); a patch that cannot be
     flattened (or folds) is split by its normals and its pieces planned; what cannot be
     planned goes to ``notes`` with the reason, the points left out for the housing to ``hits``,
-    True to ``turned`` where the whole-line orientation changed the paper's plan.
-    True if anything was planned."""
+    True to ``turned`` where the whole-line orientation changed the paper's plan. view: the
+    patch's view and beam cap (:func:`_view_of`). True if anything was planned."""
     from ..geometry.mesh import surface_of
     from ..geometry.segment import split_by_normals
     from ..planning.passes import refine
@@ -102,7 +129,7 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
         if float(np.linalg.norm(edges, axis=2).max()) > fine else surf
     try:
         flat, path, hit, paper = plan_surface(work, mesh, s, timings, run_on=True,
-                                              up=s.up if s.up is not None else (0, 0, 1))
+                                              up=s.up if s.up is not None else (0, 0, 1), view=view)
         if not paper:
             turned.append(True)
         if hit is not None:
@@ -114,7 +141,7 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
     if problem is not None and depth < 3:
         pieces = split_by_normals(part, faces)
         if len(pieces) > 1:
-            results = [_plan_patch(part, p, mesh, s, timings, planned, notes, hits, turned, depth + 1)
+            results = [_plan_patch(part, p, mesh, s, timings, planned, notes, hits, turned, depth + 1, view)
                        for p in pieces]
             return any(results)
     if problem is None and path.n_passes == 0:
@@ -181,7 +208,7 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
     return out
 
 
-def _plan_small(part, small: list[np.ndarray], mesh: Mesh, s: PlanSettings, timings: dict[str, float],
+def _plan_small(part, small_views: list, mesh: Mesh, s: PlanSettings, timings: dict[str, float],
                 planned: list, notes: list, min_area: float, hits: list, turned: list) -> None:
     """The patches smaller than a footprint: each is left to the passes planned so far where
     they digitize ``COVERED_BY_OTHERS`` of it (simulated); otherwise the largest left is
@@ -190,6 +217,7 @@ def _plan_small(part, small: list[np.ndarray], mesh: Mesh, s: PlanSettings, timi
     from ..planning.ordering import concatenate
     from ..scanner.simulate import simulate
 
+    small = [f for f, _ in small_views]
     union = surface_of(part, np.concatenate(small))
     which = np.repeat(np.arange(len(small)), [len(f) for f in small])
     done = None
@@ -212,7 +240,7 @@ def _plan_small(part, small: list[np.ndarray], mesh: Mesh, s: PlanSettings, timi
         i = max(wanted, key=lambda j: (areas[j], -j))
         todo.discard(i)
         before = len(planned)
-        _plan_patch(part, small[i], mesh, s, timings, planned, notes, hits, turned)
+        _plan_patch(part, small[i], mesh, s, timings, planned, notes, hits, turned, view=small_views[i][1])
         new = [p for _, _, p in planned[before:]]
     for i in sorted(todo):
         why = "covered by the passes of other patches" if share[i] >= COVERED_BY_OTHERS else \

@@ -36,6 +36,8 @@ GOOD_ENOUGH = math.radians(30.0)
 #: this much (rad) before, so that a branch change shows as a jump between samples
 SAMPLE_STEP = 0.010
 SAMPLE_TURN = math.radians(3.0)
+#: the best placements solved in full (and checked for collisions) before the search gives up
+SOLVED = 12
 #: Sobol points of the global search, and local searches from the best of them
 GLOBAL_POINTS = 512
 LOCAL_STARTS = 4
@@ -191,11 +193,16 @@ class _Scorer:
             xs += [0.5 * (xs[0] + xs[1]), 0.5 * (xs[1] + xs[2])]
             zs += [0.5 * (zs[0] + zs[1]), 0.5 * (zs[1] + zs[2])]
             hit = np.zeros(c1.shape, dtype=bool)
-            for x, z in zip(xs, zs):
+            for j, (x, z) in enumerate(zip(xs, zs)):
                 px, py = c1 * x - s1 * opw.b, s1 * x + c1 * opw.b
                 over = ((px > lo[:, None, None, 0] - k.arm) & (px < hi[:, None, None, 0] + k.arm)
                         & (py > lo[:, None, None, 1] - k.arm) & (py < hi[:, None, None, 1] + k.arm))
                 hit |= over & (z - k.arm < table[:, None, None] + k.margin)
+                if j in (1, 2, 4):  # the elbow, the wrist centre and between: not folded onto the base
+                    pts = np.stack([px, py, z], -1)
+                    rel = np.abs((pts - box_pose[:3, 3]) @ box_pose[:3, :3])
+                    hit |= (rel < half + k.arm).all(axis=-1)
+                    hit |= (np.hypot(px, py) < k.radius + k.arm) & (z > k.bottom) & (z < k.top)
             q[:, fi][hit] = np.nan
 
     def _pass_scores(self, q: np.ndarray) -> np.ndarray:
@@ -314,8 +321,9 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     feasible = int((worst > 0).sum())
     tried: list[np.ndarray] = []
     span = upper - lower
+    fewest: CheckError | None = None  # the failure that names the fewest passes
     for i in order:
-        if worst[i] <= 0 or len(tried) >= 8:
+        if worst[i] <= 0 or len(tried) >= SOLVED:
             break
         if any((np.abs(all_u[i] - u) < 0.05 * span).all() for u in tried):
             continue  # next to a placement that failed: try a different one
@@ -329,6 +337,9 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         if hit is not None:
             log.debug("placement %s mm, %.0f°: %s", np.round(all_u[i][:2] * 1e3), math.degrees(all_u[i][2]), hit)
             failure = failure or hit
+            named = getattr(hit, "unreachable", ())
+            if named and (fewest is None or len(named) < len(fewest.unreachable)):
+                fewest = hit
             continue
         u = all_u[i]
         what = (f"scanned side up, its path's centre {u[0] * 1e3:.0f} mm in front of axis 1 and its "
@@ -349,7 +360,10 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         msg = (f"no placement reaches every pass at once: the best of {len(all_u)} tried leaves "
                f"pass{'es' if len(left) > 1 else ''} {_passes(left)} out of reach")
     else:
+        if fewest is not None:  # collisions: the placement that has them on the fewest passes
+            failure = fewest
         msg = f"no placement lets the robot scan the whole path: the best fails at {failure}"
+        left = np.asarray(getattr(failure, "unreachable", ()), dtype=np.int64)
     raise PlacementError(msg, unreachable=tuple(int(p) for p in (never if len(never) else left)),
                          stage="placement")
 

@@ -89,6 +89,9 @@ class Coverage:
     its digitized samples, m, NaN if none); digitized (P, F) bool, most of the face digitized
     by pass p.
     frames: laser lines along the path at the frame spacing; rays: occlusion rays cast.
+    why: (S,) object, the reason of each sample left undigitized as the report gives it
+    (:func:`~postproc.pipeline.report.simulation_report` sets it; "" where digitized; None
+    until then).
     """
 
     samples: Samples
@@ -106,6 +109,7 @@ class Coverage:
     digitized: np.ndarray
     frames: int
     rays: int
+    why: np.ndarray | None = None
 
     def area(self, mask: np.ndarray) -> float:
         """Area of the samples in ``mask`` (S,) bool, m²."""
