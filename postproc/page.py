@@ -479,9 +479,19 @@ def figure_rows(report: dict) -> list[tuple[str, str]]:
     r = report
     rows = [("part", str(r.get("part", ""))), ("strategy, scanner", f"{r.get('strategy')}, {r.get('scanner')}"),
             ("passes", f"{r.get('passes')} ({r.get('path_length_mm', 0):.0f} mm scanned)"),
-            ("coverage (simulated)", _pct(r.get("coverage"))),
+            ("coverage (simulated)", _pct(r.get("coverage")) + (f" of {r['coverage_of']}" if r.get("coverage_of") else "")),
             ("within the noise threshold", _pct(r.get("quality_coverage"))),
             ("digitized twice or more", _pct(r.get("overlap_fraction")))]
+    if r.get("sides_area_mm2") is not None:
+        rows.append(("coverage of the areas", "; ".join(
+            f"{_pct(r.get(f'coverage_{k}'))} of the {r[f'{k}_area_mm2']:.0f} mm² {name}" for k, name in
+            (("up", "up-facing"), ("sides", "not facing the table"), ("accessible", "accessible")))))
+    if r.get("setups"):
+        rows.append(("set-ups", f"{_pct(r['coverage_whole'])} of the whole part ({r['whole_area_mm2']:.0f} mm²) "
+                     "digitized in either; " + "; ".join(
+                         f"set-up {e['setup']}: up ({', '.join(f'{x:.3g}' for x in e['up'])}), {e['passes']} passes, "
+                         f"cycle {e['cycle_time_s']:.2f} s, {_pct(c)} alone" for e, c in
+                         zip(r["setups"], r["coverage_whole_by_setup"]))))
     if r.get("overlap_obtained") is not None:
         rows.append(("overlap obtained (asked)", f"{_pct(r['overlap_obtained'])} ({_pct(r.get('overlap'))})"))
     missed = {k: v for k, v in (r.get("uncovered_area_mm2") or {}).items() if v}

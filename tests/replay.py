@@ -122,7 +122,7 @@ def replay(part: Path, units: str, trajectory: Path, report: Path, up=(0.0, 0.0,
            distance: tuple[float, float] = (0.035, 0.079), view: float = 60.0,
            rays: int = 121, radius: float = 0.6e-3, spacing: float = 1.0e-3, where=None) -> dict:
     """Replay and return {"coverage": share of the up-facing area digitized, "up_area_mm2",
-    "samples", "frames"} (lengths in m in the arguments). where: (points (n, 3), part frame,
+    "samples", "frames", "digitized": (samples,) bool} (lengths in m in the arguments). where: (points (n, 3), part frame,
     m) → bool, the up-facing area to count (default all)."""
     import trimesh
     from scipy.spatial import cKDTree
@@ -197,7 +197,7 @@ def replay(part: Path, units: str, trajectory: Path, report: Path, up=(0.0, 0.0,
     area = 0.5 * np.linalg.norm(np.cross(world[faces[upward, 1]] - world[faces[upward, 0]],
                                          world[faces[upward, 2]] - world[faces[upward, 0]]), axis=1).sum()
     return {"coverage": float(got.mean()), "up_area_mm2": float(area * 1e6), "samples": int(len(pts)),
-            "frames": int(len(poses))}
+            "frames": int(len(poses)), "digitized": got}
 
 
 def housing_clearance(part: Path, units: str, trajectory: Path, report: Path, body, standoff: float,
@@ -248,8 +248,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--laser-width", type=float, default=77.0)
     args = p.parse_args(argv)
     up = tuple(float(v) for v in args.up.split(","))
-    print(json.dumps(replay(Path(args.part), args.units, Path(args.trajectory), Path(args.report), up,
-                            laser_width=args.laser_width * 1e-3)))
+    got = replay(Path(args.part), args.units, Path(args.trajectory), Path(args.report), up,
+                 laser_width=args.laser_width * 1e-3)
+    got.pop("digitized")
+    print(json.dumps(got))
     return 0
 
 

@@ -105,13 +105,19 @@ def test_closed_surface_without_selection(cli, tmp_path):
     check_fails(cli, tmp_path, [f, "--up", "0,0,1", "--view", "0,0,1"], "--view", "--up")
     run = cli("plan", f, "--up", "0,0,0")
     assert run.code == 2 and "--up" in run.err and "three numbers" in run.err and run.out == ""
-    run = cli("plan", f, "--up", "1,0,0", "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
+    run = cli("plan", f, "--up", "1,0,0", "--views", "up", "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
     assert run.code == 0, run.err  # resting on its side: the +x face (80 × 50 mm) is the top
     assert json.loads((tmp_path / "r.json").read_text())["scannable_area_mm2"] == pytest.approx(80 * 50)
-    run = cli("plan", f, "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
+    run = cli("plan", f, "--views", "up", "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
     assert run.code == 0, run.err
     r = json.loads((tmp_path / "r.json").read_text())
     assert r["scannable_area_mm2"] == pytest.approx(100 * 80) and len(r["patches"]) == 1
+    # every side (the default): all but the bottom, the top and the four walls each a patch
+    run = cli("plan", f, "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
+    assert run.code == 0, run.err
+    r = json.loads((tmp_path / "r.json").read_text())
+    assert r["scannable_area_mm2"] == pytest.approx(100 * 80 + 2 * (100 + 80) * 50)
+    assert len([p for p in r["patches"] if p["passes"]]) == 5
 
 
 def test_empty_selection(cli, tmp_path):

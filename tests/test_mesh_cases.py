@@ -35,7 +35,7 @@ def test_cracked_solid_is_still_scanned_from_outside(cli, tmp_path):
     data = read_path(run.out)
     assert data[:, 4].min() > 40  # on the curved top (41–50 mm), not the bottom at z = 0
     assert (data[:, 10] < 0).all()  # looking down
-    whole = cli("plan", cracked)  # planned whole with +z up: the same top
+    whole = cli("plan", cracked, "--views", "up")  # planned whole from above with +z up: the same top
     assert whole.code == 0, whole.err
     assert read_path(whole.out)[:, 4].min() > 40
 
@@ -52,9 +52,9 @@ def test_zero_area_sliver_does_not_open_a_solid(cli, tmp_path):
     obj = tmp_path / "sliver.obj"
     obj.write_text("".join(f"v {float(x) * 1e3!r} {float(y) * 1e3!r} {float(z) * 1e3!r}\n" for x, y, z in verts)
                    + "".join(f"f {p + 1} {q + 1} {r + 1}\n" for p, q, r in faces))
-    run = cli("plan", obj, "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
+    run = cli("plan", obj, "--views", "up", "--report", tmp_path / "r.json", "-o", tmp_path / "p.csv")
     assert run.code == 0 and "degenerate" in run.err
-    r = json.loads((tmp_path / "r.json").read_text())  # still a solid: only its top is scanned
+    r = json.loads((tmp_path / "r.json").read_text())  # still a solid: from above, only its top is scanned
     assert r["scannable_area_mm2"] == pytest.approx(r["patches"][0]["area_mm2"], rel=1e-6)
     assert read_path((tmp_path / "p.csv").read_text())[:, 4].min() > 40
 

@@ -39,31 +39,54 @@ def block_job(block, tmp_path_factory):
     return json.loads((folder / "r.json").read_text()), folder
 
 
+def _sides_area(block) -> float:
+    """The block's area not facing the table (n·z > −0.2), mm²."""
+    import trimesh
+
+    mesh = trimesh.load(block[0])
+    return float(mesh.area_faces[mesh.face_normals[:, 2] > -0.2].sum())
+
+
 def test_block_is_planned_whole_in_patches(block, block_job):
+    """Every side: the top, the boss, the pocket floor and the walls in patches, each with its
+    view; the coverage of the three areas, and the area left by reason."""
     r, folder = block_job
     assert r["up"] == [0.0, 0.0, 1.0]
-    assert r["scannable_area_mm2"] == pytest.approx(block[1], rel=2e-3)
+    assert r["coverage_of"].startswith("every face not facing the table")
+    assert r["scannable_area_mm2"] == pytest.approx(_sides_area(block), rel=2e-3)
+    assert r["sides_area_mm2"] == pytest.approx(r["scannable_area_mm2"], rel=2e-3)
+    assert r["up_area_mm2"] == pytest.approx(block[1], rel=5e-3)
+    assert block[1] < r["accessible_area_mm2"] < r["sides_area_mm2"]  # the holes' depths are not accessible
     planned = [p for p in r["patches"] if p["passes"] and not p.get("fill")]
-    assert len(planned) >= 3, r["patches"]  # the top with its chamfer, the boss top, the pocket floor
+    assert len(planned) >= 7, r["patches"]  # the top, the boss top, the pocket floor, four walls
+    sideways = [p for p in planned if p["view"][2] > -0.8]  # a wall's beam leans
+    assert len(sideways) >= 4
     for p in r["patches"]:
         assert set(p) >= {"faces", "area_mm2", "view", "passes", "e_lscm", "coverage"}
-        assert np.linalg.norm(p["view"]) == pytest.approx(1.0, abs=1e-6) and p["view"][2] < -0.4
-    assert sum(p["area_mm2"] for p in r["patches"] if not p.get("fill")) == pytest.approx(r["scannable_area_mm2"], rel=1e-6)
-    assert r["coverage"] >= 0.95
+        assert np.linalg.norm(p["view"]) == pytest.approx(1.0, abs=1e-6) and p["view"][2] < 0.2
+    assert sum(p["area_mm2"] for p in r["patches"] if not p.get("fill")) <= r["scannable_area_mm2"] * (1 + 1e-6)
+    assert r["coverage_up"] >= 0.95 and r["coverage_accessible"] >= 0.85
+    assert r["coverage_sides"] == pytest.approx(r["coverage"])
     missed = (1 - r["coverage"]) * r["scannable_area_mm2"]
     assert sum(r["uncovered_area_mm2"].values()) == pytest.approx(missed, abs=2.0)
+    assert r["uncovered_area_mm2"]["not accessible"] > 0.5 * (r["sides_area_mm2"] - r["accessible_area_mm2"])
 
 
 def test_block_replay_digitizes_what_the_report_says(block, block_job):
     """An independent forward replay of the trajectory (tests/replay.py): the reported coverage
-    is not above what the robot's own motion digitizes by more than 3 points."""
+    of the up-facing faces and of every face not facing the table is not above what the robot's
+    own motion digitizes by more than 2 points, and within 3 of it."""
     from replay import replay
 
     r, folder = block_job
     got = replay(block[0], "mm", folder / "t.csv", folder / "r.json")
     assert got["up_area_mm2"] == pytest.approx(block[1], rel=2e-3)
     assert got["coverage"] >= 0.95
-    assert r["coverage"] <= got["coverage"] + 0.03
+    assert r["coverage_up"] <= got["coverage"] + 0.02
+    sides = replay(block[0], "mm", folder / "t.csv", folder / "r.json", cone=math.degrees(math.acos(-0.2)))
+    assert sides["up_area_mm2"] == pytest.approx(r["sides_area_mm2"], rel=2e-3)
+    assert sides["coverage"] >= 0.75
+    assert abs(r["coverage_sides"] - sides["coverage"]) <= 0.03 and r["coverage_sides"] <= sides["coverage"] + 0.02
 
 
 def test_block_program_and_trajectory_keep_the_limits(block_job, cli):
@@ -139,15 +162,16 @@ def test_y_up_part_and_the_cell_up(block, cli, tmp_path):
     mesh.apply_transform(trimesh.transformations.rotation_matrix(-math.pi / 2, [1, 0, 0]))  # z → y
     yup = tmp_path / "yup.stl"
     mesh.export(yup)
-    run = cli("plan", yup, "--up", "0,1,0", "--report", tmp_path / "a.json", "-o", tmp_path / "a.csv")
+    run = cli("plan", yup, "--up", "0,1,0", "--views", "up", "--report", tmp_path / "a.json", "-o", tmp_path / "a.csv")
     assert run.code == 0, run.err
     assert json.loads((tmp_path / "a.json").read_text())["scannable_area_mm2"] == pytest.approx(block[1], rel=2e-3)
     cell = tmp_path / "cell.toml"
     cell.write_text("[part]\nup = [0, 1, 0]\n")
-    run = cli("ik", yup, "--robot", "melfa", "--cell", cell, "-o", tmp_path / "j.csv", "--report", tmp_path / "b.json")
+    run = cli("ik", yup, "--robot", "melfa", "--cell", cell, "--views", "up", "-o", tmp_path / "j.csv",
+              "--report", tmp_path / "b.json")
     assert run.code == 0, run.err
     assert json.loads((tmp_path / "b.json").read_text())["up"] == [0.0, 1.0, 0.0]
-    run = cli("plan", yup, "--report", tmp_path / "c.json", "-o", tmp_path / "c.csv")
+    run = cli("plan", yup, "--views", "up", "--report", tmp_path / "c.json", "-o", tmp_path / "c.csv")
     side = json.loads((tmp_path / "c.json").read_text())["scannable_area_mm2"]
     assert abs(side - block[1]) > 0.2 * block[1]  # its side, chamfer, the boss's flank, ...
 
@@ -158,7 +182,7 @@ def test_block_places_on_every_shipped_robot(block, model, tmp_path, cli):
     # the paper's orientation: this is about the placement (the whole-line orientation's
     # fallback to it when the robot cannot reach the turned beams is tested on its own)
     run = cli("ik", block[0], "--robot", robot, "--robot-model", model, "-o", tmp_path / "j.csv",
-              "--report", tmp_path / "r.json", "--orientation", "normal")
+              "--report", tmp_path / "r.json", "--orientation", "normal", "--views", "up")
     assert run.code == 0, run.err
     r = json.loads((tmp_path / "r.json").read_text())
     assert r["placement"].startswith("placed automatically") and min(r["joint_limit_margin_deg"]) >= 2.0
@@ -357,10 +381,10 @@ def test_surface_under_an_overhang_is_left_alone(cli, tmp_path):
     m = part.to_mesh()
     path = tmp_path / "table.stl"
     trimesh.Trimesh(np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts)).export(path)
-    run = cli("plan", path, "-o", tmp_path / "p.csv", "--report", tmp_path / "r.json")
+    run = cli("plan", path, "--views", "up", "-o", tmp_path / "p.csv", "--report", tmp_path / "r.json")
     assert run.code == 0, run.err
     z = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)[:, 4]
-    assert z.min() > 200 - 1e-6  # every pass on the table top
+    assert z.min() > 200 - 1e-6  # every pass from above on the table top
     r = json.loads((tmp_path / "r.json").read_text())
     assert r["scannable_area_mm2"] > 200 * 200 + 20 * 40 * 2  # the plate's rim and under the top count
 
@@ -376,7 +400,7 @@ def test_clearance_ignores_debris_and_stray_vertices(tmp_path):
     stray = Mesh(np.vstack([box.vertices, [[0.0, 0.0, 0.9]]]), box.faces)
     links = []
     for mesh in (box, with_speck, stray):
-        rp = plan_robot(plan_mesh(mesh, PlanSettings()), "rv-7frl")
+        rp = plan_robot(plan_mesh(mesh, PlanSettings(views="up")), "rv-7frl")
         links.append(rp.joints.links)
     assert links[0] == links[1] == links[2]
 
@@ -421,7 +445,7 @@ def test_a_near_miss_while_scanning_plans_again_with_a_wider_margin(monkeypatch,
 
     tm, _ = machined_block()
     mesh = Mesh(np.asarray(tm.vertices, float) * 1e-3, np.asarray(tm.faces, np.int64), "block.stl")
-    plan = plan_mesh(mesh, PlanSettings())
+    plan = plan_mesh(mesh, PlanSettings(views="up"))
     real, calls, margins = collision.check_samples, [], []
 
     def once_too_near(scene, q, wanted, *args, **kw):

@@ -40,7 +40,7 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
 
     src, read = mesh.source, mesh
     s = settings
-    if s.views == "up" and s.max_angle > MAX_CONE:
+    if s.max_angle > MAX_CONE:
         raise InputError(f"--max-angle {math.degrees(s.max_angle):g}° is too wide for a whole-part plan: a face "
                          f"more than {math.degrees(MAX_CONE):g}° from up is not seen from above (give --view "
                          "to plan one surface)", file=src, stage="select")

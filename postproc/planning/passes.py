@@ -311,6 +311,8 @@ def overscan(path: ScanPath, surface: Surface, clear=None) -> ScanPath:
     prolongation stops before the first point that is not clear (it would run into a boss)."""
     from scipy.spatial import cKDTree
 
+    if not len(path.position):  # nothing left to prolong (every point kept out)
+        return path
     lopt3d = path.laser_width
     # the surface sampled finely enough to find the corners beside the run ends
     v = refine(surface, np.zeros((len(surface.vertices), 2)), 0.25 * lopt3d)[0].vertices

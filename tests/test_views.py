@@ -1,0 +1,168 @@
+"""View planning (postproc/planning/views.py): accessibility, the views chosen, the patches,
+the coverage of every side, and a second set-up."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from postproc.model import Mesh, Scanner
+
+from conftest import write_stl
+
+
+def _box(size=(0.1, 0.08, 0.05)) -> Mesh:
+    import manifold3d as m3d
+
+    m = m3d.Manifold.cube(tuple(1e3 * x for x in size)).to_mesh()
+    return Mesh(np.asarray(m.vert_properties, float)[:, :3] * 1e-3, np.asarray(m.tri_verts, np.int64), "box.stl")
+
+
+def _prepared(mesh: Mesh):
+    from postproc.geometry.mesh import prepare
+
+    part = prepare(mesh)
+    return part, Mesh(part.vertices, part.faces, mesh.source)
+
+
+def _tube(angle_deg: float = 200.0, radius: float = 0.04, length: float = 0.2) -> Mesh:
+    """The outside of an open tube wrapping ``angle_deg`` about y, resting on its lowest edges."""
+    from conftest import grid_faces
+
+    half = math.radians(angle_deg) / 2
+    a, y = np.meshgrid(np.linspace(-half, half, 73), np.linspace(-length / 2, length / 2, 41))
+    v = np.stack([radius * np.sin(a).ravel(), y.ravel(), radius * (np.cos(a).ravel() - math.cos(half))], 1)
+    return Mesh(v, grid_faces(41, 73), "tube.stl")
+
+
+def test_fibonacci_directions_are_unit_and_spread():
+    from postproc.planning.views import fibonacci
+
+    d = fibonacci(500)
+    assert d.shape == (500, 3)
+    np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0, atol=1e-12)
+    assert np.linalg.norm(d.mean(axis=0)) < 0.01  # evenly spread: no side favoured
+    # every direction has a neighbour within ~10° and none closer than ~5°
+    near = np.sort(d @ d.T, axis=1)[:, -2]
+    assert np.degrees(np.arccos(near)).max() < 11 and np.degrees(np.arccos(near)).min() > 4
+
+
+def test_housing_low_matches_the_box_by_hand():
+    """The Zephyr II's housing (70 × 110 × 90 mm behind C0, x along the laser line): seen from
+    straight above, its lowest point is C0, the standoff (60 mm) above the driven point; from
+    the side, the laser line vertical, it reaches 35 mm below the driven point."""
+    from postproc.planning.views import housing_low
+
+    up = np.array([0.0, 0.0, 1.0])
+    low = housing_low(Scanner(), np.array([[0, 0, 1.0], [1.0, 0, 0]]), up)
+    np.testing.assert_allclose(low, [0.060, -0.035], atol=1e-12)
+    lean = math.radians(40.0)  # leaned 40° from horizontal: C0 higher, the box turned with it
+    v = np.array([[math.cos(lean), 0.0, math.sin(lean)]])
+    want = 0.060 * math.sin(lean) - 0.035 * math.cos(lean)
+    assert housing_low(Scanner(), v, up)[0] == pytest.approx(want, abs=1e-12)
+
+
+def test_quality_is_one_near_the_normal_and_falls_to_the_floor():
+    from postproc.planning.views import PLAN_ANGLE, QUALITY_ANGLE, QUALITY_FLOOR, quality
+
+    c = np.cos([0.0, QUALITY_ANGLE, PLAN_ANGLE, math.radians(80.0)])
+    np.testing.assert_allclose(quality(c), [1.0, 1.0, QUALITY_FLOOR, QUALITY_FLOOR])
+
+
+def test_box_gets_a_view_for_its_top_and_each_wall():
+    """A 100 × 80 × 50 mm box: every face but the bottom is a side, all of it accessible; the
+    views are up and one for each wall, each wall's leaning over the table no more than needed
+    to keep the housing above it, and each face goes to the view nearest its normal."""
+    from postproc.planning.views import choose_views
+
+    part, solid = _prepared(_box())
+    up = np.array([0.0, 0.0, 1.0])
+    v = choose_views(part, solid, up, Scanner(), keep=0.008)
+    a = part.areas
+    assert a[v.sides].sum() == pytest.approx(0.1 * 0.08 + 2 * (0.1 + 0.08) * 0.05, rel=1e-9)
+    assert v.accessible[v.sides].all() and not v.sides[part.normals @ up < -0.9].any()
+    assert v.directions[0] @ up == pytest.approx(1.0)
+    assert len(v.directions) == 5  # the top and four walls, nothing more worth a view
+    for n in ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]):  # each wall: one view sees it within 50°
+        wall = part.normals @ np.asarray(n, float) > 0.99
+        views = set(v.label[wall].tolist())
+        assert len(views) == 1 and -1 not in views
+        d = v.directions[views.pop()]
+        assert d @ np.asarray(n, float) > math.cos(math.radians(50.0)) and d @ up > 0.0
+    top = part.normals @ up > 0.99
+    assert set(v.label[top].tolist()) == {0}
+
+
+def test_a_deep_slot_is_not_accessible_its_rim_is():
+    """A 10 mm wide, 120 mm deep slot in a block: its walls' depths see no direction within
+    60° of their normal free for 100 mm; the block's top is accessible."""
+    import manifold3d as m3d
+
+    from postproc.planning.views import accessible
+
+    body = m3d.Manifold.cube((100.0, 60.0, 130.0)) - m3d.Manifold.cube((10.0, 80.0, 121.0)).translate((45.0, -10.0, 10.0))
+    m = body.to_mesh()
+    mesh = Mesh(np.asarray(m.vert_properties, float)[:, :3] * 1e-3, np.asarray(m.tri_verts, np.int64))
+    part, solid = _prepared(mesh)
+    up = np.array([0.0, 0.0, 1.0])
+    pts = np.array([[0.045, 0.03, 0.03], [0.055, 0.03, 0.03], [0.02, 0.03, 0.13], [0.045, 0.03, 0.128]])
+    nrm = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 0, 1.0], [1.0, 0, 0]])
+    got = accessible(solid, pts, nrm, up, 0.0, 0.2)
+    assert got.tolist() == [False, False, True, True]  # the depths no, the top and the rim yes
+
+
+def test_an_open_tube_past_180_degrees_is_scanned_on_its_flanks(cli, tmp_path):
+    """An open half tube wrapping 200°, R 40: every side of it is accessible, the flanks get
+    views of their own, and the passes digitize 97 % of its whole surface (simulated)."""
+    f = write_stl(_tube(), tmp_path / "tube.stl")
+    run = cli("simulate", f, "--report", tmp_path / "r.json")
+    assert run.code == 0, run.err
+    r = json.loads((tmp_path / "r.json").read_text())
+    assert r["coverage_of"].startswith("every face not facing the table")
+    assert r["sides_area_mm2"] == pytest.approx(r["surface_area_mm2"], rel=1e-6)  # nothing faces the table
+    assert r["accessible_area_mm2"] == pytest.approx(r["sides_area_mm2"], rel=1e-3)
+    assert r["coverage"] >= 0.97 and r["coverage_up"] >= 0.97
+    beams = [p["view"] for p in r["patches"] if p["passes"]]
+    assert min(b[2] for b in beams) < -0.9 and sum(abs(b[0]) > 0.5 for b in beams) >= 2  # the top and both flanks
+    up = cli("simulate", f, "--views", "up", "--report", tmp_path / "u.json")
+    assert up.code == 0, up.err
+    u = json.loads((tmp_path / "u.json").read_text())
+    assert u["coverage_sides"] < r["coverage_sides"] - 0.1  # from above only, the flanks are missed
+
+
+def test_views_skip_the_faces_an_earlier_setup_digitized():
+    from postproc.planning.views import choose_views
+
+    part, solid = _prepared(_box())
+    up = np.array([0.0, 0.0, 1.0])
+    skip = part.normals @ up > 0.99  # the top, digitized already
+    v = choose_views(part, solid, up, Scanner(), keep=0.008, skip=skip)
+    assert (v.label[skip] == -1).all() and (v.label[v.sides & ~skip] >= 0).all()
+    assert all(d @ up < 0.99 for d in v.directions)  # no view for the top alone
+
+
+def test_second_setup_turns_the_box_over_and_merges_the_coverage(cli, tmp_path):
+    """--setups 2 on a box: the second set-up turns it over (its bottom is what the first
+    leaves), writes a program named by MELFA's rules and a trajectory beside the first's, and the
+    two set-ups together digitize more of the whole part than the first alone."""
+    f = write_stl(_box((0.12, 0.08, 0.04)), tmp_path / "box.stl")
+    run = cli(f, "--robot", "melfa", "-o", tmp_path / "BOX.prg", "--report", tmp_path / "r.json",
+              "--trajectory", tmp_path / "t.csv", "--setups", "2", "--views", "up", "-q")
+    assert run.code == 0, run.err
+    r = json.loads((tmp_path / "r.json").read_text())
+    assert [s["setup"] for s in r["setups"]] == [1, 2]
+    one, two = r["setups"]
+    assert two["up"] == pytest.approx([0.0, 0.0, -1.0])
+    assert one["program_files"] == [str(tmp_path / "BOX.prg")] and two["program_files"] == [str(tmp_path / "BOXS2.prg")]
+    assert two["trajectory"] == str(tmp_path / "t_setup2.csv") and (tmp_path / "t_setup2.csv").exists()
+    assert (tmp_path / "BOXS2.prg").read_text().count("M_Out") >= 2
+    assert set(two) >= {"robot_model", "part_pose", "tool_pose", "trajectory", "program_files"}
+    first, both = r["coverage_whole_by_setup"][0], r["coverage_whole"]
+    assert both >= first + 0.15  # the bottom (a quarter of the area) and more
+    run = cli("check", tmp_path / "BOXS2.prg", "--robot", "melfa")
+    assert run.code == 0, run.err
+    bad = cli(f, "--robot", "melfa", "--setups", "2")
+    assert bad.code == 2 and "-o" in bad.err and bad.out == ""
