@@ -351,6 +351,11 @@ def test_main_command_digitizes_the_block(cad_dir, tmp_path, cli):
     assert check.code == 0, check.err
     got = replay(d / "block.step", "mm", traj, rep)
     assert got["coverage"] >= 0.93, got
+    # every side not facing the table (its walls from views of their own): measured 99.2 %
+    r = json.loads(rep.read_text())
+    sides = replay(d / "block.step", "mm", traj, rep, cone=math.degrees(math.acos(-0.2)))
+    assert sides["coverage"] >= 0.95, sides
+    assert abs(r["coverage_sides"] - sides["coverage"]) <= 0.03 and r["coverage_sides"] <= sides["coverage"] + 0.02
     # the up-facing area replayed is the block's: the flat top (boss top and pocket floor in
     # its place) and the fillets' arcs within 60° of up
     flat = (BOX[0] - 2 * FILLET) * (BOX[1] - 2 * FILLET)

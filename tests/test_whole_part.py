@@ -132,7 +132,7 @@ def test_linking_moves_rise_to_the_cell_clearance(block, cli, tmp_path):
     over the pocket floor) are not high enough, so the program rises and comes down."""
     cell = tmp_path / "cell.toml"
     cell.write_text("[motion]\nclearance_mm = 100\n")
-    run = cli(block[0], "--robot", "melfa", "--cell", cell, "-q", "-o", tmp_path / "B.prg")
+    run = cli(block[0], "--robot", "melfa", "--cell", cell, "--views", "up", "-q", "-o", tmp_path / "B.prg")
     assert run.code == 0, run.err
     text = (tmp_path / "B.prg").read_text()
     assert "up to the clearance height" in text and "down from the clearance height" in text

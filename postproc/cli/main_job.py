@@ -195,7 +195,7 @@ def _check_robot(controller: str, model: str, delay_ms: float) -> None:
                          "move starts)", stage="settings")
 
 
-STAGES = ("read", "select", "flatten", "passes", "orient", "conditioning", "robot", "ik", "timing",
+STAGES = ("read", "select", "views", "flatten", "passes", "orient", "conditioning", "robot", "ik", "timing",
           "collision", "simulate", "compare", "program")
 
 

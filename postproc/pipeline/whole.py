@@ -50,7 +50,8 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
         solid = Mesh(part.vertices, part.faces, src, deviation=read.deviation, faces_read=read.faces_read)
         if s.views == "up":
             seg = segment(part, up, s.max_angle)
-        else:
+    if s.views == "all":
+        with stage("views", timings, src):
             skip = None
             if s.skip_faces:
                 done = np.zeros(max(int(part.face_ids.max()), max(s.skip_faces)) + 1, dtype=bool)
@@ -58,6 +59,7 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
                 skip = done[part.face_ids]
             seg = segment_views(part, solid, up, s.scanner, s.clearance + s.margin + read.deviation,
                                 merge=MERGE * s.scanner.laser_width * s.interval, skip=skip)
+    with stage("select", timings, src):
         scannable = surface_of(part, np.flatnonzero(seg.scannable))
     mesh = solid  # the planning judges clearance and visibility on the oriented part
     footprint = s.scanner.laser_width * s.interval
