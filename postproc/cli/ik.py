@@ -52,9 +52,15 @@ def run(args: argparse.Namespace) -> int:
     cell = load_cell(args.cell) if args.cell else None
     settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
                                   **({} if cell is None else {"clearance": cell.motion.collision}))
+    from ..errors import CheckError
+    from ..pipeline.robot import from_above
+
     plan = plan_file(args.part, settings)
-    plan, _, rp = solve_oriented(plan, args.robot_model or (cell.robot_model if cell and cell.robot_model else None)
-                                 or args.robot, cell)
+    model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot
+    try:
+        plan, _, rp = solve_oriented(plan, model, cell)
+    except CheckError as exc:  # every side out of this robot's reach: from above
+        plan, _, rp = solve_oriented(from_above(plan, exc), model, cell)
     text = joints_csv(rp.joints)
     rep = robot_report(rp)
     files = {}

@@ -66,6 +66,7 @@ def plan_report(plan: Plan) -> dict:
         "planning_copy": None if plan.mesh is None or not plan.mesh.faces_read else {
             "faces": len(plan.mesh.faces), "faces_read": plan.mesh.faces_read,
             "deviation_mm": r(plan.mesh.deviation * 1e3, 4)},
+        "views": views_report(plan),
         "patches": [{"patch": i + 1, "faces": len(p.surface.faces),
                      **({"cad_faces": _cad_faces(plan, p)} if cad_of(plan) is not None else {}),
                      "area_mm2": r(p.surface.area * 1e6, 3),
@@ -74,6 +75,23 @@ def plan_report(plan: Plan) -> dict:
                      **({"fill": True} if p.fill else {}),
                      **({"note": p.note} if p.note else {})} for i, p in enumerate(plan.patches)],
     }
+
+
+def views_report(plan: Plan) -> list[dict] | None:
+    """The views a plan with view planning chose (None without): each one's direction (part
+    → scanner), the area it gained when chosen (mm², on the faces it was chosen on) and the
+    area of the faces given it (mm²)."""
+    seg = plan.segmentation
+    v = getattr(seg, "views", None) if seg is not None else None
+    if v is None:
+        return None
+    part_area = np.zeros(len(v.label))
+    solid = plan.solid if plan.solid is not None else plan.mesh
+    tri = solid.vertices[solid.faces]
+    part_area[:] = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    return [{"view": k + 1, "direction": [rounded(float(x), 6) for x in d], "gain_mm2": rounded(float(g) * 1e6, 3),
+             "area_mm2": rounded(float(part_area[v.label == k].sum()) * 1e6, 3)}
+            for k, (d, g) in enumerate(zip(v.directions, v.gains))]
 
 
 def standoff_range(plan: Plan) -> list[float] | None:

@@ -244,7 +244,7 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     tried, exc = last
     if viewed and exc.unreachable:  # the passes out of reach, leaned over the part (the rest kept)
         rows = np.isin(tried.path.pass_index, sorted(set(exc.unreachable)))
-        for cap in TILT_CAPS[1:]:
+        for cap in TILT_CAPS[1:2]:  # one lean (45°): each try is a placement search
             turned = tilt_towards(tried.path, up, cap)
             leaned = dataclasses.replace(tried.path, beam_axis=np.where(rows[:, None], turned.beam_axis,
                                                                         tried.path.beam_axis),
@@ -265,6 +265,12 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
         left = sorted(set(exc.unreachable))
         if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
             raise failure
+        if viewed:  # the passes that look sideways go first: without them the tops may be reached
+            path = tried.path
+            facing = np.bincount(path.pass_index, weights=-(path.beam_axis @ up), minlength=path.n_passes) \
+                / np.maximum(np.bincount(path.pass_index, minlength=path.n_passes), 1)
+            sideways = [p for p in left if facing[p] < math.cos(TOP_VIEW)]
+            left = sideways or left
         kept = _drop_passes(tried, left)
         log.log(logging.WARNING if warn else logging.INFO, "%s: placement: %s; leaving %d of %d passes out "
                 "(their area is reported as unreachable)%s", os.path.basename(plan.surface.source), exc.problem,
@@ -281,6 +287,9 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
 
 #: how many times the passes that no placement reaches are left out before the job fails
 DROP_ROUNDS = 3
+#: with view planning, a pass whose mean beam is within this of straight down scans a top:
+#: the passes out of reach that look more sideways are left out first
+TOP_VIEW = math.radians(30.0)
 
 
 def _lost_patches(before: Plan, after: Plan) -> list[str]:
@@ -410,15 +419,22 @@ def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
     try:
         return _plan_timed(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
     except CheckError as exc:
-        if plan.settings.views != "all" or plan.segmentation is None or plan.mesh is None:
-            raise
-        from .plan import plan_mesh
-
-        log.warning("%s: the plan of every side fails on the robot (%s); only the faces within %.0f° of up are "
-                    "scanned (as --views up)", os.path.basename(plan.surface.source), exc.problem,
-                    math.degrees(plan.settings.max_angle))
-        top = plan_mesh(plan.mesh, dataclasses.replace(plan.settings, views="up"), plan.timings)
+        top = from_above(plan, exc)
         return _plan_timed(top, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+
+
+def from_above(plan: Plan, exc: CheckError) -> Plan:
+    """The plan of the faces within the view cone of up (``views="up"``) for a plan of every
+    side that failed on the robot with ``exc`` (a warning says so); ``exc`` raised again for
+    any other plan."""
+    if plan.settings.views != "all" or plan.segmentation is None or plan.mesh is None:
+        raise exc
+    from .plan import plan_mesh
+
+    log.warning("%s: the plan of every side fails on the robot (%s); only the faces within %.0f° of up are "
+                "scanned (as --views up)", os.path.basename(plan.surface.source), exc.problem,
+                math.degrees(plan.settings.max_angle))
+    return plan_mesh(plan.mesh, dataclasses.replace(plan.settings, views="up"), plan.timings)
 
 
 def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
