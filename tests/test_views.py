@@ -166,3 +166,23 @@ def test_second_setup_turns_the_box_over_and_merges_the_coverage(cli, tmp_path):
     assert run.code == 0, run.err
     bad = cli(f, "--robot", "melfa", "--setups", "2")
     assert bad.code == 2 and "-o" in bad.err and bad.out == ""
+
+
+def test_a_bar_standing_on_its_end_is_laid_flat_with_up_auto(cli, tmp_path):
+    """A 40 × 20 × 200 mm bar standing on its end in its file: --up auto lays it on a stable
+    side (its long faces up and down), and says so; without it the file's +z stays up."""
+    import trimesh
+
+    bar = trimesh.creation.box((0.04, 0.02, 0.2))
+    bar.apply_translation((0, 0, 0.1))
+    f = write_stl(Mesh(np.asarray(bar.vertices), np.asarray(bar.faces, np.int64)), tmp_path / "bar.stl")
+    run = cli("plan", f, "--up", "auto", "--report", tmp_path / "a.json", "-o", tmp_path / "a.csv")
+    assert run.code == 0, run.err
+    r = json.loads((tmp_path / "a.json").read_text())
+    assert abs(r["up"][2]) < 1e-6 and abs(r["up"][1]) == pytest.approx(1.0)  # on its 40 × 200 mm face
+    assert r["rest"]["why"].startswith("laid on its stable pose") and "rests" in run.err
+    assert r["scannable_area_mm2"] == pytest.approx(2 * (40 * 200 + 40 * 20 + 20 * 200) - 40 * 200, rel=1e-6)
+    run = cli("plan", f, "--report", tmp_path / "b.json", "-o", tmp_path / "b.csv")
+    assert run.code == 0, run.err
+    r = json.loads((tmp_path / "b.json").read_text())
+    assert r["up"] == [0.0, 0.0, 1.0] and r["rest"]["why"].startswith("as the file has it")

@@ -89,7 +89,10 @@ def main(argv: list[str] | None = None) -> int:
                 return 128 + signals.pending()
             if not isinstance(exc, ScanpostError):
                 raise
-            print(f"scanpost: error: {exc}", file=sys.stderr)
+            hint = ("; to try: a bigger robot (--robot-model; `scanpost robots` lists them), a cell that places "
+                    "the part where the robot reaches it (--cell), or one side only (--view X,Y,Z)"
+                    if getattr(exc, "stage", None) == "placement" else "")
+            print(f"scanpost: error: {exc}{hint}", file=sys.stderr)
             return exc.exit_code
         finally:
             signals.clear()

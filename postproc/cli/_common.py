@@ -26,6 +26,11 @@ def _vector(text: str) -> tuple[float, float, float]:
     return parts[0] / big, parts[1] / big, parts[2] / big
 
 
+def _up(text: str):
+    """--up: three numbers, or "auto" (the resting pose chosen among the stable ones)."""
+    return "auto" if text.strip().lower() == "auto" else _vector(text)
+
+
 def _number(text: str) -> float:
     try:
         value = float(text)
@@ -67,10 +72,11 @@ def add_planning(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("part")
     add_part_file(g)
     add_plan_faces(g)
-    g.add_argument("--up", type=_vector, metavar="X,Y,Z",
+    g.add_argument("--up", type=_up, metavar="X,Y,Z|auto",
                    help="the part's up as it rests (part frame, towards the scanner; default: the "
-                        "file's +z, or the cell's [part] up): closed parts, meshes of several "
-                        "pieces and sheets that wrap round are scanned whole, in patches")
+                        "file's +z, or the cell's [part] up; auto: the part's stable resting pose "
+                        "that lets the scanner reach the most from above): closed parts, meshes of "
+                        "several pieces and sheets that wrap round are scanned whole, in patches")
     g.add_argument("--view", type=_vector, metavar="X,Y,Z",
                    help="scan only the faces that look towards this direction (part frame, from "
                         "the part to the scanner): one patch")
@@ -143,7 +149,8 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
         bridge=None if args.bridge is None else args.bridge * 1e-3,
         tessellation=None if args.tessellation is None else args.tessellation * 1e-3,
         plan_faces=getattr(args, "plan_faces", PLAN_FACES),
-        **{**extra, "up": args.up if args.up is not None else extra.get("up")})
+        choose_rest=args.up == "auto",
+        **{**extra, "up": args.up if args.up not in (None, "auto") else extra.get("up")})
     return settings.validate()
 
 
@@ -193,6 +200,8 @@ def patch_lines(r: dict, shown: int = 8) -> list[str]:
     up = ", ".join(f"{x:g}" for x in r["up"])
     lines = [f"  patches   {len(planned)} planned of {len(pats) - len(fills)} (whole part, up ({up}), "
              f"{r['scannable_area_mm2']:.0f} mm² scannable)"]
+    if r.get("rest"):
+        lines.insert(0, f"  rests     {r['rest']['why']}")
     for i, p in planned[:shown]:
         cov = f", {100 * p['coverage']:.1f} % digitized" if p.get("coverage") is not None else ""
         e = f", e_LSCM {100 * p['e_lscm']:.2f} %" if p["e_lscm"] is not None else ""

@@ -66,6 +66,7 @@ def plan_report(plan: Plan) -> dict:
         "planning_copy": None if plan.mesh is None or not plan.mesh.faces_read else {
             "faces": len(plan.mesh.faces), "faces_read": plan.mesh.faces_read,
             "deviation_mm": r(plan.mesh.deviation * 1e3, 4)},
+        "rest": {"why": plan.rest, "poses": list(plan.rest_poses)} if plan.rest else None,
         "views": views_report(plan),
         "patches": [{"patch": i + 1, "faces": len(p.surface.faces),
                      **({"cad_faces": _cad_faces(plan, p)} if cad_of(plan) is not None else {}),

@@ -55,7 +55,8 @@ class PlanSettings:
     each patch from its own view, :mod:`~postproc.planning.views`) or "up" (only the faces
     within ``max_angle`` of up, seen from above). skip_faces: faces of the mesh as read (their
     indices) that no view is planned for: digitized in an earlier set-up
-    (:mod:`~postproc.pipeline.setups`).
+    (:mod:`~postproc.pipeline.setups`). rest: how ``up`` was chosen, in words, where the
+    planner chose it (:func:`~postproc.planning.views.choose_rest`); "" where it was given.
     orientation: "visibility" (the scanner turned to see the most of its whole laser line,
     :mod:`~postproc.planning.orientation`; ISOvScan and adaptive) or "normal" (the paper's:
     the beam along the surface normal at the driven point). The zigzag keeps its constant
@@ -78,6 +79,8 @@ class PlanSettings:
     plan_faces: int = PLAN_FACES
     views: str = "all"
     skip_faces: tuple[int, ...] = ()
+    rest: str = ""
+    choose_rest: bool = False
 
     def validate(self) -> PlanSettings:
         from ..geometry.cad import TESSELLATION_RANGE
@@ -156,6 +159,8 @@ class Plan:
     plan's :class:`~postproc.geometry.segment.Segmentation` (None for one patch). up: (3,)
     the part's up for placement (None: the path's mean beam axis reversed). paper: the plan
     is the one ``orientation="normal"`` gives (the whole-line orientation changed nothing).
+    rest: how a whole part's resting pose was chosen, in words; rest_poses: the poses scored
+    (:func:`~postproc.planning.views.choose_rest`; dicts).
     """
 
     surface: Surface
@@ -172,6 +177,8 @@ class Plan:
     solid: Mesh | None = None
     collided: ScanPath | None = None
     paper: bool = False
+    rest: str = ""
+    rest_poses: tuple = ()
 
 
 #: called with each stage's name when it starts (the CLI's progress bar listens here)

@@ -3,6 +3,7 @@ patches left to the others' passes where those digitize them, fill passes, the t
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -45,6 +46,13 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
                          f"more than {math.degrees(MAX_CONE):g}° from up is not seen from above (give --view "
                          "to plan one surface)", file=src, stage="select")
     with stage("select", timings, src):
+        rest, scored = s.rest or ("as given (--up, or the cell's [part] up)" if s.up is not None else
+                                  "as the file has it (+z up)"), []
+        if s.up is None and s.choose_rest:  # the resting pose that lets the scanner reach the most
+            from ..planning.views import choose_rest
+
+            up, rest, scored = choose_rest(part, Mesh(part.vertices, part.faces, src))
+            s = dataclasses.replace(s, up=tuple(float(x) for x in up), rest=rest)
         up = unit_up(s.up if s.up is not None else (0.0, 0.0, 1.0))
         part = facing_up(part, up)
         solid = Mesh(part.vertices, part.faces, src, deviation=read.deviation, faces_read=read.faces_read)
@@ -92,7 +100,7 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
                 for surf, note in notes]
     flat = patches[0].flattening if len(patches) == 1 else None
     return Plan(surface=scannable, flattening=flat, path=path, settings=s, timings=timings, mesh=read,
-                patches=tuple(patches), segmentation=seg, up=seg.up, solid=solid,
+                patches=tuple(patches), segmentation=seg, up=seg.up, solid=solid, rest=rest, rest_poses=tuple(scored),
                 collided=concatenate(hits, list(range(len(hits)))) if hits else None,
                 paper=not turned or s.orientation == "normal")
 

@@ -60,7 +60,7 @@ QUALITY_FLOOR = 0.2
 QUALITY_ANGLE = math.radians(40.0)
 #: among views of equal gain, those nearer up are preferred by up to this share (the arm
 #: reaches a view leaning over the part more easily than one looking back at it)
-UP_PREFERENCE = 0.05
+UP_PREFERENCE = 0.3
 #: the views are chosen on at most this many faces (area-weighted draw, fixed seed)
 MAX_POINTS = 8000
 #: a patch keeps the paper's beam (along its normals) where this share of its area is open
@@ -240,13 +240,7 @@ def choose_views(part: Part, mesh: Mesh, up: np.ndarray, scanner: Scanner, keep:
     acc[sides] = accessible(mesh, centre[sides], n[sides], up, rest, scale)
     todo = sides if skip is None else sides & ~skip
     # the choice, on an area-weighted draw of the accessible faces
-    pool = np.flatnonzero(acc & todo)
-    weight = area[pool]
-    if len(pool) > MAX_POINTS:
-        rng = np.random.default_rng(0)
-        pick = np.unique(rng.choice(len(pool), size=MAX_POINTS, replace=True, p=weight / weight.sum()))
-        weight = np.full(len(pick), weight.sum() / len(pick))
-        pool = pool[pick]
+    pool, weight = _draw(np.flatnonzero(acc & todo), area)
     cands = candidates(part, up)
     room = housing_low(scanner, cands, up)
     sees = _sees(mesh, centre[pool], n[pool], cands, room, (centre[pool] @ up), rest + keep, scale)
@@ -275,6 +269,85 @@ def choose_views(part: Part, mesh: Mesh, up: np.ndarray, scanner: Scanner, keep:
         open_[rows] = _free(mesh, centre[rows], n[rows], n[rows], scale) & (low >= rest + keep)
     return Views(up=up, directions=dirs, gains=np.array(gains), label=label, sides=sides, accessible=acc,
                  normal_open=open_, candidates=len(cands))
+
+
+def _draw(pool: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(faces, weights m²): the faces ``pool`` (indices), or at most ``MAX_POINTS`` of them
+    drawn by area (a fixed seed), each then standing for an equal share of their area."""
+    weight = area[pool]
+    if len(pool) > MAX_POINTS:
+        rng = np.random.default_rng(0)
+        pick = np.unique(rng.choice(len(pool), size=MAX_POINTS, replace=True, p=weight / weight.sum()))
+        weight = np.full(len(pick), weight.sum() / len(pick))
+        pool = pool[pick]
+    return pool, weight
+
+
+#: the resting pose: at most this many of the part's stable poses (trimesh), most probable
+#: first, are tried beside the file's own
+REST_POSES = 6
+#: a pose is scored by its accessible area, the part of it within the view angle of up in
+#: full and the rest (walls, flanks) by this weight (what the scanner reaches from above is
+#: reached at less tilt, with less risk from the arm); the file's own pose is kept unless
+#: another scores this share of the part's area more; stable poses less probable than
+#: REST_STABLE (on a needle's point) are not tried
+REST_SIDE = 0.3
+REST_GAIN = 0.05
+REST_STABLE = 0.05
+
+
+def choose_rest(part: Part, mesh: Mesh) -> tuple[np.ndarray, str, list[dict]]:
+    """(up (3,) unit in the part frame, why, the poses scored) of the resting pose: of the
+    file's own (+z up) and the part's most probable stable poses on a table
+    (``trimesh.poses.compute_stable_poses``, on its convex hull; ``REST_STABLE`` probable at
+    least), the one whose accessible area (:func:`accessible`, on an area-weighted draw of the
+    faces) scores the most, the area within the view angle of up in full and the rest by
+    ``REST_SIDE``; the file's own unless another scores ``REST_GAIN`` of the area more."""
+    import trimesh
+
+    from ..model import bounds, used_vertices
+
+    z = np.array([0.0, 0.0, 1.0])
+    ups, probs = [z], [None]
+    try:
+        poses, prob = trimesh.poses.compute_stable_poses(trimesh.Trimesh(part.vertices, part.faces, process=False))
+    except Exception:  # a degenerate hull (a flat sheet): as the file has it
+        poses, prob = [], []
+    for pose, p in zip(poses[:REST_POSES], prob[:REST_POSES]):
+        if p < REST_STABLE:
+            continue
+        u = _unit(np.asarray(pose)[:3, :3].T @ z)
+        if all(float(u @ w) < math.cos(math.radians(5.0)) for w in ups):
+            ups.append(u)
+            probs.append(float(p))
+    if len(ups) == 1:
+        return z, "as the file has it (+z up)", []
+    verts = part.vertices[used_vertices(part.faces, len(part.vertices))]
+    lo, hi = bounds(verts)
+    scale = float(np.linalg.norm(hi - lo))
+    centre = part.vertices[part.faces].mean(axis=1)
+    rows, weight = _draw(np.arange(len(part.faces)), part.areas)
+    total = float(part.areas.sum())
+    scored = []
+    for u, p in zip(ups, probs):
+        n = part.normals[rows]
+        sides = n @ u > TABLE_FACING
+        ok = np.zeros(len(rows), dtype=bool)
+        ok[sides] = accessible(mesh, centre[rows][sides], n[sides], u, float((verts @ u).min()), scale)
+        top = ok & (n @ u >= math.cos(ACCESS_ANGLE))
+        scored.append({"up": [round(float(x), 6) for x in u], "stable_probability": None if p is None else round(p, 6),
+                       "accessible_share": round(float(weight[ok].sum()) / total, 6),
+                       "score": round(float(weight[top].sum() + REST_SIDE * weight[ok & ~top].sum()) / total, 6)})
+    score = [d["score"] for d in scored]
+    best = int(np.argmax(score))
+    if score[best] < score[0] + REST_GAIN:
+        return z, (f"as the file has it (+z up; {100 * scored[0]['accessible_share']:.1f} % of the area "
+                   "accessible; no stable pose scores better)"), scored
+    u = ups[best]
+    return u, (f"laid on its stable pose with up ({', '.join(f'{x:.3g}' for x in u)}) in the part frame "
+               f"(--up to choose another): {100 * scored[best]['accessible_share']:.1f} % of the area accessible, "
+               f"{100 * score[best]:.1f} % scored, against {100 * scored[0]['accessible_share']:.1f} % and "
+               f"{100 * score[0]:.1f} % as the file has it"), scored
 
 
 def _labels(part: Part, mesh: Mesh, dirs: np.ndarray, room: np.ndarray, sides: np.ndarray, up: np.ndarray,
