@@ -186,3 +186,30 @@ def test_a_bar_standing_on_its_end_is_laid_flat_with_up_auto(cli, tmp_path):
     assert run.code == 0, run.err
     r = json.loads((tmp_path / "b.json").read_text())
     assert r["up"] == [0.0, 0.0, 1.0] and r["rest"]["why"].startswith("as the file has it")
+
+
+def test_a_plan_of_every_side_that_fails_on_the_robot_is_planned_from_above(monkeypatch, caplog):
+    """plan_timed: where the plan of every side fails a check on the robot, the plan of the
+    faces within the view cone of up is timed instead, with a warning; a plan from above that
+    fails is not planned again."""
+    import postproc.pipeline.robot as robot
+    from postproc.errors import CheckError
+    from postproc.pipeline import PlanSettings, plan_mesh
+
+    plan = plan_mesh(_box(), PlanSettings())
+    seen = []
+
+    def fake(p, *args, **kw):
+        seen.append(p.settings.views)
+        if p.settings.views == "all":
+            raise CheckError("no placement lets the robot reach pass 3", stage="placement")
+        return "timed"
+
+    monkeypatch.setattr(robot, "_plan_timed", fake)
+    with caplog.at_level("WARNING", logger="scanpost"):
+        assert robot.plan_timed(plan, "rv-7frl") == "timed"
+    assert seen == ["all", "up"] and "only the faces within 60° of up are scanned" in caplog.text
+    up = plan_mesh(_box(), PlanSettings(views="up"))
+    monkeypatch.setattr(robot, "_plan_timed", lambda p, *a, **k: (_ for _ in ()).throw(CheckError("x")))
+    with pytest.raises(CheckError):
+        robot.plan_timed(up, "rv-7frl")
