@@ -342,9 +342,8 @@ def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
                         solved[0].dropped.n_passes, solved[0].dropped.n_passes + solved[0].path.n_passes)
         return solved
 
-    viewed = plan.segmentation is not None and getattr(plan.segmentation, "views", None) is not None
-    if got is not None and (not dropped(got[0]) or viewed):  # views: each patch's beam is its view's
-        return warned(got) if viewed else got
+    if got is not None and not dropped(got[0]):
+        return got
     paper = paper_plan(plan)
     if paper is None:
         if got is None:
@@ -518,13 +517,6 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
             m, rise_always=True, clearance=m.clearance * (2.0 if m.rise_always else 1.0)))
         log.info("collision: %s; the linking moves rise higher (%.0f mm above the part)",
                  collision_message(clearance, traj, m.collision, rp), wider.motion.clearance * 1e3)
-        if cell is None or cell.part is None:  # the placement found kept, where the arm still reaches it
-            fixed = dataclasses.replace(wider, part=rp.cell.base @ rp.joints.part_pose)
-            try:
-                tp = timed_plan(plan, robot_model, fixed, conditioning, scan_speed, override, rate, rise + 1)
-                return dataclasses.replace(tp, robot_plan=dataclasses.replace(tp.robot_plan, placement=placement))
-            except CheckError as exc:
-                log.info("the linking moves risen, the placement found does not do (%s): placed anew", exc.problem)
         wider = dataclasses.replace(wider, part=None if cell is None else cell.part)  # placed anew
         return timed_plan(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1)
     if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj):
