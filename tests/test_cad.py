@@ -351,7 +351,7 @@ def test_main_command_digitizes_the_block(cad_dir, tmp_path, cli):
     assert check.code == 0, check.err
     got = replay(d / "block.step", "mm", traj, rep)
     assert got["coverage"] >= 0.93, got
-    # every side not facing the table (its walls from views of their own): measured 99.2 %
+    # every side not facing the table (its walls from views of their own): measured 99.1–99.2 %
     r = json.loads(rep.read_text())
     sides = replay(d / "block.step", "mm", traj, rep, cone=math.degrees(math.acos(-0.2)))
     assert sides["coverage"] >= 0.95, sides
