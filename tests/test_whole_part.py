@@ -147,7 +147,9 @@ def test_path_csv_carries_the_patch(block, cli, tmp_path):
     r = json.loads((tmp_path / "r.json").read_text())
     with_passes = [i + 1 for i, p in enumerate(r["patches"]) if p["passes"]]
     assert sorted(set(data[:, -1].astype(int))) == with_passes
-    for i in with_passes:  # a patch's points at its own height (the pocket floor at 40 mm ...)
+    tops = [i for i in with_passes if r["patches"][i - 1]["view"][2] < -0.95]  # scanned from straight above
+    assert len(tops) >= 2  # the top and the boss top (the top's passes may digitize the pocket floor)
+    for i in tops:  # a top's points at its own height (the pocket floor at 40 mm ...); walls span the part
         z = data[data[:, -1] == i, 4]
         assert np.ptp(z) < 30
     assert "patches" in run.err and "planned" in run.err
