@@ -24,10 +24,10 @@ sys.path.insert(0, str(REPO / "tests"))
 
 
 def parts():
-    from conftest import grid_faces, machined_block
-
     from postproc.geometry.mesh import load_mesh
     from postproc.model import Mesh
+
+    from conftest import grid_faces, machined_block
 
     tm, _ = machined_block()
     yield "machined block", Mesh(np.asarray(tm.vertices, float) * 1e-3, np.asarray(tm.faces, np.int64), "block")
@@ -64,8 +64,8 @@ def main() -> int:
         part = facing_up(prepare(mesh), up)
         solid = Mesh(part.vertices, part.faces, mesh.source)
         merge = 0.5 * scanner.laser_width * scanner.laser_width * (1 - scanner.overlap)
-        t_views, seg = best(lambda: segment_views(part, solid, up, scanner, 0.008, merge))
-        t_up, _ = best(lambda: segment(part, up))
+        t_views, seg = best(lambda part=part, solid=solid: segment_views(part, solid, up, scanner, 0.008, merge))
+        t_up, _ = best(lambda part=part: segment(part, up))
         total_views += t_views
         total_up += t_up
         v = seg.views

@@ -106,7 +106,7 @@ def test_a_deep_slot_is_not_accessible_its_rim_is():
     body = m3d.Manifold.cube((100.0, 60.0, 130.0)) - m3d.Manifold.cube((10.0, 80.0, 121.0)).translate((45.0, -10.0, 10.0))
     m = body.to_mesh()
     mesh = Mesh(np.asarray(m.vert_properties, float)[:, :3] * 1e-3, np.asarray(m.tri_verts, np.int64))
-    part, solid = _prepared(mesh)
+    _, solid = _prepared(mesh)
     up = np.array([0.0, 0.0, 1.0])
     pts = np.array([[0.045, 0.03, 0.03], [0.055, 0.03, 0.03], [0.02, 0.03, 0.13], [0.045, 0.03, 0.128]])
     nrm = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 0, 1.0], [1.0, 0, 0]])

@@ -357,8 +357,15 @@ def _second_setup(args: argparse.Namespace, cell, model: str, one: dict) -> tupl
     ``setups`` list and the coverage merged on the whole part. Returns (report, its files)."""
     from ..pipeline import stage
     from ..pipeline.plan import plan_mesh
-    from ..pipeline.setups import (choose_second_up, describe_up, digitized_samples, merged_report,
-                                   second_settings, setup_name, whole_surface)
+    from ..pipeline.setups import (
+        choose_second_up,
+        describe_up,
+        digitized_samples,
+        merged_report,
+        second_settings,
+        setup_name,
+        whole_surface,
+    )
 
     plan1, tp1 = one["plan"], one["tp"]
     if plan1.segmentation is None:

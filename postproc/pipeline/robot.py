@@ -142,7 +142,6 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float):
     comes nearer than ``clearance`` to what at the path's points (every fifth; the linking
     moves are checked on the timed trajectory)."""
     from ..robot.collision import check_samples
-
     from ..robot.placement import PlacementError
 
     def collides(part_pose: np.ndarray, jp: JointPath):

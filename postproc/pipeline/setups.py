@@ -30,9 +30,10 @@ def whole_surface(plan: Plan) -> Surface:
                    boundary_loops=0, source=plan.surface.source, face_ids=np.asarray(ids))
 
 
-def digitized_samples(plan: Plan, surface: Surface, path, scanning, frame_spacing=None) -> np.ndarray:
-    """(S,) bool, the samples of ``surface`` (:func:`whole_surface` of the first set-up) that
-    ``path`` digitizes with the laser on where ``scanning``."""
+def digitized_samples(plan: Plan, surface: Surface, path, scanning, frame_spacing=None):
+    """((S,) bool, the :class:`~postproc.scanner.simulate.Samples`): the samples of
+    ``surface`` (:func:`whole_surface` of the first set-up) that ``path`` digitizes with the
+    laser on where ``scanning``."""
     from ..scanner.simulate import SimSettings, simulate
 
     cov = simulate(plan.solid or plan.mesh, surface, path, plan.settings.scanner,
