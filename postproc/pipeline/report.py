@@ -178,7 +178,8 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
     why[missed & (cov.reason == NOT_SWEPT) & ~planned[sample_patch]] = "not in any patch"
     seg_part = plan.segmentation
     want, areas = areas, None
-    if seg_part is not None and getattr(seg_part, "views", None) is not None:
+    viewed = seg_part is not None and getattr(seg_part, "views", None) is not None
+    if viewed and want:  # per sample: one ray cast or more each, so only where the areas are wanted
         areas = denominators(plan, cov)
         why[missed & ~areas.pop("_accessible")] = "not accessible"
         why[missed & areas.pop("_no_view") & (why != "not accessible")] = "seen by no view chosen"
@@ -211,8 +212,9 @@ def simulation_report(plan: Plan, path: ScanPath | None = None, scanning: np.nda
             metrics[f"{key}_area_mm2"] = round(total * 1e6, 3)
         metrics["coverage_of"] = COVERAGE_OF
     else:
-        metrics["coverage_of"] = "the faces within the view cone of up" if seg_part is not None else "the surface"
-        if want and seg_part is not None and plan.solid is not None:  # the other areas, on every side
+        metrics["coverage_of"] = (COVERAGE_OF if viewed else "the faces within the view cone of up"
+                                  if seg_part is not None else "the surface")
+        if want and not viewed and seg_part is not None and plan.solid is not None:  # the other areas, on every side
             sides = sides_surface(plan)
             other = simulate(plan.mesh, sides, path, plan.settings.scanner,
                              SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing), scanning)
