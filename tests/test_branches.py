@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -135,6 +136,8 @@ def test_laser_flip_is_used_when_it_avoids_a_joint_limit(plate_path, tmp_path):
         solve_path(narrow, plate_path, part, tool, Motion(flip_laser=False))
     flipped = solve_path(narrow, plate_path, part, tool, Motion(flip_laser=True))
     assert flipped.flipped.all()
+    # a scanner with one camera keeps the planned side where it can; here it cannot
+    assert solve_path(narrow, plate_path, part, tool, Motion(flip_laser=True), keep_side=True).flipped.all()
     np.testing.assert_allclose(narrow.fk(flipped.q) @ tool, flipped.tcp, atol=1e-9)
     np.testing.assert_allclose(flipped.tcp[:, :3, 0], -plain.tcp[:, :3, 0], atol=1e-12)
 
@@ -206,3 +209,63 @@ def test_approach_pose_out_of_reach_is_caught_in_the_ik_stage(plate_path):
     with pytest.raises(CheckError, match="approach, retract") as err:
         solve_path(robot, plate_path, in_front(robot), tool_for(robot), Motion(approach=2.0))
     assert err.value.pass_index == 1 and err.value.point_index == 1
+
+
+def test_a_one_camera_scanner_runs_every_pass_as_planned_where_it_can(plate_path):
+    """keep_side: with the laser's 180° turn free to choose, no pass that runs as planned is
+    turned (the camera stays on its planned side), and the placement search holds to it."""
+    robot = load_robot("rv-7frl")
+    tool, part = tool_for(robot), in_front(robot)
+    both = solve_path(robot, plate_path, part, tool, Motion(flip_laser=True))
+    kept = solve_path(robot, plate_path, part, tool, Motion(flip_laser=True), keep_side=True)
+    assert not kept.flipped.any()
+    np.testing.assert_allclose(robot.fk(kept.q) @ tool, kept.tcp, atol=1e-9)
+    np.testing.assert_allclose(kept.tcp[:, :3, 0], plate_path.laser_dir @ part[:3, :3].T, atol=1e-12)
+    assert both.q.shape == kept.q.shape
+    _, placed = place_part(robot, plate_path, tool, keep_side=True)
+    assert not placed.flipped.any()
+
+
+def test_the_search_scores_each_pass_as_it_would_alone(plate_path):
+    """The scores, vectorised over passes, are each pass's own: a path of one pass scores as
+    that pass's column of the whole path's, on the full and on a thinned sample."""
+    import dataclasses
+
+    from postproc.robot.placement import SAMPLE_STEP, _Scorer, coarse_step
+
+    robot = load_robot("rv-7frl")
+    tool = tool_for(robot)
+    up = np.array([0.0, 0.0, 1.0])
+    us = np.array([[0.55 * robot.reach, 0.3, 0.0], [0.4 * robot.reach, 0.2, 1.0], [0.9, 0.9, -2.0],
+                   [0.7 * robot.reach, 0.5, 2.5]])
+    for step in (SAMPLE_STEP, 0.04):
+        whole = _Scorer(robot, plate_path, tool, Motion(), None, up, step=step).scores(us)
+        assert np.isfinite(whole).all() and (whole > 0).any() and (whole < 0).any()
+        for p in range(plate_path.n_passes):
+            rows = plate_path.pass_index == p
+            one = dataclasses.replace(plate_path, position=plate_path.position[rows],
+                                      laser_dir=plate_path.laser_dir[rows], beam_axis=plate_path.beam_axis[rows],
+                                      pass_index=np.zeros(int(rows.sum()), dtype=np.int64),
+                                      segment_index=plate_path.segment_index[rows], on_part=None, patch_index=None)
+            centre = _Scorer(robot, plate_path, tool, Motion(), None, up).centre  # the same placements
+            alone = _Scorer(robot, one, tool, Motion(), None, up, step=step, centre=centre)
+            np.testing.assert_allclose(alone.scores(us)[:, 0], whole[:, p], atol=1e-12)
+    assert coarse_step(plate_path) == SAMPLE_STEP  # a short path: searched on its full sample
+    long = dataclasses.replace(plate_path, position=plate_path.position * 8.0)
+    assert coarse_step(long) > SAMPLE_STEP
+
+
+def test_a_part_beyond_reach_from_any_placement_fails_at_once_saying_so(plate_path):
+    """The plate 15× larger: no pass is within reach of any placement; the search says so
+    (``nothing``: no remedy of the path is tried) after its first round."""
+    import dataclasses
+
+    from postproc.robot.placement import GLOBAL_POINTS, PlacementError
+
+    robot = load_robot("rv-4fr")
+    huge = dataclasses.replace(plate_path, position=plate_path.position * 15.0)
+    with pytest.raises(PlacementError, match="beyond this robot's reach") as info:
+        place_part(robot, huge, tool_for(robot))
+    assert info.value.nothing and set(info.value.unreachable) == set(range(huge.n_passes))
+    tried = int(re.search(r"\((\d+) placements tried\)", str(info.value)).group(1))
+    assert tried < 2 * GLOBAL_POINTS  # no second, denser round

@@ -104,6 +104,10 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--save-cell", metavar="FILE.toml",
                    help="the work cell used, with the part fixed where the placement put it "
                         "([part] place = \"fixed\"), for check, simulate and later runs")
+    g.add_argument("--compare-orientations", action="store_true",
+                   help="also plan the part with the other orientation (the paper's, or the whole-line "
+                        "one) and simulate both as planned: the summary's `oriented` line and the "
+                        "report's `orientations` (about one more plan's time)")
     g.add_argument("--fmu", metavar="FILE.fmu",
                    help="the timed trajectory as an FMI 2.0 Co-Simulation FMU (outputs q1..q6 rad, "
                         "scan, tcp_x/y/z m in the robot base frame); needs a C compiler")
@@ -174,7 +178,8 @@ def run(args: argparse.Namespace) -> int:
     model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot
     _check_robot(args.robot, model, args.trigger_delay)
     oriented = args.orientation == "visibility" and args.strategy != "zigzag"
-    with _progress_bar(args.quiet > 0, len(STAGES) - (not oriented) + bool(args.fmu) + bool(args.html)):
+    with _progress_bar(args.quiet > 0, len(STAGES) - (not oriented) - (not args.compare_orientations)
+                       + bool(args.fmu) + bool(args.html)):
         return _run(args, settings, cell, model)
 
 
@@ -267,6 +272,7 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
     from ..motion.conditioning import Conditioning
     from ..pipeline import (
         collision_report,
+        executed_path,
         orientation_report,
         plan_report,
         plan_timed,
@@ -287,10 +293,12 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
     plan = tp.robot_plan.plan  # as solved: beam axes turned or passes left out to reach them
     pitch = tp.timing.scan_speed / plan.settings.scanner.frame_rate  # laser lines this far apart
     with stage("simulate", plan.timings, args.part):
-        cov, coverage = simulation_report(plan, tp.toolpath.path, tp.toolpath.scanning,
+        cov, coverage = simulation_report(plan, executed_path(tp), tp.toolpath.scanning,
                                         frame_spacing=pitch if pitch > plan.settings.scanner.line_pitch else None)
-    with stage("compare", plan.timings, args.part):  # the other orientation, planned and simulated
-        orientations = orientation_report(plan) if compare else None
+    orientations = None
+    if compare and args.compare_orientations:
+        with stage("compare", plan.timings, args.part):  # the other orientation, planned and simulated
+            orientations = orientation_report(plan)
     report = report_with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp),
                                    **collision_report(tp)}, coverage)
     if orientations is not None:

@@ -14,6 +14,7 @@ from .robot import (
     TimedPlan,
     collision_report,
     collision_scene,
+    executed_path,
     plan_robot,
     plan_timed,
     robot_report,
@@ -26,6 +27,6 @@ from .stages import STRATEGIES, Plan, PlanSettings, progress, stage
 from .whole import plan_part
 
 __all__ = ["STRATEGIES", "TILT_CAPS", "Plan", "PlanSettings", "RobotPlan", "TimedPlan", "collision_report",
-           "collision_scene", "orientation_report", "plan_figure", "plan_file", "plan_mesh", "plan_part",
+           "collision_scene", "executed_path", "orientation_report", "plan_figure", "plan_file", "plan_mesh", "plan_part",
            "plan_report", "plan_robot", "plan_timed", "progress", "report_with_coverage", "robot_report",
            "scan_speed_of", "simulation_report", "solve_oriented", "solve_reachable", "stage", "timing_report"]

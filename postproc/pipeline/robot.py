@@ -62,6 +62,7 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
     up = plan.up if plan.up is not None else -mean_beam(path, plan.surface)
     solid = plan.solid if plan.solid is not None else plan.mesh
     top = float((solid.vertices[used_vertices(solid.faces, len(solid.vertices))] @ up).max())  # the faces' top, not stray vertices
+    keep_side = plan.settings.scanner.camera_side != "both"  # one camera: run each pass as planned
     links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance, mesh=solid,
                      keep=cell.motion.collision + PLAN_MARGIN, rise_always=cell.motion.rise_always,
                      body=plan.settings.scanner.body)
@@ -69,11 +70,12 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
         if part is None:
             placement, joints = place_part(robot, path, tool, cell.motion, home, links, up,
                                            collides=_path_collides(robot, tool, plan, cell.motion.collision),
-                                           keepout=_keepout(robot, tool, plan, solid, up, cell.motion.collision))
+                                           keepout=_keepout(robot, tool, plan, solid, up, cell.motion.collision),
+                                           keep_side=keep_side)
             where = f"placed automatically ({placement.feasible} of {placement.tried} scored " \
                     f"placements reach every pass): {placement.description}"
         else:
-            joints = solve_path(robot, path, part, tool, cell.motion, home, links)
+            joints = solve_path(robot, path, part, tool, cell.motion, home, links, keep_side)
             where = "placed as the cell file says"
     return RobotPlan(plan=plan, robot=robot, cell=cell, tool=tool, joints=joints, placement=where)
 
@@ -197,6 +199,16 @@ class TimedPlan:
     clearance: object = None  # postproc.robot.collision.Clearance of the trajectory
 
 
+def executed_path(tp: TimedPlan) -> ScanPath:
+    """The conditioned path as the robot carries the scanner: its laser line reversed on the
+    passes the branch choice turned 180° about the beam axis (the laser line is symmetric, a
+    camera on one side is not: it is then on the other side)."""
+    path, flipped = tp.toolpath.path, tp.robot_plan.joints.flipped
+    if not flipped.any():
+        return path
+    return dataclasses.replace(path, laser_dir=np.where(flipped[:, None], -path.laser_dir, path.laser_dir))
+
+
 def scan_speed_of(scanner: Scanner) -> float:
     """The scanner's natural scan speed: frame rate × line pitch, m/s."""
     return scanner.frame_rate * scanner.line_pitch
@@ -241,25 +253,33 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
             failure = failure or exc
             last = (tried, exc)
     tried, exc = last
+    if exc.nothing:  # no pass within reach of any placement: nothing to lean or leave out
+        raise failure
     if viewed and exc.unreachable:  # the passes out of reach, leaned over the part (the rest kept)
-        rows = np.isin(tried.path.pass_index, sorted(set(exc.unreachable)))
-        for cap in TILT_CAPS[1:2]:  # one lean (45°): each try is a placement search
-            turned = tilt_towards(tried.path, up, cap)
+        lean = sorted(set(exc.unreachable))
+        for _ in range(LEAN_ROUNDS):  # each try is a placement search; then those it names too
+            rows = np.isin(tried.path.pass_index, lean)
+            turned = tilt_towards(tried.path, up, TILT_CAPS[1])
             leaned = dataclasses.replace(tried.path, beam_axis=np.where(rows[:, None], turned.beam_axis,
                                                                         tried.path.beam_axis),
                                          laser_dir=np.where(rows[:, None], turned.laser_dir, tried.path.laser_dir))
             if not _housing_above_table(plan, leaned, up, margin):
-                continue
+                break
             again = dataclasses.replace(tried, path=leaned)
             path, extra = to_path(again)
             try:
                 solved = again, extra, plan_robot(again, robot_model, cell, timings, path=path)
                 log.info("%s: placement: passes %s leaned to %.0f° from straight down to be reached",
-                         os.path.basename(plan.surface.source), ", ".join(str(p + 1) for p in exc.unreachable[:8]),
-                         math.degrees(cap))
+                         os.path.basename(plan.surface.source), _numbers(lean), math.degrees(TILT_CAPS[1]))
                 return solved
             except PlacementError as other:
-                log.debug("the passes out of reach leaned to %.0f°: %s", math.degrees(cap), other)
+                log.debug("passes %s leaned to %.0f°: %s", _numbers(lean), math.degrees(TILT_CAPS[1]), other)
+                if other.unreachable:  # what is left out next is left out of the leaned plan
+                    tried, exc = again, other
+                more = sorted(set(other.unreachable) - set(lean))
+                if not more:
+                    break
+                lean = sorted(set(lean) | set(more))
     for attempt in range(DROP_ROUNDS):
         left = sorted(set(exc.unreachable))
         if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
@@ -286,6 +306,9 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
 
 #: how many times the passes that no placement reaches are left out before the job fails
 DROP_ROUNDS = 3
+#: rounds of leaning the passes out of reach (45° from straight down), each adding the passes
+#: the last round's failure names
+LEAN_ROUNDS = 2
 #: with view planning, a pass whose mean beam is within this of straight down scans a top:
 #: the passes out of reach that look more sideways are left out first
 TOP_VIEW = math.radians(30.0)
@@ -343,6 +366,8 @@ def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
 
     if got is not None and not dropped(got[0]):
         return got
+    if got is None and getattr(failure, "nothing", False):  # beyond reach: so is the paper's plan
+        raise failure
     paper = paper_plan(plan)
     if paper is None:
         if got is None:
@@ -381,6 +406,11 @@ def _housing_above_table(plan: Plan, path: ScanPath, up: np.ndarray, margin: flo
         if (low < rest + margin).any():
             return False
     return True
+
+
+def _numbers(passes: list[int]) -> str:
+    """Pass numbers (0-based) as the user counts them, the first eight."""
+    return ", ".join(str(p + 1) for p in passes[:8]) + (" …" if len(passes) > 8 else "")
 
 
 def _drop_passes(plan: Plan, passes: list[int]) -> Plan:
@@ -426,7 +456,8 @@ def from_above(plan: Plan, exc: CheckError) -> Plan:
     """The plan of the faces within the view cone of up (``views="up"``) for a plan of every
     side that failed on the robot with ``exc`` (a warning says so); ``exc`` raised again for
     any other plan."""
-    if plan.settings.views != "all" or plan.segmentation is None or plan.mesh is None:
+    if plan.settings.views != "all" or plan.segmentation is None or plan.mesh is None \
+            or getattr(exc, "nothing", False):  # no pass reached: the tops are not either
         raise exc
     from .plan import plan_mesh
 
@@ -446,7 +477,7 @@ def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
     try:
         return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
     except CheckError as exc:
-        paper = paper_plan(plan)
+        paper = None if getattr(exc, "nothing", False) else paper_plan(plan)
         if paper is None:
             raise
         log.warning("%s: the whole-line orientation's plan fails on the robot (%s); the paper's orientation "

@@ -171,12 +171,15 @@ def via_poses(tcp: np.ndarray, part_pose: np.ndarray, off: np.ndarray, rise: np.
 
 
 def solve_path(robot: Robot, path: ScanPath, part_pose: np.ndarray, tool: np.ndarray,
-               motion: Motion = Motion(), home: np.ndarray | None = None, links=None) -> JointPath:
+               motion: Motion = Motion(), home: np.ndarray | None = None, links=None,
+               keep_side: bool = False) -> JointPath:
     """Joint values for every driven point (see the module docstring).
 
     part_pose: (4, 4) part frame in the robot base frame. tool: (4, 4) flange → TCP.
     links: the back-offs of each run (:func:`~postproc.robot.links.backoffs`), whose via poses
     must be reachable in the run's configuration; default: the approach distance only.
+    keep_side: a pass is turned 180° about the beam axis only where it cannot be run as
+    planned (a scanner with one camera: turning it puts the camera on the other side).
     Raises CheckError naming the pass, point and joint that no choice can satisfy.
     """
     from . import opw
@@ -219,6 +222,8 @@ def solve_path(robot: Robot, path: ScanPath, part_pose: np.ndarray, tool: np.nda
         if not found:
             worst = max(failures, key=lambda x: x.point)
             raise CheckError(worst.message, stage="ik", pass_index=p + 1, point_index=worst.point + 1)
+        if keep_side and not all(c.flipped for c in found):
+            found = [c for c in found if not c.flipped]
         options.append(found)
 
     # dynamic programme over passes: pass costs plus joint travel of the linking moves

@@ -10,8 +10,10 @@ the best whole turns of each joint, less the margin) and to the wrist singularit
 threshold); unreachable points score below every reachable placement, by their share. The
 placement's score is its worst pass's. The search is global then local — scipy's Sobol
 sequence over the three numbers, then Nelder–Mead from the best few, a second and denser
-round where no placement reaches every pass (a small arm and a large part) — and the best
-placements are then solved in full (:func:`~postproc.robot.branches.solve_path`: continuity,
+round where no placement reaches every pass (a small arm and a large part) — on a thinned
+sample of the path (about ``SEARCH_POINTS`` points, so that its cost does not grow with the
+path's); its best distinct placements are scored again on the full sample, and the best of
+those are then solved in full (:func:`~postproc.robot.branches.solve_path`: continuity,
 the checks that name pass and point) until one passes. Deterministic.
 """
 
@@ -41,26 +43,34 @@ SOLVED = 12
 #: Sobol points of the global search, and local searches from the best of them
 GLOBAL_POINTS = 512
 LOCAL_STARTS = 4
+#: the search scores placements on about this many samples of the path (its runs' ends and
+#: points evenly spread), and then its best ``FINE_CANDIDATES`` on every sample: its cost does
+#: not grow with the number of points
+SEARCH_POINTS = 160
+FINE_CANDIDATES = 32
+FINE_CHUNKS = 8
 
 
 class PlacementError(CheckError):
     """No placement lets the robot scan every pass; ``unreachable``: the passes (0-based)
     that the best placement found leaves out of reach."""
 
-    def __init__(self, problem: str, *, unreachable: tuple[int, ...] = (), **where) -> None:
+    def __init__(self, problem: str, *, unreachable: tuple[int, ...] = (), nothing: bool = False,
+                 **where) -> None:
         self.unreachable = tuple(unreachable)
+        self.nothing = nothing  # no placement reaches any pass: no remedy of the path will help
         super().__init__(problem, **where)
 
     def located(self, **where):
         new = super().located(**where)
-        new.unreachable = self.unreachable
+        new.unreachable, new.nothing = self.unreachable, self.nothing
         return new
 
 
 @dataclass(frozen=True)
 class Placement:
     """Where the part went and why: pose (4, 4) in the base frame, placements scored, and
-    how many of them reached every pass."""
+    how many of them reached every pass (on the search's thinned sample)."""
 
     part_pose: np.ndarray
     description: str
@@ -109,20 +119,30 @@ class Keepout:
 
 class _Scorer:
     """Scores placements u = (distance from axis 1, height of the path's top, turn) of a path
-    on a robot, vectorised over placements (module docstring)."""
+    on a robot, vectorised over placements and passes (module docstring), on the samples
+    :func:`_samples` keeps ``step`` (m) apart (turns scaled alike; joint steps between
+    neighbouring samples allowed in proportion); ``keep_side``: a pass scored turned 180°
+    about the beam only where it is not reached as planned; ``centre``: the path's point that
+    u places (rest frame; default the top centre of its bounds)."""
 
     def __init__(self, robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion, links, up,
-                 keepout: Keepout | None = None):
+                 keepout: Keepout | None = None, step: float = SAMPLE_STEP, keep_side: bool = False,
+                 centre: np.ndarray | None = None):
         from .branches import tcp_poses, via_poses, via_rows
 
-        self.robot, self.motion, self.keepout = robot, motion, keepout
-        rows = np.concatenate([_samples(path, r) for r in path.runs()])
+        self.robot, self.motion, self.keepout, self.keep_side = robot, motion, keepout, keep_side
+        scale = max(1.0, step / SAMPLE_STEP)
+        rows = np.concatenate([_samples(path, r, step, SAMPLE_TURN * scale) for r in path.runs()])
+        rows = rows[np.argsort(path.pass_index[rows], kind="stable")]  # each pass's samples together
         v_rows, v_off, v_rise = via_rows(path, links) if links is not None else \
             (np.zeros(0, int), np.zeros(0), np.zeros((0, 3)))
+        v_order = np.argsort(path.pass_index[v_rows], kind="stable")
+        v_rows, v_off, v_rise = v_rows[v_order], v_off[v_order], v_rise[v_order]
         self.rest = align(up, np.array([0.0, 0.0, 1.0]))
         pts = path.position @ self.rest[:3, :3].T
         lo, hi = pts.min(axis=0), pts.max(axis=0)
-        self.centre = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), hi[2]])
+        self.centre = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), hi[2]]) if centre is None \
+            else np.asarray(centre, float)
         if keepout is not None:  # (H, 2) the part's outline about the path's centre, placement frame
             self.footprint = (keepout.outline @ self.rest[:3, :3].T)[:, :2] - self.centre[:2]
         tool_inv = np.linalg.inv(tool)
@@ -133,12 +153,20 @@ class _Scorer:
             self.local.append(np.concatenate([t[rows], via_poses(t[v_rows], origin, v_off, v_rise)]) @ tool_inv)
         self.n_points = len(rows)
         self.passes = path.n_passes
-        pas = np.r_[path.pass_index[rows], path.pass_index[v_rows]]
-        self.same_run = np.r_[np.diff(path.segment_index[rows]) == 0, False]  # sample i and i + 1
-        self.groups = [np.flatnonzero(pas[:len(rows)] == p) for p in range(self.passes)]
-        self.vias = [np.flatnonzero(pas[len(rows):] == p) + len(rows) for p in range(self.passes)]
-        self.attach = [np.searchsorted(rows[self.groups[p]], v_rows[self.vias[p] - len(rows)])
-                       if len(self.vias[p]) else np.zeros(0, int) for p in range(self.passes)]
+        pas, seg = path.pass_index[rows], path.segment_index[rows]
+        self.present = np.unique(pas)  # the pass numbers with samples (the others: points dropped)
+        self.starts = np.searchsorted(pas, self.present)  # each pass's first sample
+        self.counts = np.diff(np.r_[self.starts, len(rows)])
+        # sample pairs (i, i + 1) of one run: a jump between them is a branch change or a singularity
+        self.pair = np.r_[(np.diff(pas) == 0) & (np.diff(seg) == 0), False]
+        self.max_step = motion.max_joint_step * scale
+        v_pas = path.pass_index[v_rows]
+        self.via_passes = np.searchsorted(self.present, np.unique(v_pas))  # positions in present
+        self.via_starts = np.searchsorted(v_pas, np.unique(v_pas))
+        self.via_pass = np.searchsorted(self.present, v_pas)  # each via's position in present
+        where = np.full(len(path.position), -1, dtype=np.int64)
+        where[rows] = np.arange(len(rows))
+        self.attach = where[v_rows]  # the sample each via starts from
         self.lo = robot.limits.lower + motion.joint_margin
         self.hi = robot.limits.upper - motion.joint_margin
 
@@ -180,7 +208,7 @@ class _Scorer:
             rel = np.abs((p - box_pose[:3, 3]) @ box_pose[:3, :3])
             inside = (rel < half).all(axis=-1) | ((np.hypot(p[..., 0], p[..., 1]) < k.radius)
                                                   & (p[..., 2] > k.bottom) & (p[..., 2] < k.top))
-            low = (np.einsum("kc,bnrc->bnkr", k.corners, f[..., :3, :3])[..., 2] + p[..., None, 2]).min(axis=2)
+            low = (f[..., 2, :3] @ k.corners.T).min(axis=-1) + p[..., 2]  # the tool's lowest corner
             q[:, fi][inside | (low < table[:, None] + k.margin)] = np.nan
             # the arm: its shoulder, elbow and wrist centre (and between) above the table
             t = q[:, fi] * opw.sign + opw.offset  # (b, n, 8, 6)
@@ -206,53 +234,57 @@ class _Scorer:
             q[:, fi][hit] = np.nan
 
     def _pass_scores(self, q: np.ndarray) -> np.ndarray:
-        """q: (B, F, n, 8, 6) → (B, P)."""
+        """q: (B, F, n, 8, 6) → (B, P): per pass (samples ``starts``…), per flip and branch, the
+        smaller of the joint-limit margin (after the best whole turns) and the wrist's; the
+        best branch's. Out of reach (a point without IK, a jump, a via): −1 − the share left."""
         two_pi = 2 * math.pi
-        lo, hi = self.lo, self.hi
-        robot = self.robot
-        res = np.empty((q.shape[0], self.passes))
-        for p in range(self.passes):
-            if len(self.groups[p]) == 0:  # a pass number with no point left (its points dropped)
-                res[:, p] = np.inf
-                continue
-            qp = q[:, :, self.groups[p]]  # (B, F, m, 8, 6)
-            bad = np.isnan(qp).any(-1)  # (B, F, m, 8)
-            share = bad.mean(axis=2)
-            qu = np.unwrap(np.where(np.isnan(qp), 0.0, qp), axis=2)
-            inside = self.same_run[self.groups[p]][:-1]
-            if inside.any():  # a jump between samples of a run: a branch change or a singularity
-                step = np.abs(np.diff(qu, axis=2))[:, :, inside]
-                jump = (step > self.motion.max_joint_step).any(-1).any(2)
-                bad = bad | jump[:, :, None, :]
-            qmin, qmax = qu.min(axis=2), qu.max(axis=2)  # (B, F, 8, 6)
-            k = np.round((lo + hi - qmin - qmax) / (2 * two_pi))
-            margin = np.minimum(qmin + two_pi * k - lo, hi - qmax - two_pi * k).min(axis=-1)
-            t5 = qu[..., 4] * robot.opw.sign[4] + robot.opw.offset[4]
-            wrist = np.abs(np.arcsin(np.clip(np.sin(t5), -1, 1))).min(axis=2) - self.motion.singularity
-            score = np.minimum(margin, wrist)
-            if len(self.vias[p]):
-                qv = q[:, :, self.vias[p]]
-                bad_v = np.isnan(qv).any(-1).any(2)
-                ref = qu[:, :, self.attach[p]] + two_pi * k[:, :, None]
-                qv = np.where(np.isnan(qv), 0.0, qv)
-                qv = qv + two_pi * np.round((ref - qv) / two_pi)
-                mv = np.minimum(qv - lo, hi - qv).min(axis=-1).min(axis=2)
-                score = np.where(bad_v, -1.0, np.minimum(score, mv))
-                share = np.maximum(share, bad_v * 0.5)
-            score = np.where(bad.any(axis=2), -1.0 - share, score)
-            res[:, p] = score.max(axis=(1, 2))
+        lo, hi, starts = self.lo, self.hi, self.starts
+        opw = self.robot.opw
+        n = self.n_points
+        qs = q[:, :, :n]
+        nan = np.isnan(qs)
+        bad = nan.any(-1)  # (B, F, n, 8)
+        share = np.add.reduceat(bad, starts, axis=2) / self.counts[:, None]  # (B, F, P', 8)
+        qu = np.unwrap(np.where(nan, 0.0, qs), axis=2)  # a pass's unwrapping, up to whole turns
+        jump = np.zeros(bad.shape, dtype=bool)
+        jump[:, :, :-1] = (np.abs(np.diff(qu, axis=2)) > self.max_step).any(-1) & self.pair[:-1, None]
+        broken = np.logical_or.reduceat(bad | jump, starts, axis=2)  # (B, F, P', 8)
+        qmin, qmax = np.minimum.reduceat(qu, starts, axis=2), np.maximum.reduceat(qu, starts, axis=2)
+        k = np.round((lo + hi - qmin - qmax) / (2 * two_pi))  # (B, F, P', 8, 6)
+        margin = np.minimum(qmin + two_pi * k - lo, hi - qmax - two_pi * k).min(axis=-1)
+        t5 = qu[..., 4] * opw.sign[4] + opw.offset[4]
+        wrist = np.minimum.reduceat(np.abs(np.arcsin(np.clip(np.sin(t5), -1, 1))), starts, axis=2)
+        score = np.minimum(margin, wrist - self.motion.singularity)
+        if len(self.attach):
+            qv = q[:, :, n:]  # (B, F, m, 8, 6)
+            bad_v = np.isnan(qv).any(-1)
+            ref = qu[:, :, self.attach] + two_pi * k[:, :, self.via_pass]
+            qv = np.where(np.isnan(qv), 0.0, qv)
+            qv = qv + two_pi * np.round((ref - qv) / two_pi)
+            mv = np.minimum.reduceat(np.minimum(qv - lo, hi - qv).min(axis=-1), self.via_starts, axis=2)
+            bad_v = np.logical_or.reduceat(bad_v, self.via_starts, axis=2)
+            at = self.via_passes
+            score[:, :, at] = np.where(bad_v, -1.0, np.minimum(score[:, :, at], mv))
+            share[:, :, at] = np.maximum(share[:, :, at], bad_v * 0.5)
+        score = np.where(broken, -1.0 - share, score)
+        res = np.full((q.shape[0], self.passes), np.inf)  # a pass number with no point left: no bound
+        best = score.max(axis=3)  # (B, F, P')
+        if self.keep_side and best.shape[1] > 1:  # turned only where the pass cannot run as planned
+            res[:, self.present] = np.where(best[:, 0] > 0, best[:, 0], best.max(axis=1))
+        else:
+            res[:, self.present] = best.max(axis=1)
         return res
 
 
-def _samples(path: ScanPath, run: np.ndarray) -> np.ndarray:
-    """Rows of one run to score: its ends and points ``SAMPLE_STEP`` apart, or nearer where
-    the beam axis or the laser line turns by ``SAMPLE_TURN`` before."""
+def _samples(path: ScanPath, run: np.ndarray, step: float = SAMPLE_STEP, turn: float = SAMPLE_TURN) -> np.ndarray:
+    """Rows of one run to score: its ends and points ``step`` apart, or nearer where the beam
+    axis or the laser line turns by ``turn`` before."""
     pos, vc, vl = path.position[run], path.beam_axis[run], path.laser_dir[run]
     keep = [0]
-    cos_turn = math.cos(SAMPLE_TURN)
+    cos_turn = math.cos(turn)
     last = 0
     for i in range(1, len(run)):
-        if (np.linalg.norm(pos[i] - pos[last]) >= SAMPLE_STEP or vc[i] @ vc[last] < cos_turn
+        if (np.linalg.norm(pos[i] - pos[last]) >= step or vc[i] @ vc[last] < cos_turn
                 or abs(vl[i] @ vl[last]) < cos_turn):
             keep.append(i)
             last = i
@@ -263,7 +295,7 @@ def _samples(path: ScanPath, run: np.ndarray) -> np.ndarray:
 
 def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = Motion(),
                home: np.ndarray | None = None, links=None, up: np.ndarray | None = None,
-               collides=None, keepout: Keepout | None = None) -> tuple[Placement, JointPath]:
+               collides=None, keepout: Keepout | None = None, keep_side: bool = False) -> tuple[Placement, JointPath]:
     """Find the placement of the part that keeps its path farthest from the joint limits and
     the wrist singularity (module docstring) and solve the path there.
 
@@ -271,7 +303,9 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     links: the back-offs of the runs (their via poses must be reachable too).
     collides: (part pose (4, 4), joint path) → None, or a CheckError saying what would hit
     what along the path there; a placement where something does is passed over. keepout: the
-    cheap proxies of collisions the scoring holds to (:class:`Keepout`).
+    cheap proxies of collisions the scoring holds to (:class:`Keepout`). keep_side: as
+    :func:`~postproc.robot.branches.solve_path` (a pass is scored turned only where it
+    cannot be run as planned).
     Raises PlacementError naming the passes that no placement reaches.
     """
     from scipy.optimize import minimize
@@ -285,7 +319,10 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     if up is None:
         beam = path.beam_axis.mean(axis=0)
         up = -beam / np.linalg.norm(beam)
-    scorer = _Scorer(robot, path, tool, motion, links, np.asarray(up, float), keepout)
+    up = np.asarray(up, float)
+    fine = _Scorer(robot, path, tool, motion, links, up, keepout, keep_side=keep_side)
+    step = coarse_step(path)  # the search on a thinned sample, its best few on every sample
+    scorer = fine if step <= SAMPLE_STEP else _Scorer(robot, path, tool, motion, links, up, keepout, step, keep_side)
     reach = robot.reach
     shoulder = robot.opw.c1
     lower = np.array([0.1 * reach, shoulder - 1.0 * reach, -math.pi])
@@ -314,45 +351,51 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
                      options={"initial_simplex": simplex, "maxfev": 60, "xatol": 1e-4, "fatol": 1e-4})
         if max(float(t.min(axis=1).max()) for t in seen_s) > 0:
             break
+        if (np.vstack(seen_s).max(axis=0) <= 0).all():  # no pass reached at all: fail fast
+            break
     all_u = np.clip(np.vstack(seen_u), lower, upper)
     all_s = np.vstack(seen_s)
-    worst = all_s.min(axis=1)
-    order = np.argsort(-worst, kind="stable")
-    feasible = int((worst > 0).sum())
-    tried: list[np.ndarray] = []
+    feasible = int((all_s.min(axis=1) > 0).sum())
     span = upper - lower
+    tried: list[np.ndarray] = []
     fewest: CheckError | None = None  # the failure that names the fewest passes
-    for i in order:
-        if worst[i] <= 0 or len(tried) >= SOLVED:
+    best: tuple[float, np.ndarray] | None = None  # the best fine score seen: (worst, per pass)
+    for u, s in _rescored(all_u, all_s, fine, scorer is fine, 0.05 * span):
+        if best is None or s.min() > best[0]:
+            best = (float(s.min()), s)
+        if len(tried) >= SOLVED:
             break
-        if any((np.abs(all_u[i] - u) < 0.05 * span).all() for u in tried):
+        if s.min() <= 0 or any((np.abs(u - v) < 0.05 * span).all() for v in tried):
             continue  # next to a placement that failed: try a different one
-        tried.append(all_u[i])
-        placed = scorer.placed(all_u[i])
+        tried.append(u)
+        placed = scorer.placed(u)
         try:
-            jp = solve_path(robot, path, placed, tool, motion, home, links)
+            jp = solve_path(robot, path, placed, tool, motion, home, links, keep_side)
             hit = collides(placed, jp) if collides is not None else None
         except CheckError as exc:
             hit = exc
         if hit is not None:
-            log.debug("placement %s mm, %.0f°: %s", np.round(all_u[i][:2] * 1e3), math.degrees(all_u[i][2]), hit)
+            log.debug("placement %s mm, %.0f°: %s", np.round(u[:2] * 1e3), math.degrees(u[2]), hit)
             failure = failure or hit
             named = getattr(hit, "unreachable", ())
             if named and (fewest is None or len(named) < len(fewest.unreachable)):
                 fewest = hit
             continue
-        u = all_u[i]
         what = (f"scanned side up, its path's centre {u[0] * 1e3:.0f} mm in front of axis 1 and its "
                 f"top at z = {u[1] * 1e3:.0f} mm in the robot base frame, turned {math.degrees(u[2]):.0f}° "
                 f"about z; the path keeps {math.degrees(float(jp.limit_margin.min())):.1f}° from the joint "
                 f"limits and {math.degrees(float(jp.wrist.min())):.1f}° from the wrist singularity")
         return Placement(placed, what, len(all_u), feasible), jp
-    best = int(order[0])
-    never = np.flatnonzero(all_s.max(axis=0) <= 0)
-    left = np.flatnonzero(all_s[best] <= 0)
+    never = np.flatnonzero(all_s.max(axis=0) <= 0)  # on the search's samples: out of reach on all
+    left = np.flatnonzero(best[1] <= 0) if best is not None else never
     guard = (", with the flange clear of the robot's base and the scanner's housing above the table"
              if keepout is not None else "")
-    if len(never):
+    nothing = len(never) == len(scorer.present)
+    if nothing:
+        msg = (f"no placement lets the robot reach any of the {len(never)} passes within the joint limits and "
+               f"clear of the wrist singularity{guard} ({len(all_u)} placements tried): the part is beyond "
+               f"this robot's reach from any placement")
+    elif len(never):
         msg = (f"no placement lets the robot reach pass{'es' if len(never) > 1 else ''} "
                f"{_passes(never)} (of {scorer.passes}) within the joint limits and clear of the wrist "
                f"singularity{guard}; {len(all_u)} placements tried")
@@ -365,7 +408,44 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         msg = f"no placement lets the robot scan the whole path: the best fails at {failure}"
         left = np.asarray(getattr(failure, "unreachable", ()), dtype=np.int64)
     raise PlacementError(msg, unreachable=tuple(int(p) for p in (never if len(never) else left)),
-                         stage="placement")
+                         nothing=nothing, stage="placement")
+
+
+def _rescored(us: np.ndarray, coarse: np.ndarray, fine: _Scorer, same: bool, apart: np.ndarray):
+    """(u, its scores on every sample) of the search's placements ``us`` that reach every pass
+    on its sample, best first by their ``coarse`` scores (B, P), in chunks of
+    ``FINE_CANDIDATES`` (``FINE_CHUNKS`` at most) scored again on the full sample (``same``:
+    they already were) and sorted so. Where none does, one chunk of the best placements
+    ``apart`` from each other, so that the failure names the best's passes."""
+    order = np.argsort(-coarse.min(axis=1), kind="stable")
+    if coarse[order[0]].min() <= 0:  # nothing reaches every pass: the best few, for the message
+        order = _distinct(us, order, apart, FINE_CANDIDATES)
+    else:
+        order = order[coarse[order].min(axis=1) > 0][:FINE_CANDIDATES * FINE_CHUNKS]
+    for a in range(0, len(order), FINE_CANDIDATES):
+        chunk = order[a:a + FINE_CANDIDATES]
+        s = coarse[chunk] if same else fine.scores(us[chunk])
+        for i in np.argsort(-s.min(axis=1), kind="stable"):
+            yield us[chunk[i]], s[i]
+
+
+def coarse_step(path: ScanPath) -> float:
+    """The sample spacing (m) of the placement search: ``SAMPLE_STEP``, or wider so that the
+    path's runs give about ``SEARCH_POINTS`` samples (their ends are always kept)."""
+    length = sum(float(np.linalg.norm(np.diff(path.position[r], axis=0), axis=1).sum()) for r in path.runs())
+    return max(SAMPLE_STEP, length / SEARCH_POINTS)
+
+
+def _distinct(us: np.ndarray, order: np.ndarray, apart: np.ndarray, count: int) -> np.ndarray:
+    """Up to ``count`` indices of ``us`` taken in ``order``, each at least ``apart`` (per
+    coordinate, in one of them) from those taken before."""
+    taken: list[int] = []
+    for i in order:
+        if not any((np.abs(us[i] - us[j]) < apart).all() for j in taken):
+            taken.append(int(i))
+            if len(taken) == count:
+                break
+    return np.array(taken, dtype=np.int64)
 
 
 def _passes(idx: np.ndarray) -> str:
