@@ -583,7 +583,7 @@ def scan_page(plan, cov, report: dict, path=None, scanning: np.ndarray | None = 
     plan: the :class:`~postproc.pipeline.stages.Plan`; cov: its simulated
     :class:`~postproc.scanner.simulate.Coverage`; report: the job's report dict (figures for the
     table). path, scanning: the path drawn and where the laser is on (default: the plan's path,
-    on throughout). tp: the :class:`~postproc.pipeline.robot.TimedPlan` of the main job (the
+    on throughout). tp: the :class:`~postproc.pipeline.timed.TimedPlan` of the main job (the
     robot replay and the time plots), or None (``scanpost simulate``: no robot).
     """
     path = plan.path if path is None else path

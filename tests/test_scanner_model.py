@@ -278,7 +278,7 @@ def test_orientation_setting_is_checked():
 
 def test_the_papers_orientation_is_solved_where_the_robot_cannot_reach_the_turned_one(monkeypatch):
     """solve_oriented: a whole-line plan no placement reaches falls back to the paper's."""
-    import postproc.pipeline.robot as robot
+    import postproc.pipeline.remedies as remedies
     from postproc.pipeline import PlanSettings, plan_mesh, solve_oriented
     from postproc.robot.placement import PlacementError
 
@@ -292,11 +292,11 @@ def test_the_papers_orientation_is_solved_where_the_robot_cannot_reach_the_turne
             raise PlacementError("no placement reaches the turned beams", stage="placement")
         return p, None, "solved"
 
-    monkeypatch.setattr(robot, "solve_reachable", fake)
+    monkeypatch.setattr(remedies, "solve_reachable", fake)
     solved, _, rp = solve_oriented(plan, "rv-7frl")
     assert calls == ["visibility", "normal"] and rp == "solved"
     assert solved.settings.orientation == "normal" and solved.path.n_passes == 3
     # the paper's plan is not tried where the turned one is reached whole
     calls.clear()
-    monkeypatch.setattr(robot, "solve_reachable", lambda p, *a, **k: (calls.append(1), (p, None, "ok"))[1])
+    monkeypatch.setattr(remedies, "solve_reachable", lambda p, *a, **k: (calls.append(1), (p, None, "ok"))[1])
     assert solve_oriented(plan, "rv-7frl")[0] is plan and calls == [1]

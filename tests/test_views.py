@@ -192,7 +192,7 @@ def test_a_plan_of_every_side_that_fails_on_the_robot_is_planned_from_above(monk
     """plan_timed: where the plan of every side fails a check on the robot, the plan of the
     faces within the view cone of up is timed instead, with a warning; a plan from above that
     fails is not planned again."""
-    import postproc.pipeline.robot as robot
+    import postproc.pipeline.timed as robot
     from postproc.errors import CheckError
     from postproc.pipeline import PlanSettings, plan_mesh
 

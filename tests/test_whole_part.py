@@ -443,7 +443,7 @@ def test_a_near_miss_while_scanning_plans_again_with_a_wider_margin(monkeypatch,
 
     import postproc.robot.collision as collision
     from postproc.pipeline import PlanSettings, plan_mesh, plan_timed
-    from postproc.pipeline.robot import REPLAN_MARGIN
+    from postproc.pipeline.timed import REPLAN_MARGIN
 
     tm, _ = machined_block()
     mesh = Mesh(np.asarray(tm.vertices, float) * 1e-3, np.asarray(tm.faces, np.int64), "block.stl")

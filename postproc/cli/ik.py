@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
                                   **({} if cell is None else {"clearance": cell.motion.collision}))
     from ..errors import CheckError
-    from ..pipeline.robot import from_above
+    from ..pipeline.timed import from_above
 
     plan = plan_file(args.part, settings)
     model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot

@@ -1,0 +1,267 @@
+"""The plan solved on the robot, smoothed, timed (TOPP-RA + ruckig) and checked for
+collisions, with the remedies for a collision; the report's figures of the timing and the
+clearance."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import os
+
+import numpy as np
+
+from ..errors import CheckError
+from ..model import Scanner, ScanPath
+from .remedies import paper_plan, solve_oriented, solve_reachable
+from .robot import RobotPlan, collision_scene, plan_robot
+from .stages import Plan, mean_beam, stage
+
+log = logging.getLogger("scanpost")
+
+
+@dataclasses.dataclass(frozen=True)
+class TimedPlan:
+    """The plan smoothed (``toolpath``), solved on the robot (``robot_plan``), timed, and
+    checked for collisions (``clearance``)."""
+
+    robot_plan: RobotPlan
+    toolpath: object   # postproc.motion.conditioning.ToolPath
+    trajectory: object  # postproc.motion.timing.Trajectory
+    timing: object     # postproc.motion.timing.TimingSettings
+    clearance: object = None  # postproc.robot.collision.Clearance of the trajectory
+
+
+def executed_path(tp: TimedPlan) -> ScanPath:
+    """The conditioned path as the robot carries the scanner: its laser line reversed on the
+    passes the branch choice turned 180° about the beam axis (the laser line is symmetric, a
+    camera on one side is not: it is then on the other side)."""
+    path, flipped = tp.toolpath.path, tp.robot_plan.joints.flipped
+    if not flipped.any():
+        return path
+    return dataclasses.replace(path, laser_dir=np.where(flipped[:, None], -path.laser_dir, path.laser_dir))
+
+
+def scan_speed_of(scanner: Scanner) -> float:
+    """The scanner's natural scan speed: frame rate × line pitch, m/s."""
+    return scanner.frame_rate * scanner.line_pitch
+
+
+def plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
+               scan_speed: float | None = None, override: float = 1.0,
+               rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
+    """:func:`timed_plan`; where a plan with the whole-line orientation fails a check on the
+    robot (a collision, the reach), the paper's orientation's plan is timed instead (its own
+    failure, if it fails too, is the one raised); where a plan of every side (view planning)
+    fails so, the plan of the faces within the view cone of up (``views="up"``), with a
+    warning."""
+    try:
+        return _plan_timed(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+    except CheckError as exc:
+        top = from_above(plan, exc)
+        return _plan_timed(top, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+
+
+def from_above(plan: Plan, exc: CheckError) -> Plan:
+    """The plan of the faces within the view cone of up (``views="up"``) for a plan of every
+    side that failed on the robot with ``exc`` (a warning says so); ``exc`` raised again for
+    any other plan."""
+    if plan.settings.views != "all" or plan.segmentation is None or plan.mesh is None \
+            or getattr(exc, "nothing", False):  # no pass reached: the tops are not either
+        raise exc
+    from .plan import plan_mesh
+
+    log.warning("%s: the plan of every side fails on the robot (%s); only the faces within %.0f° of up are "
+                "scanned (as --views up)", os.path.basename(plan.surface.source), exc.problem,
+                math.degrees(plan.settings.max_angle))
+    return plan_mesh(plan.mesh, dataclasses.replace(plan.settings, views="up"), plan.timings)
+
+
+def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
+                scan_speed: float | None = None, override: float = 1.0,
+                rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
+    """:func:`plan_timed` without the fallback to ``views="up"``."""
+    s = plan.settings
+    if s.orientation != "visibility" or s.strategy == "zigzag" or plan.mesh is None:
+        return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+    try:
+        return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+    except CheckError as exc:
+        paper = None if getattr(exc, "nothing", False) else paper_plan(plan)
+        if paper is None:
+            raise
+        log.warning("%s: the whole-line orientation's plan fails on the robot (%s); the paper's orientation "
+                    "is used", os.path.basename(plan.surface.source), exc.problem)
+        return timed_plan(paper, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+
+
+def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
+               scan_speed: float | None = None, override: float = 1.0,
+               rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
+    """Condition the path, solve the IK on it (:func:`solve_reachable`), time it (TOPP-RA +
+    ruckig) and check it for collisions. Where only linking moves come too near, every
+    crossing rises to the clearance height, then twice that (``rise``: how many times so
+    far); where the scanner comes too near while scanning (the smoothing turned it), the part
+    is planned again with the housing ``REPLAN_MARGIN`` farther, twice at most (``replan``);
+    any other collision is a CheckError naming where. The plan as solved is
+    ``TimedPlan.robot_plan.plan``."""
+    from ..motion.conditioning import Conditioning, condition
+    from ..motion.timing import TimingSettings, sampled, time_path
+    from ..robot.collision import check_samples
+
+    original = plan
+    timings = plan.timings
+    settings = TimingSettings(scan_speed=scan_speed or scan_speed_of(plan.settings.scanner),
+                              override=override, rate=rate)
+    cond = conditioning or Conditioning()
+    if cond.up is None:  # run-ins and run-outs never go down towards the table
+        up = plan.up if plan.up is not None else -mean_beam(plan.path, plan.surface)
+        cond = dataclasses.replace(cond, up=tuple(float(x) for x in up))
+    if cond.run_in is None:  # enough to reach scan speed at 1 m/s², at most 50 mm; doubled below if short
+        v = settings.scan_speed
+        cond = dataclasses.replace(cond, run_in=min(0.05, max(2e-3, v * v / (2 * 1.0))))
+
+    def conditioned(p: Plan):
+        with stage("conditioning", timings, p.surface.source):
+            tp = condition(p.path, cond)
+        return tp.path, tp
+
+    plan, toolpath, rp = solve_oriented(plan, robot_model, cell, conditioned, timings)
+    placement = rp.placement
+    for attempt in range(6):  # lengthen the run-in until every run is at speed when the laser starts
+        with stage("timing", timings, plan.surface.source):
+            traj = time_path(rp.robot, rp.joints, toolpath.arc, toolpath.scanning, settings,
+                             rp.cell.motion.approach, plan.settings.scanner.standoff, sample=False)
+        if not traj.short_run_in or attempt == 5:
+            with stage("timing", timings, plan.surface.source):
+                traj = sampled(traj, rp.robot, rp.joints.tool, settings.rate)
+            break
+        cond = dataclasses.replace(cond, run_in=2 * cond.run_in)
+        # a longer run-in keeps the part where the search put it, if the arm still reaches it
+        fixed = dataclasses.replace(rp.cell, part=rp.cell.base @ rp.joints.part_pose)
+        _, toolpath = conditioned(plan)
+        try:
+            rp = dataclasses.replace(plan_robot(plan, robot_model, fixed, timings, path=toolpath.path),
+                                     placement=placement)
+        except CheckError:
+            if cell is not None and cell.part is not None:
+                raise
+            plan, toolpath, rp = solve_reachable(plan, robot_model, cell, conditioned, timings)
+            placement = rp.placement
+    with stage("collision", timings, plan.surface.source):
+        clearance = check_samples(collision_scene(rp), traj.q, rp.cell.motion.collision)
+    if clearance.below and _in_links(clearance, traj) and rise < 2:
+        # a linking move too near: every crossing rises, higher each time, and all is solved again
+        m = rp.cell.motion
+        wider = dataclasses.replace(rp.cell, motion=dataclasses.replace(
+            m, rise_always=True, clearance=m.clearance * (2.0 if m.rise_always else 1.0)))
+        log.info("collision: %s; the linking moves rise higher (%.0f mm above the part)",
+                 collision_message(clearance, traj, m.collision, rp), wider.motion.clearance * 1e3)
+        wider = dataclasses.replace(wider, part=None if cell is None else cell.part)  # placed anew
+        return timed_plan(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1)
+    if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj):
+        from .plan import plan_mesh
+
+        s = original.settings
+        wider = dataclasses.replace(s, margin=s.margin + REPLAN_MARGIN)
+        log.info("collision: %s; planning again with the housing %.0f mm farther from the part",
+                 collision_message(clearance, traj, rp.cell.motion.collision, rp), (wider.margin - s.margin) * 1e3)
+        again = plan_mesh(original.mesh, wider, original.timings)
+        return timed_plan(again, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan + 1)
+    if clearance.below:
+        raise CheckError(collision_message(clearance, traj, rp.cell.motion.collision, rp), stage="collision")
+    return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings, clearance=clearance)
+
+
+#: how much farther the planner keeps the housing each time the timed trajectory still came
+#: too near while scanning, m
+REPLAN_MARGIN = 0.005
+
+
+def _in_links(clearance, traj) -> bool:
+    """True where every sample that came too near is on a linking move."""
+    return all(_move_at(traj, i).kind == "link" for i, _ in clearance.below)
+
+
+def _move_at(traj, index: int):
+    """The move of the trajectory at sample ``index``."""
+    t = float(traj.t[index])
+    for m in traj.moves:
+        if m.start - 1e-9 <= t <= m.start + m.duration + 1e-9:
+            return m
+    return traj.moves[-1]
+
+
+def collision_message(clearance, traj, wanted: float, rp: RobotPlan | None = None) -> str:
+    """One line naming where a body comes nearest the part, the table or the arm: the time,
+    the pass (and segment), the move, the TCP's point in the part frame (with ``rp``), the two
+    bodies, the depth or distance."""
+    index, c = min(clearance.below, key=lambda b: b[1].distance)
+    point = ""
+    if rp is not None:
+        tcp = rp.robot.fk_fast(traj.q[index][None])[0] @ rp.tool
+        p = np.linalg.solve(rp.joints.part_pose, np.r_[tcp[:3, 3], 1.0])[:3] * 1e3
+        point = f", the TCP at ({p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f}) mm in the part frame"
+    m = _move_at(traj, index)
+    where = "on a linking move" if m.kind == "link" else "scanning"
+    at = f"pass {m.pass_no}" + (f" segment {m.segment_no}" if m.segment_no > 1 else "") if m.pass_no else "home"
+    what = (f"penetrates the {c.second} {-c.distance * 1e3:.1f} mm deep" if c.distance < 0
+            else f"comes within {c.distance * 1e3:.1f} mm of the {c.second}")
+    return (f"the {c.first} {what} at t = {traj.t[index]:.2f} s, {at}, {where}{point}; the cell wants "
+            f"{wanted * 1e3:g} mm clear ([collision] clearance_mm); so near at {len(clearance.below)} of the "
+            f"{clearance.evaluated} samples evaluated")
+
+
+def collision_report(tp: TimedPlan) -> dict:
+    """The smallest clearance of the trajectory, where it is, and what it was held to (mm)."""
+    c = tp.clearance
+    if c is None:
+        return {}
+    m = _move_at(tp.trajectory, c.smallest.index)
+    return {"min_clearance_mm": round(c.smallest.distance * 1e3, 3),
+            "min_clearance_at": {"t_s": round(float(tp.trajectory.t[c.smallest.index]), 4),
+                                 "move": m.kind, "pass": m.pass_no, "segment": m.segment_no,
+                                 "bodies": [c.smallest.first, c.smallest.second]},
+            "clearance_mm": round(tp.robot_plan.cell.motion.collision * 1e3, 3),
+            "collision_samples_evaluated": c.evaluated}
+
+
+def timing_report(tp: TimedPlan) -> dict:
+    """Cycle time, its lower bound, speeds and the peak joint loads as fractions of limits (the
+    jerk: of the trajectory's jerk, the differences of its sampled acceleration)."""
+    traj, rp = tp.trajectory, tp.robot_plan
+    lim = rp.robot.limits
+    k = tp.timing.override
+
+    def peak(x: np.ndarray, limit: np.ndarray) -> list[float]:
+        return [round(float(v), 4) for v in np.abs(x).max(axis=0) / limit]
+
+    link = [m for m in traj.moves if m.kind == "link"]
+    jerk_link = np.zeros(6)
+    if link:
+        sel = np.zeros(len(traj.t), dtype=bool)
+        for m in link:
+            sel |= (traj.t > m.start + 2 / tp.timing.rate) & (traj.t < m.start + m.duration - 2 / tp.timing.rate)
+        if sel.any():
+            jerk_link = np.abs(traj.jerk[sel]).max(axis=0)
+    return {
+        "cycle_time_s": round(float(traj.cycle_time), 3),
+        "cycle_time_lower_bound_s": round(float(traj.lower_bound), 3),
+        "run_in_mm": round(tp.toolpath.run_in * 1e3, 3),
+        "scan_speed_mm_s": round(tp.timing.scan_speed * 1e3, 3),
+        "override": k,
+        "sample_rate_hz": tp.timing.rate,
+        "joint_velocity_limits": [round(float(v), 6) for v in lim.velocity * k],
+        "joint_acc_limits": [round(float(v), 6) for v in lim.acceleration * k],
+        "joint_jerk_limits": [round(float(v), 6) for v in lim.jerk * k],
+        "peak_velocity_fraction": peak(traj.qd, lim.velocity * k),
+        "peak_acceleration_fraction": peak(traj.qdd, lim.acceleration * k),
+        "peak_jerk_fraction": peak(traj.jerk, lim.jerk * k),
+        "peak_jerk_deg_s3": [round(float(v), 3) for v in np.degrees(np.abs(traj.jerk).max(axis=0))],
+        "peak_jerk_fraction_linking_moves": [round(float(v), 4) for v in jerk_link / (lim.jerk * k)],
+        "smoothing_deviation_mm": round(tp.toolpath.deviation_position * 1e3, 4),
+        "smoothing_deviation_deg": round(math.degrees(tp.toolpath.deviation_angle), 4),
+        "slow_scanning": [{"pass": p, "segment": s, "from_mm": a, "to_mm": b} for p, s, a, b in traj.slow],
+        "scanner_events": [{"t_s": round(t, 4), "on": on, "pass": p, "segment": s}
+                           for t, on, p, s in traj.events],
+    }
