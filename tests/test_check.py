@@ -556,3 +556,14 @@ def test_readers_refuse_fuzzed_programs_only_with_input_errors(tmp_path_factory)
     robots = {r: load_robot(ROBOTS[r]) for r in ROBOTS}
     for robot, parsed in read[:6]:
         check_program(parsed, robots[robot], melfa if robot == "melfa" else krl)
+
+
+def test_the_main_command_compares_orientations_only_when_asked(tmp_path_factory):
+    """--compare-orientations plans the other orientation too, for the report alone: the
+    program is byte for byte the same, and without the option no second plan is made."""
+    path, plain = written(tmp_path_factory, "melfa")
+    other, both = written(tmp_path_factory, "melfa", "--compare-orientations")
+    assert "orientations" not in plain
+    assert set(both["orientations"]) == {"visibility", "normal"}
+    assert both["orientations"][both["orientation"]]["passes"] == both["passes"]
+    assert other.read_bytes() == path.read_bytes()

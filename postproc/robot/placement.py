@@ -9,7 +9,8 @@ best arm configuration and laser flip, the smallest of its distance to the joint
 the best whole turns of each joint, less the margin) and to the wrist singularity (less the
 threshold); unreachable points score below every reachable placement, by their share. The
 placement's score is its worst pass's. The search is global then local — scipy's Sobol
-sequence over the three numbers, then Nelder–Mead from the best few, a second and denser
+sequence over the three numbers, then a shrinking pattern search from the best few (every
+candidate of a round scored in one vectorised batch), a second and denser
 round where no placement reaches every pass (a small arm and a large part) — on a thinned
 sample of the path (about ``SEARCH_POINTS`` points, so that its cost does not grow with the
 path's); its best distinct placements are scored again on the full sample, and the best of
@@ -40,9 +41,16 @@ SAMPLE_STEP = 0.010
 SAMPLE_TURN = math.radians(3.0)
 #: the best placements solved in full (and checked for collisions) before the search gives up
 SOLVED = 12
-#: Sobol points of the global search, and local searches from the best of them
+#: Sobol points of the global search, and local searches from the best of them: rounds of a
+#: pattern of points about each (a Sobol cube of ±LOCAL_STEP of the range, shrinking by
+#: LOCAL_SHRINK a round), scored together
 GLOBAL_POINTS = 512
 LOCAL_STARTS = 4
+LOCAL_POINTS = 16
+LOCAL_ROUNDS = 5
+LOCAL_STEP = 0.08
+LOCAL_SHRINK = 0.6
+LOCAL_CAP = math.radians(45.0)
 #: the search scores placements on about this many samples of the path (its runs' ends and
 #: points evenly spread), and then its best ``FINE_CANDIDATES`` on every sample: its cost does
 #: not grow with the number of points
@@ -308,7 +316,6 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     cannot be run as planned).
     Raises PlacementError naming the passes that no placement reaches.
     """
-    from scipy.optimize import minimize
     from scipy.stats import qmc
 
     from .branches import solve_path
@@ -331,24 +338,29 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     seen_u: list[np.ndarray] = []
     seen_s: list[np.ndarray] = []
 
-    def objective(u: np.ndarray) -> float:
-        u = np.clip(u, lower, upper)
-        s = scorer.scores(u[None])
-        seen_u.append(u[None])
-        seen_s.append(s)
-        return -min(float(s.min()), math.radians(45.0))
-
+    pattern = 2.0 * qmc.Sobol(3, scramble=False).random(LOCAL_POINTS) - 1.0  # (L, 3) in the unit cube
     for count in (GLOBAL_POINTS, 4 * GLOBAL_POINTS):  # the second round only where none is feasible
         us = qmc.scale(sobol.random(count), lower, upper)
         table = scorer.scores(us)  # (B, P)
         seen_u.append(us)
         seen_s.append(table)
         worst = table.min(axis=1)
-        for u0 in us[np.argsort(-worst, kind="stable")[:LOCAL_STARTS]]:
-            step = 0.05 * (upper - lower)
-            simplex = np.vstack([u0] + [u0 + np.eye(3)[i] * step for i in range(3)])
-            minimize(objective, u0, method="Nelder-Mead",
-                     options={"initial_simplex": simplex, "maxfev": 60, "xatol": 1e-4, "fatol": 1e-4})
+        # local searches from the best few, all at once: a pattern about each, moved to its best
+        # point where that is better, shrinking (a margin past 45° counts as 45°)
+        top = np.argsort(-worst, kind="stable")[:LOCAL_STARTS]
+        at, value = us[top].copy(), np.minimum(worst[top], LOCAL_CAP)
+        step = LOCAL_STEP * (upper - lower)
+        for _ in range(LOCAL_ROUNDS):
+            cand = np.clip(at[:, None, :] + step * pattern[None], lower, upper).reshape(-1, 3)
+            s = scorer.scores(cand)
+            seen_u.append(cand)
+            seen_s.append(s)
+            v = np.minimum(s.min(axis=1), LOCAL_CAP).reshape(len(at), -1)
+            k = v.argmax(axis=1)
+            better = v[np.arange(len(at)), k] > value
+            at[better] = cand.reshape(len(at), -1, 3)[np.arange(len(at)), k][better]
+            value = np.maximum(value, v[np.arange(len(at)), k])
+            step = LOCAL_SHRINK * step
         if max(float(t.min(axis=1).max()) for t in seen_s) > 0:
             break
         if (np.vstack(seen_s).max(axis=0) <= 0).all():  # no pass reached at all: fail fast
