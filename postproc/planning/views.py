@@ -291,7 +291,7 @@ REST_POSES = 6
 #: reached at less tilt, with less risk from the arm); the file's own pose is kept unless
 #: another scores this share of the part's area more; stable poses less probable than
 #: REST_STABLE (on a needle's point) are not tried
-REST_SIDE = 0.3
+REST_SIDE = 0.6
 REST_GAIN = 0.05
 REST_STABLE = 0.05
 
@@ -302,7 +302,9 @@ def choose_rest(part: Part, mesh: Mesh) -> tuple[np.ndarray, str, list[dict]]:
     (``trimesh.poses.compute_stable_poses``, on its convex hull; ``REST_STABLE`` probable at
     least), the one whose accessible area (:func:`accessible`, on an area-weighted draw of the
     faces) scores the most, the area within the view angle of up in full and the rest by
-    ``REST_SIDE``; the file's own unless another scores ``REST_GAIN`` of the area more."""
+    ``REST_SIDE``; the file's own unless another scores ``REST_GAIN`` of the area more — where
+    the file's own is a stable pose itself (``REST_STABLE`` probable): a part its file stands
+    on an edge or an end would not rest so on a table, and is laid on its best stable pose."""
     import trimesh
 
     from ..model import bounds, used_vertices
@@ -313,15 +315,18 @@ def choose_rest(part: Part, mesh: Mesh) -> tuple[np.ndarray, str, list[dict]]:
         poses, prob = trimesh.poses.compute_stable_poses(trimesh.Trimesh(part.vertices, part.faces, process=False))
     except Exception:  # a degenerate hull (a flat sheet): as the file has it
         poses, prob = [], []
+    near = math.cos(math.radians(5.0))
+    own = sum(float(p) for pose, p in zip(poses, prob) if float(_unit(np.asarray(pose)[:3, :3].T @ z) @ z) >= near)
     for pose, p in zip(poses[:REST_POSES], prob[:REST_POSES]):
         if p < REST_STABLE:
             continue
         u = _unit(np.asarray(pose)[:3, :3].T @ z)
-        if all(float(u @ w) < math.cos(math.radians(5.0)) for w in ups):
+        if all(float(u @ w) < near for w in ups):
             ups.append(u)
             probs.append(float(p))
     if len(ups) == 1:
         return z, "as the file has it (+z up)", []
+    stands = own >= REST_STABLE or not len(poses)  # the file's own pose rests on a table
     verts = part.vertices[used_vertices(part.faces, len(part.vertices))]
     lo, hi = bounds(verts)
     scale = float(np.linalg.norm(hi - lo))
@@ -338,16 +343,19 @@ def choose_rest(part: Part, mesh: Mesh) -> tuple[np.ndarray, str, list[dict]]:
         scored.append({"up": [round(float(x), 6) for x in u], "stable_probability": None if p is None else round(p, 6),
                        "accessible_share": round(float(weight[ok].sum()) / total, 6),
                        "score": round(float(weight[top].sum() + REST_SIDE * weight[ok & ~top].sum()) / total, 6)})
+    scored[0]["stable_probability"] = round(own, 6)
     score = [d["score"] for d in scored]
-    best = int(np.argmax(score))
-    if score[best] < score[0] + REST_GAIN:
+    best = int(np.argmax(score)) if stands else 1 + int(np.argmax(score[1:]))
+    if stands and score[best] < score[0] + REST_GAIN:
         return z, (f"as the file has it (+z up; {100 * scored[0]['accessible_share']:.1f} % of the area "
                    "accessible; no stable pose scores better)"), scored
     u = ups[best]
+    why = (f"against {100 * scored[0]['accessible_share']:.1f} % and {100 * score[0]:.1f} % as the file has it"
+           if stands else f"as the file has it (+z up) it would not rest on a table (stable with probability "
+           f"{own:.3f})")
     return u, (f"laid on its stable pose with up ({', '.join(f'{x:.3g}' for x in u)}) in the part frame "
                f"(--up to choose another): {100 * scored[best]['accessible_share']:.1f} % of the area accessible, "
-               f"{100 * score[best]:.1f} % scored, against {100 * scored[0]['accessible_share']:.1f} % and "
-               f"{100 * score[0]:.1f} % as the file has it"), scored
+               f"{100 * score[best]:.1f} % scored; {why}"), scored
 
 
 def _labels(part: Part, mesh: Mesh, dirs: np.ndarray, room: np.ndarray, sides: np.ndarray, up: np.ndarray,
