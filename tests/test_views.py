@@ -170,8 +170,8 @@ def test_second_setup_turns_the_box_over_and_merges_the_coverage(cli, tmp_path):
 
 def test_a_bar_standing_on_its_end_is_laid_flat_with_up_auto(cli, tmp_path):
     """A 40 × 20 × 200 mm bar standing on its end in its file, which it would not rest on: --up
-    auto (the default too) lays it on a stable side (its long faces up and down), and says
-    so; --up 0,0,1 keeps the file's +z up."""
+    auto lays it on a stable side (its long faces up and down), and says so; without it the
+    file's +z stays up."""
     import trimesh
 
     bar = trimesh.creation.box((0.04, 0.02, 0.2))
@@ -185,13 +185,10 @@ def test_a_bar_standing_on_its_end_is_laid_flat_with_up_auto(cli, tmp_path):
     assert r["rest"]["why"].startswith("laid on its stable pose") and "rests" in run.err
     assert r["scannable_area_mm2"] == pytest.approx(2 * (40 * 200 + 40 * 20 + 20 * 200) - 20 * 200, rel=1e-6)
     assert "it would not rest on a table" in r["rest"]["why"]
-    run = cli("plan", f, "--report", tmp_path / "d.json", "-o", tmp_path / "d.csv")  # the default
-    assert run.code == 0, run.err
-    assert json.loads((tmp_path / "d.json").read_text())["up"] == r["up"]
-    run = cli("plan", f, "--up", "0,0,1", "--report", tmp_path / "b.json", "-o", tmp_path / "b.csv")
+    run = cli("plan", f, "--report", tmp_path / "b.json", "-o", tmp_path / "b.csv")
     assert run.code == 0, run.err
     r = json.loads((tmp_path / "b.json").read_text())
-    assert r["up"] == [0.0, 0.0, 1.0] and r["rest"]["why"].startswith("as given")
+    assert r["up"] == [0.0, 0.0, 1.0] and r["rest"]["why"].startswith("as the file has it")
 
 
 def test_a_plan_of_every_side_that_fails_on_the_robot_is_planned_from_above(monkeypatch, caplog):

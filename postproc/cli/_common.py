@@ -73,11 +73,11 @@ def add_planning(parser: argparse.ArgumentParser) -> None:
     add_part_file(g)
     add_plan_faces(g)
     g.add_argument("--up", type=_up, metavar="X,Y,Z|auto",
-                   help="the part's up as it rests (part frame, towards the scanner; default and "
-                        "auto: the file's +z where the part rests so on a table and no stable pose "
-                        "lets the scanner reach clearly more, else the best stable pose; or the "
-                        "cell's [part] up; 0,0,1 keeps the file's pose): closed parts, meshes of "
-                        "several pieces and sheets that wrap round are scanned whole, in patches")
+                   help="the part's up as it rests (part frame, towards the scanner; default: the "
+                        "file's +z, or the cell's [part] up; auto: the file's +z where the part "
+                        "rests so on a table and no stable pose lets the scanner reach clearly "
+                        "more, else its best stable pose): closed parts, meshes of several pieces "
+                        "and sheets that wrap round are scanned whole, in patches")
     g.add_argument("--view", type=_vector, metavar="X,Y,Z",
                    help="scan only the faces that look towards this direction (part frame, from "
                         "the part to the scanner): one patch")
@@ -129,7 +129,7 @@ def add_plan_faces(g: argparse._ActionsContainer) -> None:
                         f"or 0: plan on the mesh as read; default {PLAN_FACES})")
 
 
-def settings_from_args(args: argparse.Namespace, fixed_part: bool = False, **extra: object) -> PlanSettings:
+def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSettings:
     """PlanSettings from the parsed planning options; raises InputError for bad values."""
     from ..config import load_scanner
 
@@ -150,8 +150,7 @@ def settings_from_args(args: argparse.Namespace, fixed_part: bool = False, **ext
         bridge=None if args.bridge is None else args.bridge * 1e-3,
         tessellation=None if args.tessellation is None else args.tessellation * 1e-3,
         plan_faces=getattr(args, "plan_faces", PLAN_FACES),
-        # without --up (nor the cell's up, nor a part the cell fixes) the resting pose is chosen
-        choose_rest=args.up == "auto" or (args.up is None and extra.get("up") is None and not fixed_part),
+        choose_rest=args.up == "auto",
         **{**extra, "up": args.up if args.up not in (None, "auto") else extra.get("up")})
     return settings.validate()
 

@@ -50,8 +50,7 @@ def run(args: argparse.Namespace) -> int:
                          stage="settings")
     check_targets({"-o": args.output, "--report": args.report}, input_files(args))
     cell = load_cell(args.cell) if args.cell else None
-    settings = settings_from_args(args, fixed_part=cell is not None and cell.part is not None,
-                                  up=None if cell is None or cell.up is None else tuple(cell.up),
+    settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
                                   **({} if cell is None else {"clearance": cell.motion.collision}))
     from ..errors import CheckError
     from ..pipeline.timed import from_above

@@ -165,8 +165,7 @@ def run(args: argparse.Namespace) -> int:
         from ..emit.dialects import dialect
         dialect(args.robot).check_program_name(os.path.splitext(os.path.basename(args.output))[0], args.output)
     cell = load_cell(args.cell) if args.cell else None
-    settings = settings_from_args(args, fixed_part=cell is not None and cell.part is not None,
-                                  up=None if cell is None or cell.up is None else tuple(cell.up),
+    settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
                                   **({} if cell is None else {"clearance": cell.motion.collision}))
     if args.scan_speed is None:  # derived from the scanner: the same range as --scan-speed
         from ..pipeline import scan_speed_of
