@@ -263,8 +263,12 @@ def test_cosim_cli_on_the_main_jobs_fmu(job, plants, cli, tmp_path):
         reports[name] = json.loads(out.read_text())
     slow, fast = reports["slow"], reports["fast"]
     assert slow["steps"] == len(data) - 1 and slow["step_s"] == pytest.approx(1 / RATE)
-    for r in (slow, fast):
-        assert all(0 < j["rms_error_rad"] < j["max_error_rad"] < 0.5 for j in r["joints"])
+    peak = np.abs(data[:, 8:14]).max(axis=0)  # each joint's peak speed, rad/s (the CSV's qd1..qd6)
+    for r, omega in ((slow, 50.0), (fast, 500.0)):
+        # each joint lags by at most what the servo lags at its peak speed, (2ζ/ω + h)·v, with
+        # half as much again for the accelerations
+        bound = 1.5 * (2 / omega + 1 / RATE) * peak
+        assert all(0 < j["rms_error_rad"] < j["max_error_rad"] < b for j, b in zip(r["joints"], bound))
         assert r["tcp_deviation_scanning_max_mm"] <= r["tcp_deviation_max_mm"]
     # while scanning the TCP runs at the scan speed and lags by (2ζ/ω + h/2)·speed
     for r, omega in ((slow, 50.0), (fast, 500.0)):
