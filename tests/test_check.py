@@ -152,7 +152,9 @@ def test_wrong_flags_fail_naming_the_position(cli, plate):
         # the run-in start of pass 1 (a joint move) asked with the wrist flipped: another
         # configuration, which the linear moves after it carry on in, against their flags
         run_in = re.findall(r"^\d+ Mov (P\d+)", text, re.M)[1]
-        flipped = _variant(path, "flip", lambda t: re.sub(rf"^({run_in}=\([^)]*\))\(7,0\)", r"\1(6,0)", t, flags=re.M))
+        # (J6's turn flag 0: the one the flipped wrist reaches it with here)
+        flipped = _variant(path, "flip", lambda t: re.sub(rf"^({run_in}=\([^)]*\))\(7,\d+\)", r"\1(6,0)", t,
+                                                          flags=re.M))
         r, rep = check(cli, flipped, robot)
         assert r.code == 1, r.err
         after = re.search(rf"Mov {run_in}\n(?:.*\n)*?\d+ Mvs (P\d+)", text).group(1)
@@ -411,8 +413,8 @@ REFUSED = [
      "out of reach (flange at -1e+22,"),
     ("melfa", "nan-coordinate", ".prg", r"^P\d+=\(", _sub(r"\([-\d.]+", "(nan"), 2, "'nan' is not a number"),
     ("melfa", "fl1-beyond-bits", ".prg", r"^P\d+=\(", _sub(r"\(7,", "(8,"), 2, "FL1 8 is outside its bits"),
-    ("melfa", "fl2-negative", ".prg", r"^P\d+=\(", _sub(r",0\)$", ",-1)"), 2, "FL2 -1 is outside its bits"),
-    ("melfa", "fl2-beyond-bits", ".prg", r"^P\d+=\(", _sub(r",0\)$", ",&H100000000)"), 2,
+    ("melfa", "fl2-negative", ".prg", r"^P\d+=\(", _sub(r",\d+\)$", ",-1)"), 2, "FL2 -1 is outside its bits"),
+    ("melfa", "fl2-beyond-bits", ".prg", r"^P\d+=\(", _sub(r",\d+\)$", ",&H100000000)"), 2,
      "FL2 4294967296 is outside its bits"),
     ("melfa", "bare-mvs", ".prg", r"^\d+ Mvs P\d+$", _sub(r"Mvs P\d+", "Mvs"), 2, "Mvs without a position"),
     ("melfa", "bare-mov", ".prg", r"^\d+ Mov P\d+$", _sub(r"Mov P\d+", "Mov "), 2, "Mov without a position"),
