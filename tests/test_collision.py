@@ -67,6 +67,37 @@ def test_every_shipped_robot_has_a_collision_model_clear_of_itself_at_home():
         assert all(b.radius > 0.01 for b in bodies)
 
 
+@pytest.mark.parametrize("model", ["rv-7frl", "kr16-2", "irb120"])
+def test_the_placement_proxy_holds_the_arm_bodies_lowest_corners(model):
+    """The placement search's keep-out turns the corners of the upper arm's and the forearm's
+    bodies in the arm's plane: at any joints their lowest is at most 30 mm below the lowest
+    corner of Pinocchio's FK of the bodies (the forearm's; the upper arm's at its elbow end),
+    never above it."""
+    import pinocchio as pin
+
+    from postproc.pipeline.robot import _arm_corners, _body_corners
+
+    robot = load_robot(model)
+    opw = robot.opw
+    upper, fore = _arm_corners(robot)
+    assert len(upper) == 4 and len(fore) == 4
+    data = robot.model.createData()
+    for q in np.random.default_rng(1).uniform(-2.0, 2.0, (10, 6)):
+        pin.framesForwardKinematics(robot.model, data, q)
+        origin = {i: data.oMf[robot.model.getFrameId(f"link_{i}")].translation for i in (2, 3)}
+        t = q * opw.sign + opw.offset
+        elbow = (opw.a1 + opw.c2 * math.sin(t[1]), opw.c1 + opw.c2 * math.cos(t[1]))
+        for link, pts, (jx, jz), turn in ((2, upper, (opw.a1, opw.c1), t[1]), (3, fore, elbow, t[1] + t[2])):
+            frame = data.oMf[robot.model.getFrameId(f"link_{link}")].homogeneous
+            true = np.vstack([_body_corners(b) @ frame[:3, :3].T + frame[:3, 3]
+                              for b in robot_bodies(robot) if b.link == link])
+            if link == 2:  # the elbow end: past the middle of the upper arm
+                axis = (origin[3] - origin[2]) / np.linalg.norm(origin[3] - origin[2])
+                true = true[(true - origin[2]) @ axis > 0.5 * opw.c2]
+            z = jz + pts[:, 1] * math.cos(turn) - pts[:, 0] * math.sin(turn)
+            assert true[:, 2].min() - 0.03 <= z.min() <= true[:, 2].min() + 1e-9, (link, q)
+
+
 def _plate_scene(robot, tool, part_pose, scanner=Scanner()):
     from postproc.robot.cell import translation
 

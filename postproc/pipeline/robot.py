@@ -85,21 +85,11 @@ def _keepout(robot, tool: np.ndarray, plan: Plan, solid, up: np.ndarray, clearan
     the flange out of the base's box and the cylinder the first link sweeps (their bodies at
     zero joints), the scanner's corners and the arm above the table. Proxies, not bounds: the
     exact check follows on the placements they let through."""
+    import pinocchio as pin
+
     from ..robot.cell import translation
     from ..robot.collision import TABLE_MARGIN, robot_bodies, tool_bodies
     from ..robot.placement import Keepout
-
-    def corners(b) -> np.ndarray:
-        if b.kind == "box":
-            half = 0.5 * np.asarray(b.dims)
-            local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-        else:
-            r, length = b.dims
-            local = np.array([[sx * r, sy * r, sz * (0.5 * length + r)] for sx in (-1, 1) for sy in (-1, 1)
-                              for sz in (-1, 1)])
-        return local @ b.pose[:3, :3].T + b.pose[:3, 3]
-
-    import pinocchio as pin
 
     frames = robot.model.createData()
     pin.framesForwardKinematics(robot.model, frames, np.zeros(6))
@@ -108,14 +98,14 @@ def _keepout(robot, tool: np.ndarray, plan: Plan, solid, up: np.ndarray, clearan
     for b in robot_bodies(robot):
         if b.link <= 1:
             frame = frames.oMf[robot.model.getFrameId("base" if b.link == 0 else "link_1")].homogeneous
-            (base_pts if b.link == 0 else link1).append(corners(b) @ frame[:3, :3].T + frame[:3, 3])
+            (base_pts if b.link == 0 else link1).append(_body_corners(b) @ frame[:3, :3].T + frame[:3, 3])
     base_pts = np.vstack(base_pts) if base_pts else np.zeros((1, 3))
     box = np.eye(4)
     box[:3, 3] = 0.5 * (base_pts.min(axis=0) + base_pts.max(axis=0))
     half = 0.5 * (base_pts.max(axis=0) - base_pts.min(axis=0)) + margin
     link1 = np.vstack(link1) if link1 else np.zeros((1, 3))
     to_scanner = tool @ translation(0.0, 0.0, -plan.settings.scanner.standoff)
-    tool_pts = np.vstack([corners(b) for b in tool_bodies(to_scanner, plan.settings.scanner)])
+    tool_pts = np.vstack([_body_corners(b) for b in tool_bodies(to_scanner, plan.settings.scanner)])
     used = solid.vertices[used_vertices(solid.faces, len(solid.vertices))]
     rest = float((used @ up).min())
     arm = max(((b.dims[0] if b.kind == "capsule" else 0.5 * float(min(b.dims)))
@@ -123,7 +113,56 @@ def _keepout(robot, tool: np.ndarray, plan: Plan, solid, up: np.ndarray, clearan
     return Keepout(base=(box, half), radius=float(np.hypot(link1[:, 0], link1[:, 1]).max()) + margin,
                    bottom=float(link1[:, 2].min()) - margin, top=float(link1[:, 2].max()) + margin,
                    corners=tool_pts, rest=rest, margin=clearance, outline=_outline(used, up),
-                   reach=TABLE_MARGIN, arm=arm)
+                   reach=TABLE_MARGIN, arm=arm, arm_corners=_arm_corners(robot))
+
+
+def _body_corners(b) -> np.ndarray:
+    """(8, 3) the corners of a collision body's box (a capsule's bounding box) in its link's
+    frame, m."""
+    if b.kind == "box":
+        half = 0.5 * np.asarray(b.dims)
+        local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+    else:
+        r, length = b.dims
+        local = np.array([[sx * r, sy * r, sz * (0.5 * length + r)] for sx in (-1, 1) for sy in (-1, 1)
+                          for sz in (-1, 1)])
+    return local @ b.pose[:3, :3].T + b.pose[:3, 3]
+
+
+def _arm_corners(robot) -> tuple[np.ndarray, np.ndarray]:
+    """The corners of the bounding rectangles of the upper arm's and the forearm's bodies
+    (links 2 and 3) in the arm's plane, (K, 2) each: (across the arm, along it) from joint 2
+    and joint 3, m, taken at the OPW zero (the arm upright), where joint 2 turns the first and
+    joints 2 + 3 the second rigidly in that plane; of the upper arm, of its corners at its
+    elbow end (past its middle). Empty for a robot without OPW parameters or bodies."""
+    import pinocchio as pin
+
+    from ..robot.collision import robot_bodies
+
+    opw = robot.opw
+    if opw is None:
+        return np.zeros((0, 2)), np.zeros((0, 2))
+    q0 = -opw.offset / opw.sign  # the OPW zero: the arm upright along +z, in the x–z plane
+    frames = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, frames, q0)
+    joints = {2: np.array([opw.a1, opw.c1]), 3: np.array([opw.a1, opw.c1 + opw.c2])}
+    out = {2: [np.zeros((0, 2))], 3: [np.zeros((0, 2))]}
+    for b in robot_bodies(robot):
+        if b.link in out:
+            frame = frames.oMf[robot.model.getFrameId(f"link_{b.link}")].homogeneous
+            pts = _body_corners(b) @ frame[:3, :3].T + frame[:3, 3]
+            out[b.link].append(pts[:, [0, 2]] - joints[b.link])
+    rects = []
+    for link in (2, 3):  # the bodies' bounding rectangle in the plane (±y corners alike)
+        pts = np.vstack(out[link])
+        if link == 2:  # the upper arm's elbow end only: its shoulder end is the shoulder's own ball's
+            pts = pts[pts[:, 1] > 0.5 * opw.c2]
+        if not len(pts):
+            rects.append(np.zeros((0, 2)))
+            continue
+        (a0, s0), (a1, s1) = pts.min(axis=0), pts.max(axis=0)
+        rects.append(np.array([[a0, s0], [a0, s1], [a1, s0], [a1, s1]]))
+    return rects[0], rects[1]
 
 
 def _outline(points: np.ndarray, up: np.ndarray) -> np.ndarray:

@@ -111,7 +111,9 @@ class Keepout:
     ``rest`` its height along up in the part frame, m, reaching ``reach`` (m) beyond the
     part's footprint, the convex hull of ``outline`` (H, 3), part frame, m; and so do the
     arm's shoulder, elbow and wrist centre and the points halfway between them, as balls of
-    radius ``arm`` (m)."""
+    radius ``arm`` (m), and the corners of the upper arm's and the forearm's bodies
+    (``arm_corners``: (K, 2) each, (across, along) the arm from joints 2 and 3 with the arm
+    upright, m)."""
 
     base: tuple[np.ndarray, np.ndarray]
     radius: float
@@ -123,6 +125,7 @@ class Keepout:
     outline: np.ndarray
     reach: float
     arm: float
+    arm_corners: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))
 
 
 class _Scorer:
@@ -239,6 +242,24 @@ class _Scorer:
                     rel = np.abs((pts - box_pose[:3, 3]) @ box_pose[:3, :3])
                     hit |= (rel < half + k.arm).all(axis=-1)
                     hit |= (np.hypot(px, py) < k.radius + k.arm) & (z > k.bottom) & (z < k.top)
+            # the corners of the upper arm's and forearm's bodies, turned by joint 2 (and 3)
+            for (jx, jz, turn), pts in zip(((xs[0], zs[0], t[..., 1]), (xs[1], zs[1], t[..., 1] + t[..., 2])),
+                                           k.arm_corners):
+                if not len(pts):
+                    continue
+                ca, sa = np.cos(turn), np.sin(turn)
+                across, along = pts[:, 0, None, None, None], pts[:, 1, None, None, None]  # (K, 1, 1, 1)
+                low = jz + along * ca - across * sa < table[:, None, None] + k.margin  # (K, b, n, 8)
+                if not low.any():
+                    continue
+                at = np.nonzero(low)  # below the table's top: over the table, or beside it?
+                cell = at[1:]
+                x = jx[cell] + pts[at[0], 1] * sa[cell] + pts[at[0], 0] * ca[cell]
+                px, py = c1[cell] * x - s1[cell] * opw.b, s1[cell] * x + c1[cell] * opw.b
+                row = at[1]  # the placement
+                over = ((px > lo[row, 0] - k.arm) & (px < hi[row, 0] + k.arm)
+                        & (py > lo[row, 1] - k.arm) & (py < hi[row, 1] + k.arm))
+                hit[tuple(i[over] for i in cell)] = True
             q[:, fi][hit] = np.nan
 
     def _pass_scores(self, q: np.ndarray) -> np.ndarray:
