@@ -621,22 +621,36 @@ def cell_scene(robot, tool: np.ndarray, mesh, up: np.ndarray, part_pose: np.ndar
     return Scene(robot, bodies, (v, mesh.faces), up_base, rest, slack=getattr(mesh, "deviation", 0.0))
 
 
-_LAST_BVH: list = []  # (vertices, faces, BVH) of the last part: the patches of a part share it
+#: the BVHs of the last few meshes, by their contents: the patches of a part, and its plans
+#: again (the paper's orientation, a wider margin), share them
+_BVHS: dict = {}
+_BVHS_KEPT = 4
 
 
 def _part_bvh(vertices: np.ndarray, faces: np.ndarray):
-    """A coal BVH of a mesh, the last one kept for the same (unchanging) arrays."""
+    """A coal BVH of a mesh, kept for meshes of the same contents (``_BVHS``)."""
+    import hashlib
+
     import coal
 
-    if _LAST_BVH and _LAST_BVH[0] is vertices and _LAST_BVH[1] is faces \
-            and not vertices.flags.writeable and not faces.flags.writeable:
-        return _LAST_BVH[2]
+    vertices = np.ascontiguousarray(vertices, dtype=float)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    digest = hashlib.blake2b(digest_size=16)
+    digest.update(np.asarray(vertices.shape).tobytes())
+    digest.update(vertices.data)
+    digest.update(faces.data)
+    key = digest.digest()
+    if key in _BVHS:
+        _BVHS[key] = _BVHS.pop(key)  # the most recent last
+        return _BVHS[key]
     bvh = coal.BVHModelOBBRSS()
     bvh.beginModel(len(faces), len(vertices))
-    bvh.addVertices(np.ascontiguousarray(vertices, dtype=float))
-    bvh.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
+    bvh.addVertices(vertices)
+    bvh.addTriangles(faces)
     bvh.endModel()
-    _LAST_BVH[:] = [vertices, faces, bvh]
+    _BVHS[key] = bvh
+    while len(_BVHS) > _BVHS_KEPT:
+        del _BVHS[next(iter(_BVHS))]
     return bvh
 
 
