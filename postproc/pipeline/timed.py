@@ -99,10 +99,11 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
                scan_speed: float | None = None, override: float = 1.0,
                rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
     """Condition the path, solve the IK on it (:func:`solve_reachable`), time it (TOPP-RA +
-    ruckig) and check it for collisions. Where only linking moves come too near, every
-    crossing rises to the clearance height, then twice that (``rise``: how many times so
-    far); where the scanner comes too near while scanning (the smoothing turned it), the part
-    is planned again with the housing ``REPLAN_MARGIN`` farther, twice at most (``replan``);
+    ruckig) and check it for collisions. Where only linking moves come too near the part or
+    the table, every crossing rises to the clearance height, then twice that (``rise``: how many times so
+    far); where the scanner (or the wrist) comes too near while scanning (the smoothing turned
+    it), the part is planned again with the housing ``REPLAN_MARGIN`` farther, twice at most
+    (``replan``);
     any other collision is a CheckError naming where. The plan as solved is
     ``TimedPlan.robot_plan.plan``."""
     from ..motion.conditioning import Conditioning, condition
@@ -150,8 +151,9 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
             placement = rp.placement
     with stage("collision", timings, plan.surface.source):
         clearance = check_samples(collision_scene(rp), traj.q, rp.cell.motion.collision)
-    if clearance.below and _in_links(clearance, traj) and rise < 2:
-        # a linking move too near: every crossing rises, higher each time, and all is solved again
+    if clearance.below and _in_links(clearance, traj) and _near_obstacles(clearance) and rise < 2:
+        # a linking move too near the part or the table: every crossing rises, higher each
+        # time, and all is solved again (the arm near itself would not rise clear of itself)
         m = rp.cell.motion
         wider = dataclasses.replace(rp.cell, motion=dataclasses.replace(
             m, rise_always=True, clearance=m.clearance * (2.0 if m.rise_always else 1.0)))
@@ -159,7 +161,8 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
                  collision_message(clearance, traj, m.collision, rp), wider.motion.clearance * 1e3)
         wider = dataclasses.replace(wider, part=None if cell is None else cell.part)  # placed anew
         return timed_plan(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1)
-    if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj):
+    if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj) \
+            and _scanner_near(clearance):
         from .plan import plan_mesh
 
         s = original.settings
@@ -181,6 +184,21 @@ REPLAN_MARGIN = 0.005
 def _in_links(clearance, traj) -> bool:
     """True where every sample that came too near is on a linking move."""
     return all(_move_at(traj, i).kind == "link" for i, _ in clearance.below)
+
+
+#: the bodies that a wider housing margin moves away from the part: the scanner's and the wrist's
+_SCANNER_END = ("scanner housing", "link_5", "link_6", "flange")
+
+
+def _scanner_near(clearance) -> bool:
+    """True where the scanner's housing or the wrist next to it is among the bodies too near
+    (the upper arm or forearm too near would not be kept off by a wider housing margin)."""
+    return any(c.first.startswith(_SCANNER_END) for _, c in clearance.below)
+
+
+def _near_obstacles(clearance) -> bool:
+    """True where every contact too near is with the part or the table, not the arm itself."""
+    return all(c.second in ("part", "table") for _, c in clearance.below)
 
 
 def _move_at(traj, index: int):
