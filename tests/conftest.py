@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 
-import numpy as np
+if os.environ.get("PYTEST_XDIST_WORKER"):  # one BLAS thread a worker (pytest -n): the workers share the cores
+    for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402 (after the thread count)
 import pytest
 
 from postproc.cli import main
@@ -13,6 +18,17 @@ from postproc.model import Mesh
 
 REPO = Path(__file__).resolve().parent.parent
 SHARED = REPO.parent / "shared"
+
+
+#: the files that take longest (each runs on one worker with ``pytest -n auto --dist
+#: loadfile``), collected first so that the workers end on the short ones together
+SLOW_FILES = ("test_whole_part_jobs.py", "test_whole_part.py", "test_cad.py", "test_hardening.py",
+              "test_simulate.py", "test_check.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(SLOW_FILES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: a file's tests stay in order
 
 
 def grid_faces(n: int, m: int) -> np.ndarray:
@@ -91,6 +107,17 @@ def machined_block(extra=None):
     # and the four chamfer trapezoids, c·√2 wide
     up = (L - 2 * c) * (W - 2 * c) - 4 * _polygon_area(r, 32) + 2 * ((L - c) + (W - c)) * c * np.sqrt(2)
     return trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts)), up
+
+
+@pytest.fixture(scope="module")
+def block(tmp_path_factory):
+    """The machined block (:func:`machined_block`) as an STL in mm, and its up-facing area (mm²)."""
+    import trimesh
+
+    mesh, up = machined_block()
+    path = tmp_path_factory.mktemp("block") / "block.stl"
+    trimesh.Trimesh(mesh.vertices, mesh.faces).export(path)
+    return path, up
 
 
 def write_stl(mesh: Mesh, path: Path, scale: float = 1e3) -> Path:

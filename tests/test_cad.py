@@ -195,10 +195,11 @@ def test_tessellation_is_the_same_every_time(cad_dir, block):
 
 def test_units_come_from_the_file(cad_dir, block, caplog):
     d, _ = cad_dir
-    inch = load_mesh(d / "inch.step")
+    scaled = 25.4 * 0.1e-3  # the default tolerance scaled with the part: as few triangles as the block's
+    inch = load_mesh(d / "inch.step", tessellation=scaled)
     np.testing.assert_allclose(inch.vertices.max(axis=0), block[0].vertices.max(axis=0) * 25.4, rtol=1e-9)
     with caplog.at_level("WARNING", logger="scanpost"):
-        again = load_mesh(d / "inch.step", units="mm")
+        again = load_mesh(d / "inch.step", units="mm", tessellation=scaled)
     assert "--units mm is ignored" in caplog.text
     np.testing.assert_array_equal(again.vertices, inch.vertices)
 
@@ -311,10 +312,10 @@ def test_gmsh_chatter_stays_off_the_console(cad_dir, tmp_path, capfd):
 
     d, _ = cad_dir
     capfd.readouterr()
-    code = main(["plan", str(d / "block.igs"), "-o", str(tmp_path / "p.csv"), "-q"])
+    code = main(["plan", str(d / "block.igs"), "-o", str(tmp_path / "p.csv"), "-q", "--views", "up"])
     out, err = capfd.readouterr()
     assert code == 0 and out == "" and err == ""
-    code = main(["plan", str(d / "block.step"), "-o", str(tmp_path / "p.csv")])
+    code = main(["plan", str(d / "block.step"), "-o", str(tmp_path / "p.csv"), "--views", "up"])
     out, err = capfd.readouterr()
     assert code == 0 and out == ""
     assert all(line.startswith(("scanpost", "  ", "    ")) for line in err.splitlines()), err
@@ -478,7 +479,7 @@ def test_an_interrupt_crosses_from_the_child_with_its_signal():
 def test_gmsh_output_reaches_the_log_at_debug_level(cad_dir, tmp_path, cli):
     """What OpenCASCADE prints (in the child process) comes back as scanpost's debug lines."""
     d, _ = cad_dir
-    run = cli("plan", d / "block.igs", "-o", tmp_path / "p.csv", "-vv")
+    run = cli("plan", d / "block.igs", "-o", tmp_path / "p.csv", "-vv", "--views", "up")
     assert run.code == 0 and "DEBUG" in run.err and "gmsh: Total number of loaded entities" in run.err
-    quiet = cli("plan", d / "block.igs", "-o", tmp_path / "p.csv")
+    quiet = cli("plan", d / "block.igs", "-o", tmp_path / "p.csv", "--views", "up")
     assert "gmsh:" not in quiet.err
