@@ -68,6 +68,21 @@ def test_solved_joints_reproduce_the_tcp_poses(plate_path, model):
     assert placement.feasible >= 1 and "from the joint limits" in placement.description
 
 
+def test_a_start_placement_is_taken_where_it_reaches_every_pass_else_searched_past(plate_path):
+    """Planning again, the job places the part where it was first: that placement is taken
+    after one score and one solve; one that reaches nothing is searched past, to the same
+    placement as without it."""
+    robot = load_robot("rv-7frl")
+    tool = tool_for(robot)
+    first, jp = place_part(robot, plate_path, tool)
+    assert first.u is not None and first.tried > 100
+    again, jp2 = place_part(robot, plate_path, tool, start=first.u)
+    assert again.tried == 1 and np.array_equal(again.part_pose, first.part_pose)
+    np.testing.assert_array_equal(jp2.q, jp.q)
+    past, _ = place_part(robot, plate_path, tool, start=np.array([5.0, 0.0, 0.0]))  # 5 m out: reaches nothing
+    assert past.tried == first.tried and np.array_equal(past.part_pose, first.part_pose)
+
+
 def test_explicit_unreachable_placement_names_the_first_pass_and_point(plate_path):
     robot = load_robot("rv-7frl")
     far = pose((3.0, 0, 0.2), (0, 0, 0))

@@ -68,11 +68,11 @@ def test_every_shipped_robot_has_a_collision_model_clear_of_itself_at_home():
 
 
 @pytest.mark.parametrize("model", ["rv-7frl", "kr16-2", "irb120"])
-def test_the_placement_proxy_holds_the_arm_bodies_lowest_corners(model):
+def test_the_placement_proxy_holds_the_arm_bodies_corners(model):
     """The placement search's keep-out turns the corners of the upper arm's and the forearm's
-    bodies in the arm's plane: at any joints their lowest is at most 30 mm below the lowest
-    corner of Pinocchio's FK of the bodies (the forearm's; the upper arm's at its elbow end),
-    never above it."""
+    bodies' bounding boxes with joints 1, 2 and 3: at any joints they hold Pinocchio's FK of
+    the bodies' corners (exactly where a box is square to its link; the lowest at most 50 mm
+    below where one is turned), in the base frame."""
     import pinocchio as pin
 
     from postproc.pipeline.robot import _arm_corners, _body_corners
@@ -80,22 +80,26 @@ def test_the_placement_proxy_holds_the_arm_bodies_lowest_corners(model):
     robot = load_robot(model)
     opw = robot.opw
     upper, fore = _arm_corners(robot)
-    assert len(upper) == 4 and len(fore) == 4
+    assert len(upper) == 8 and len(fore) == 8
     data = robot.model.createData()
     for q in np.random.default_rng(1).uniform(-2.0, 2.0, (10, 6)):
         pin.framesForwardKinematics(robot.model, data, q)
-        origin = {i: data.oMf[robot.model.getFrameId(f"link_{i}")].translation for i in (2, 3)}
         t = q * opw.sign + opw.offset
         elbow = (opw.a1 + opw.c2 * math.sin(t[1]), opw.c1 + opw.c2 * math.cos(t[1]))
         for link, pts, (jx, jz), turn in ((2, upper, (opw.a1, opw.c1), t[1]), (3, fore, elbow, t[1] + t[2])):
             frame = data.oMf[robot.model.getFrameId(f"link_{link}")].homogeneous
             true = np.vstack([_body_corners(b) @ frame[:3, :3].T + frame[:3, 3]
                               for b in robot_bodies(robot) if b.link == link])
-            if link == 2:  # the elbow end: past the middle of the upper arm
-                axis = (origin[3] - origin[2]) / np.linalg.norm(origin[3] - origin[2])
-                true = true[(true - origin[2]) @ axis > 0.5 * opw.c2]
+            x = jx + pts[:, 1] * math.sin(turn) + pts[:, 0] * math.cos(turn)
             z = jz + pts[:, 1] * math.cos(turn) - pts[:, 0] * math.sin(turn)
-            assert true[:, 2].min() - 0.03 <= z.min() <= true[:, 2].min() + 1e-9, (link, q)
+            side = opw.b + pts[:, 2]
+            c, s = math.cos(t[0]), math.sin(t[0])
+            got = np.stack([c * x - s * side, s * x + c * side, z], -1)
+            assert true[:, 2].min() - 0.05 <= got[:, 2].min() <= true[:, 2].min() + 1e-9, (link, q)
+            # every true corner within the turned box the proxy's corners span
+            axes = np.stack([got[4] - got[0], got[2] - got[0], got[1] - got[0]])  # across, along, sideways
+            rel = (true - got[0]) @ axes.T / (axes * axes).sum(axis=1)
+            assert (rel > -1e-9).all() and (rel < 1 + 1e-9).all(), (link, q)
 
 
 def _plate_scene(robot, tool, part_pose, scanner=Scanner()):

@@ -21,7 +21,8 @@ log = logging.getLogger("scanpost")
 class RobotPlan:
     """A plan carried into joint space: the robot, the cell, the tool and the joint path.
 
-    tool: (4, 4) flange → TCP, m. placement: how the part was placed, in words.
+    tool: (4, 4) flange → TCP, m. placement: how the part was placed, in words. placed: the
+    automatic placement's (3,) numbers (:class:`~postproc.robot.placement.Placement`), or None.
     """
 
     plan: Plan
@@ -30,6 +31,7 @@ class RobotPlan:
     tool: np.ndarray
     joints: JointPath
     placement: str
+    placed: np.ndarray | None = None
 
 
 def plan_robot(plan: Plan, robot_model: str, cell=None,
@@ -71,13 +73,15 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
             placement, joints = place_part(robot, path, tool, cell.motion, home, links, up,
                                            collides=_path_collides(robot, tool, plan, cell.motion.collision),
                                            keepout=_keepout(robot, tool, plan, solid, up, cell.motion.collision),
-                                           keep_side=keep_side)
+                                           keep_side=keep_side, start=cell.start)
             where = f"placed automatically ({placement.feasible} of {placement.tried} scored " \
                     f"placements reach every pass): {placement.description}"
         else:
+            placement = None
             joints = solve_path(robot, path, part, tool, cell.motion, home, links, keep_side)
             where = "placed as the cell file says"
-    return RobotPlan(plan=plan, robot=robot, cell=cell, tool=tool, joints=joints, placement=where)
+    return RobotPlan(plan=plan, robot=robot, cell=cell, tool=tool, joints=joints, placement=where,
+                     placed=None if placement is None else placement.u)
 
 
 def _keepout(robot, tool: np.ndarray, plan: Plan, solid, up: np.ndarray, clearance: float):
@@ -130,39 +134,37 @@ def _body_corners(b) -> np.ndarray:
 
 
 def _arm_corners(robot) -> tuple[np.ndarray, np.ndarray]:
-    """The corners of the bounding rectangles of the upper arm's and the forearm's bodies
-    (links 2 and 3) in the arm's plane, (K, 2) each: (across the arm, along it) from joint 2
-    and joint 3, m, taken at the OPW zero (the arm upright), where joint 2 turns the first and
-    joints 2 + 3 the second rigidly in that plane; of the upper arm, of its corners at its
-    elbow end (past its middle). Empty for a robot without OPW parameters or bodies."""
+    """The corners of the bounding boxes of the upper arm's and the forearm's bodies (links 2
+    and 3) in the arm's frame, (8, 3) each: (across the arm in its plane, along it from joint 2
+    and joint 3, sideways from the arm's plane), m, taken at the OPW zero (the arm upright),
+    where joint 2 turns the first and joints 2 + 3 the second rigidly in that plane. Empty for
+    a robot without OPW parameters or bodies."""
     import pinocchio as pin
 
     from ..robot.collision import robot_bodies
 
     opw = robot.opw
     if opw is None:
-        return np.zeros((0, 2)), np.zeros((0, 2))
-    q0 = -opw.offset / opw.sign  # the OPW zero: the arm upright along +z, in the x–z plane
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    q0 = -opw.offset / opw.sign  # the OPW zero: the arm upright along +z, in the x–z plane (y = b)
     frames = robot.model.createData()
     pin.framesForwardKinematics(robot.model, frames, q0)
-    joints = {2: np.array([opw.a1, opw.c1]), 3: np.array([opw.a1, opw.c1 + opw.c2])}
-    out = {2: [np.zeros((0, 2))], 3: [np.zeros((0, 2))]}
+    joints = {2: np.array([opw.a1, opw.c1, opw.b]), 3: np.array([opw.a1, opw.c1 + opw.c2, opw.b])}
+    out = {2: [np.zeros((0, 3))], 3: [np.zeros((0, 3))]}
     for b in robot_bodies(robot):
         if b.link in out:
             frame = frames.oMf[robot.model.getFrameId(f"link_{b.link}")].homogeneous
             pts = _body_corners(b) @ frame[:3, :3].T + frame[:3, 3]
-            out[b.link].append(pts[:, [0, 2]] - joints[b.link])
-    rects = []
-    for link in (2, 3):  # the bodies' bounding rectangle in the plane (±y corners alike)
+            out[b.link].append(pts[:, [0, 2, 1]] - joints[b.link])
+    boxes = []
+    for link in (2, 3):
         pts = np.vstack(out[link])
-        if link == 2:  # the upper arm's elbow end only: its shoulder end is the shoulder's own ball's
-            pts = pts[pts[:, 1] > 0.5 * opw.c2]
         if not len(pts):
-            rects.append(np.zeros((0, 2)))
+            boxes.append(np.zeros((0, 3)))
             continue
-        (a0, s0), (a1, s1) = pts.min(axis=0), pts.max(axis=0)
-        rects.append(np.array([[a0, s0], [a0, s1], [a1, s0], [a1, s1]]))
-    return rects[0], rects[1]
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        boxes.append(np.array([[a, s, w] for a in (lo[0], hi[0]) for s in (lo[1], hi[1]) for w in (lo[2], hi[2])]))
+    return boxes[0], boxes[1]
 
 
 def _outline(points: np.ndarray, up: np.ndarray) -> np.ndarray:

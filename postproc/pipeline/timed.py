@@ -159,18 +159,21 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
             m, rise_always=True, clearance=m.clearance * (2.0 if m.rise_always else 1.0)))
         log.info("collision: %s; the linking moves rise higher (%.0f mm above the part)",
                  collision_message(clearance, traj, m.collision, rp), wider.motion.clearance * 1e3)
-        wider = dataclasses.replace(wider, part=None if cell is None else cell.part)  # placed anew
+        wider = dataclasses.replace(wider, part=None if cell is None else cell.part,  # placed anew,
+                                    start=rp.placed)  # where it was first
         return timed_plan(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1)
     if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj) \
             and _scanner_near(clearance):
+        from ..robot.cell import Cell
         from .plan import plan_mesh
 
-        s = original.settings
+        s = dataclasses.replace(original.settings, orientation=plan.settings.orientation)  # the one solved
         wider = dataclasses.replace(s, margin=s.margin + REPLAN_MARGIN)
         log.info("collision: %s; planning again with the housing %.0f mm farther from the part",
                  collision_message(clearance, traj, rp.cell.motion.collision, rp), (wider.margin - s.margin) * 1e3)
         again = plan_mesh(original.mesh, wider, original.timings)
-        return timed_plan(again, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan + 1)
+        start = dataclasses.replace(cell if cell is not None else Cell(), start=rp.placed)  # placed where it was first
+        return timed_plan(again, robot_model, start, conditioning, scan_speed, override, rate, rise, replan + 1)
     if clearance.below:
         raise CheckError(collision_message(clearance, traj, rp.cell.motion.collision, rp), stage="collision")
     return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings, clearance=clearance)

@@ -97,6 +97,8 @@ class Cell:
     home: (6,) rad or None for the robot's home. motion: :class:`Motion`. table_up: (3,)
     which way the table's top faces, part frame, or None (``up``, else +z): the collision
     check of ``scanpost check``. source: the file it was read from, for messages (or None).
+    start: (3,) the automatic placement's first try (distance from axis 1 m, height m, turn
+    rad), or None: the job sets it to the placement it found when it plans again.
     """
 
     robot_model: str | None = None
@@ -108,6 +110,7 @@ class Cell:
     motion: Motion = Motion()
     table_up: np.ndarray | None = None
     source: str | None = None
+    start: np.ndarray | None = None
 
     def part_in_base(self) -> np.ndarray | None:
         """(4, 4) part frame in the robot base frame, or None when placed automatically."""

@@ -84,6 +84,7 @@ class Placement:
     description: str
     tried: int
     feasible: int
+    u: np.ndarray | None = None  # (3,) distance from axis 1 (m), height of the path's top (m), turn (rad)
 
 
 def align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -112,8 +113,8 @@ class Keepout:
     part's footprint, the convex hull of ``outline`` (H, 3), part frame, m; and so do the
     arm's shoulder, elbow and wrist centre and the points halfway between them, as balls of
     radius ``arm`` (m), and the corners of the upper arm's and the forearm's bodies
-    (``arm_corners``: (K, 2) each, (across, along) the arm from joints 2 and 3 with the arm
-    upright, m)."""
+    (``arm_corners``: (K, 3) each, (across, along, sideways) the arm from joints 2 and 3 with
+    the arm upright, m)."""
 
     base: tuple[np.ndarray, np.ndarray]
     radius: float
@@ -125,7 +126,7 @@ class Keepout:
     outline: np.ndarray
     reach: float
     arm: float
-    arm_corners: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))
+    arm_corners: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 3)), np.zeros((0, 3)))
 
 
 class _Scorer:
@@ -254,11 +255,12 @@ class _Scorer:
                     continue
                 at = np.nonzero(low)  # below the table's top: over the table, or beside it?
                 cell = at[1:]
-                x = jx[cell] + pts[at[0], 1] * sa[cell] + pts[at[0], 0] * ca[cell]
-                px, py = c1[cell] * x - s1[cell] * opw.b, s1[cell] * x + c1[cell] * opw.b
+                corner = pts[at[0]]
+                x = jx[cell] + corner[:, 1] * sa[cell] + corner[:, 0] * ca[cell]
+                side = opw.b + corner[:, 2]
+                px, py = c1[cell] * x - s1[cell] * side, s1[cell] * x + c1[cell] * side
                 row = at[1]  # the placement
-                over = ((px > lo[row, 0] - k.arm) & (px < hi[row, 0] + k.arm)
-                        & (py > lo[row, 1] - k.arm) & (py < hi[row, 1] + k.arm))
+                over = (px > lo[row, 0]) & (px < hi[row, 0]) & (py > lo[row, 1]) & (py < hi[row, 1])
                 hit[tuple(i[over] for i in cell)] = True
             q[:, fi][hit] = np.nan
 
@@ -324,7 +326,8 @@ def _samples(path: ScanPath, run: np.ndarray, step: float = SAMPLE_STEP, turn: f
 
 def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = Motion(),
                home: np.ndarray | None = None, links=None, up: np.ndarray | None = None,
-               collides=None, keepout: Keepout | None = None, keep_side: bool = False) -> tuple[Placement, JointPath]:
+               collides=None, keepout: Keepout | None = None, keep_side: bool = False,
+               start: np.ndarray | None = None) -> tuple[Placement, JointPath]:
     """Find the placement of the part that keeps its path farthest from the joint limits and
     the wrist singularity (module docstring) and solve the path there.
 
@@ -334,7 +337,9 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     what along the path there; a placement where something does is passed over. keepout: the
     cheap proxies of collisions the scoring holds to (:class:`Keepout`). keep_side: as
     :func:`~postproc.robot.branches.solve_path` (a pass is scored turned only where it
-    cannot be run as planned).
+    cannot be run as planned). start: (3,) a placement u to try first, e.g. the one found
+    before the job planned again (:func:`_from_start`: taken where it reaches and clears
+    every pass; where it leaves a few out of reach, those are named at once).
     Raises PlacementError naming the passes that no placement reaches.
     """
     from scipy.stats import qmc
@@ -350,6 +355,11 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     up = np.asarray(up, float)
     fine = _Scorer(robot, path, tool, motion, links, up, keepout, keep_side=keep_side)
     step = coarse_step(path)  # the search on a thinned sample, its best few on every sample
+    if start is not None:
+        got = _from_start(start, fine, lambda placed: solve_path(robot, path, placed, tool, motion, home, links,
+                                                                 keep_side), collides)
+        if got is not None:
+            return got
     scorer = fine if step <= SAMPLE_STEP else _Scorer(robot, path, tool, motion, links, up, keepout, step, keep_side)
     reach = robot.reach
     shoulder = robot.opw.c1
@@ -414,11 +424,7 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
             if named and (fewest is None or len(named) < len(fewest.unreachable)):
                 fewest = hit
             continue
-        what = (f"scanned side up, its path's centre {u[0] * 1e3:.0f} mm in front of axis 1 and its "
-                f"top at z = {u[1] * 1e3:.0f} mm in the robot base frame, turned {math.degrees(u[2]):.0f}° "
-                f"about z; the path keeps {math.degrees(float(jp.limit_margin.min())):.1f}° from the joint "
-                f"limits and {math.degrees(float(jp.wrist.min())):.1f}° from the wrist singularity")
-        return Placement(placed, what, len(all_u), feasible), jp
+        return Placement(placed, _described(u, jp), len(all_u), feasible, u), jp
     never = np.flatnonzero(all_s.max(axis=0) <= 0)  # on the search's samples: out of reach on all
     left = np.flatnonzero(best[1] <= 0) if best is not None else never
     guard = (", with the flange clear of the robot's base and the scanner's housing above the table"
@@ -442,6 +448,45 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         left = np.asarray(getattr(failure, "unreachable", ()), dtype=np.int64)
     raise PlacementError(msg, unreachable=tuple(int(p) for p in (never if len(never) else left)),
                          nothing=nothing, stage="placement")
+
+
+def _described(u: np.ndarray, jp: JointPath) -> str:
+    """Placement u and its joint path's margins, in words."""
+    return (f"scanned side up, its path's centre {u[0] * 1e3:.0f} mm in front of axis 1 and its "
+            f"top at z = {u[1] * 1e3:.0f} mm in the robot base frame, turned {math.degrees(u[2]):.0f}° "
+            f"about z; the path keeps {math.degrees(float(jp.limit_margin.min())):.1f}° from the joint "
+            f"limits and {math.degrees(float(jp.wrist.min())):.1f}° from the wrist singularity")
+
+
+#: a start placement (:func:`place_part`) that leaves at most this share of the passes out of
+#: reach is taken to name the passes to leave out; one that leaves more, searched past
+START_LEFT = 0.1
+
+
+def _from_start(start, fine: _Scorer, solve, collides):
+    """(Placement, joint path) at the placement ``start`` where it reaches and clears every
+    pass, else None; PlacementError naming the passes it leaves out of reach where those are
+    few (``START_LEFT``)."""
+    u = np.asarray(start, float)
+    score = fine.scores(u[None])[0]
+    reached = score > 0
+    if reached.all():
+        placed = fine.placed(u)
+        try:
+            jp = solve(placed)
+            hit = collides(placed, jp) if collides is not None else None
+        except CheckError as exc:
+            hit = exc
+        if hit is None:
+            return Placement(placed, _described(u, jp), 1, 1, u), jp
+        log.debug("the start placement fails: %s", hit)
+        return None
+    left = np.flatnonzero(~reached)
+    if reached.any() and len(left) <= START_LEFT * len(fine.present):
+        raise PlacementError(f"the placement found before leaves pass{'es' if len(left) > 1 else ''} "
+                             f"{_passes(left)} (of {fine.passes}) out of reach",
+                             unreachable=tuple(int(p) for p in left), stage="placement")
+    return None
 
 
 def _rescored(us: np.ndarray, coarse: np.ndarray, fine: _Scorer, same: bool, apart: np.ndarray):
