@@ -355,9 +355,17 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     up = np.asarray(up, float)
     fine = _Scorer(robot, path, tool, motion, links, up, keepout, keep_side=keep_side)
     step = coarse_step(path)  # the search on a thinned sample, its best few on every sample
+
+    def attempt(placed: np.ndarray):
+        """(joint path or None, None or the CheckError saying what fails) at a placement."""
+        try:
+            jp = solve_path(robot, path, placed, tool, motion, home, links, keep_side)
+            return jp, collides(placed, jp) if collides is not None else None
+        except CheckError as exc:
+            return None, exc
+
     if start is not None:
-        got = _from_start(start, fine, lambda placed: solve_path(robot, path, placed, tool, motion, home, links,
-                                                                 keep_side), collides)
+        got = _from_start(start, fine, attempt)
         if got is not None:
             return got
     scorer = fine if step <= SAMPLE_STEP else _Scorer(robot, path, tool, motion, links, up, keepout, step, keep_side)
@@ -412,11 +420,7 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
             continue  # next to a placement that failed: try a different one
         tried.append(u)
         placed = scorer.placed(u)
-        try:
-            jp = solve_path(robot, path, placed, tool, motion, home, links, keep_side)
-            hit = collides(placed, jp) if collides is not None else None
-        except CheckError as exc:
-            hit = exc
+        jp, hit = attempt(placed)
         if hit is not None:
             log.debug("placement %s mm, %.0f°: %s", np.round(u[:2] * 1e3), math.degrees(u[2]), hit)
             failure = failure or hit
@@ -463,20 +467,17 @@ def _described(u: np.ndarray, jp: JointPath) -> str:
 START_LEFT = 0.1
 
 
-def _from_start(start, fine: _Scorer, solve, collides):
+def _from_start(start, fine: _Scorer, attempt):
     """(Placement, joint path) at the placement ``start`` where it reaches and clears every
-    pass, else None; PlacementError naming the passes it leaves out of reach where those are
-    few (``START_LEFT``)."""
+    pass (``attempt``: part pose → (joint path, None or what fails)), else None;
+    PlacementError naming the passes it leaves out of reach where those are few
+    (``START_LEFT``)."""
     u = np.asarray(start, float)
     score = fine.scores(u[None])[0]
     reached = score > 0
     if reached.all():
         placed = fine.placed(u)
-        try:
-            jp = solve(placed)
-            hit = collides(placed, jp) if collides is not None else None
-        except CheckError as exc:
-            hit = exc
+        jp, hit = attempt(placed)
         if hit is None:
             return Placement(placed, _described(u, jp), 1, 1, u), jp
         log.debug("the start placement fails: %s", hit)
