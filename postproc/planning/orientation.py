@@ -121,10 +121,10 @@ def _cast(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.n
     """Cast the fan at E stations (CE, VC, VL: (E, 3), the paper's frames) for C candidates
     ``tilts``: (a, b, depth) each (rad, rad, m; floats or (E,) arrays): the frame turned by a
     about its y and b about the turned line, the scanner ``depth`` farther from the part along
-    the paper's beam. Per bin of the paper's line: seen (E, C, B) the length digitized, m,
-    length (E, C, B) the surface length met and along (E, C, B) its length along the paper's
-    line; valid (E, C) bool, the scanner may be there (``clear``, ``housing``, and no part
-    nearer than the field of view)."""
+    the paper's beam. Per bin of the paper's line: seen (E, C, B) the length digitized, m
+    (where the scanner may be there or not), length (E, C, B) the surface length met and along
+    (E, C, B) its length along the paper's line; and the :class:`_Room`, where the scanner may
+    be (``clear``, ``housing``, and no part nearer than the field of view)."""
     from ..geometry.rays import first_hit_faces
 
     e_n = len(ce)
@@ -138,18 +138,13 @@ def _cast(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.n
     seen = np.zeros((e_n, len(tilts), n_bin))
     length = np.zeros((e_n, len(tilts), n_bin))
     along = np.zeros((e_n, len(tilts), n_bin))
-    valid = np.ones((e_n, len(tilts)), dtype=bool)
+    fan_ok = np.ones((e_n, len(tilts)), dtype=bool)
     cap = 3.0 * scanner.line_width(scanner.distance_max) / (RAYS - 1)
     for c, (a, b, depth_off) in enumerate(tilts):
         z, x = _tilted(vc, vl, a, b)
         y = np.cross(z, x)
         at = ce - np.asarray(depth_off, float).reshape(-1, 1) * vc  # the driven point moved
         c0 = at - d * z
-        if clear is not None:
-            valid[:, c] = clear(at, z)
-        if housing is not None:
-            rows = np.flatnonzero(valid[:, c])
-            valid[rows, c] = housing(at[rows], z[rows], x[rows])
         src = c0 - apex * z
         dirs = (d + apex) * z[:, None, :] + lat[None, :, None] * x[:, None, :]  # (E, K, 3)
         dirs /= np.linalg.norm(dirs, axis=2, keepdims=True)
@@ -159,7 +154,7 @@ def _cast(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.n
         hit = (face >= 0).reshape(e_n, RAYS)
         p = (o + np.where(np.isfinite(t), t, 0.0)[:, None] * dd).reshape(e_n, RAYS, 3)
         depth = np.einsum("ekx,ex->ek", p - c0[:, None, :], z)
-        valid[:, c] &= ~(hit & (depth < scanner.distance_min)).any(axis=1)
+        fan_ok[:, c] = ~(hit & (depth < scanner.distance_min)).any(axis=1)
         cos_v = -np.einsum("ex,ex->e", dd, fn[np.maximum(face, 0)]).reshape(e_n, RAYS)
         good = hit & (depth >= scanner.distance_min) & (depth <= scanner.distance_max) & (cos_v >= cos_view)
         # the camera
@@ -192,17 +187,95 @@ def _cast(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.n
         np.add.at(along[:, c], (rows, k_bin[rows, ks]), du[rows, ks])
         rows, ks = np.nonzero(inside & good)
         np.add.at(seen[:, c], (rows, k_bin[rows, ks]), ell[rows, ks])
-    return seen * valid[:, :, None], length, along, valid
+    return seen, length, along, _Room(ce, vc, vl, tilts, fan_ok, clear, housing)
+
+
+class _Room:
+    """Where the scanner may be, per station and candidate of :func:`_cast` (``clear``,
+    ``housing``, and the fan's own test ``fan_ok`` (E, C)), checked only where asked: the
+    checks cost more than the fan, and the runs need them only along the tilts they choose.
+    ``state`` (E, C): −1 not checked yet, 0 no, 1 yes."""
+
+    def __init__(self, ce, vc, vl, tilts: list[tuple], fan_ok: np.ndarray, clear, housing):
+        self.ce, self.vc, self.vl, self.tilts = ce, vc, vl, tilts
+        self.clear, self.housing = clear, housing
+        unchecked = clear is not None or housing is not None
+        self.state = np.where(fan_ok, -1 if unchecked else 1, 0).astype(np.int8)
+
+    def ask(self, rows: np.ndarray, cols: np.ndarray) -> bool:
+        """Check the pairs (rows, cols) not checked yet; whether there were any."""
+        new = self.state[rows, cols] < 0
+        if not new.any():
+            return False
+        rows, cols = rows[new], cols[new]
+        for c in np.unique(cols):
+            r = np.unique(rows[cols == c])
+            a, b, depth = (np.asarray(q, float) for q in self.tilts[c])
+            a, b, depth = (q[r] if q.ndim else q for q in (a, b, depth))
+            z, x = _tilted(self.vc[r], self.vl[r], a, b)
+            at = self.ce[r] - depth.reshape(-1, 1) * self.vc[r]
+            ok = np.ones(len(r), dtype=bool) if self.clear is None else self.clear(at, z)
+            if self.housing is not None:
+                k = np.flatnonzero(ok)
+                ok[k] = self.housing(at[k], z[k], x[k])
+            self.state[r, c] = ok
+        return True
+
+    def state_of(self, rows: np.ndarray) -> np.ndarray:
+        """(n, C) the state at the stations ``rows``."""
+        return self.state[rows]
+
+    def valid(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """(n,) bool: the scanner may be at the pairs (rows, cols), checked now where not yet."""
+        self.ask(rows, cols)
+        return self.state[rows, cols] == 1
+
+
+class _Both:
+    """The rooms of both runs of the passes that run twice (``twice`` (E,) bool; ``second``
+    checks their stations only, in order): the scanner may be at a candidate where it may be
+    on both runs."""
+
+    def __init__(self, first: _Room, second: _Room | None, twice: np.ndarray):
+        self.first, self.second, self.twice = first, second, twice
+        self.of = np.cumsum(twice) - 1  # station → its row in ``second``
+
+    def state_of(self, rows: np.ndarray) -> np.ndarray:
+        st = self.first.state[rows].copy()
+        two = self.twice[rows]
+        if self.second is not None and two.any():
+            s1, s2 = st[two], self.second.state[self.of[rows[two]]]
+            st[two] = np.where((s1 == 0) | (s2 == 0), 0, np.minimum(s1, s2))
+        return st
+
+    def ask(self, rows: np.ndarray, cols: np.ndarray) -> bool:
+        new = self.first.ask(rows, cols)
+        if self.second is not None:
+            two = np.flatnonzero(self.twice[rows] & (self.first.state[rows, cols] != 0))
+            new = self.second.ask(self.of[rows[two]], cols[two]) or new
+        return new
+
+
+def _pick(got: np.ndarray, cost, room: _Room | _Both, rows: np.ndarray, bad: float, step=None) -> np.ndarray:
+    """:func:`_viterbi` along one run (stations ``rows``) of the score ``got`` (E, C) − cost,
+    −bad where the scanner may not be. The room is checked only at the candidates chosen,
+    and the run chosen again until all of them are checked: a candidate not checked counts
+    as if the scanner may be there, which can only raise the score, so the run found then is
+    the best one with every candidate checked."""
+    while True:
+        pick = _viterbi(np.where(room.state_of(rows) == 0, -bad, got) - cost, step)
+        if not room.ask(rows, pick):
+            return pick
 
 
 def _footprints(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.ndarray,
                 max_view: float, clear=None, housing=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For E stations (CE, VC, VL: (E, 3)) and the C tilts of the grid (at the standoff):
-    seen (E, C, B) bool, half of bin b of the footprint or more digitized; weight (E, B), each
-    bin's surface length, m (0 where the surface ends in it); valid (E, C) bool (see
-    :func:`_cast`); an invalid tilt sees nothing."""
+    seen (E, C, B) bool, half of bin b of the footprint or more digitized (where the scanner
+    may be there or not); weight (E, B), each bin's surface length, m (0 where the surface ends
+    in it); the :class:`_Room` (see :func:`_cast`)."""
     grid = [(a, b, 0.0) for a in IN_PLANE for b in PITCH]
-    seen, length, along, valid = _cast(mesh, scanner, ce, vc, vl, grid, max_view, clear, housing)
+    seen, length, along, room = _cast(mesh, scanner, ce, vc, vl, grid, max_view, clear, housing)
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.where(along > 1e-9, length / along, 0.0)
     weight = BIN * np.minimum(ratio, 10.0).max(axis=1)
@@ -210,7 +283,7 @@ def _footprints(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl
     # a different part of them, so they do not count
     some = np.pad(weight > 0, ((0, 0), (1, 1)), constant_values=True)
     weight[~(some[:, :-2] & some[:, 2:])] = 0.0
-    return _seen(seen, weight), weight, valid
+    return _seen(seen, weight), weight, room
 
 
 def _seen(seen: np.ndarray, weight: np.ndarray) -> np.ndarray:
@@ -255,7 +328,7 @@ def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=Non
     if not runs:
         return Oriented(path, 0, 1.0, 1.0, 0.0, 0)
     ce, vc, vl = (np.vstack([r[k] for r in runs]) for k in (3, 4, 5))
-    seen, weight, valid = _footprints(mesh, scanner, ce, vc, vl, max_view, clear, housing)
+    seen, weight, room = _footprints(mesh, scanner, ce, vc, vl, max_view, clear, housing)
     grid = np.array([(a, b) for a in IN_PLANE for b in PITCH])
     off = np.abs(grid / TILT_STEP).sum(axis=1)
     zero = int(np.flatnonzero(off == 0)[0])
@@ -264,7 +337,7 @@ def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=Non
     # where they can, and through them only where nothing else is there (then the later
     # checks lean the scanner or leave the points out)
     bad = 2.0 * scanner.laser_width
-    score = np.where(valid, got, -bad) - _TILT_COST * off[None, :]
+    cost = _TILT_COST * off[None, :]
 
     rows_of_pass: dict[int, list[np.ndarray]] = {}
     gain: dict[int, float] = {}  # per pass: what its second run would add, m·stations
@@ -274,25 +347,23 @@ def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=Non
     station_pass = np.zeros(len(ce), dtype=np.int64)
     e0 = 0
     for rows, s, si, *_ in runs:
+        at = np.arange(e0, e0 + len(si))
         e = slice(e0, e0 + len(si))
         e0 += len(si)
-        chosen[e] = pick = _viterbi(score[e])
+        chosen[e] = pick = _pick(got[e], cost, room, at, bad)
         p = int(path.pass_index[rows[0]])
         station_pass[e] = p
         rows_of_pass.setdefault(p, []).append(rows)
         # what another tilt would see that this one leaves
-        left = seen[e] & ~seen[e][np.arange(len(pick)), pick][:, None, :]
-        extra = np.einsum("ecb,eb->ec", left, weight[e])
-        chosen2[e] = pick2 = _viterbi(np.where(valid[e], extra, -bad) - _TILT_COST * off[None, :])
-        gain[p] = gain.get(p, 0.0) + float(extra[np.arange(len(pick2)), pick2].sum())
+        sees = seen[e][np.arange(len(pick)), pick] & (room.state[at, pick] == 1)[:, None]
+        extra = np.einsum("ecb,eb->ec", seen[e] & ~sees[:, None, :], weight[e])
+        chosen2[e] = pick2 = _pick(extra, cost, room, at, bad)
+        gain[p] = gain.get(p, 0.0) + float((extra[np.arange(len(pick2)), pick2] * (room.state[at, pick2] == 1)).sum())
         length[p] = length.get(p, 0.0) + float(weight[e].sum())
     twice = sorted(p for p in gain if gain[p] >= SECOND_GAIN * max(length[p], 1e-12))
-    depth_score, depth_got = _depths(mesh, scanner, ce, vc, vl, grid[chosen], grid[chosen2],
-                                     np.isin(station_pass, twice), weight, max_view, clear, housing)
-    k = np.arange(len(DEPTHS))
-    move = np.abs(k[:, None] - k[None, :])
-    move = np.where(move <= 1, -_TURN_COST * move, -np.inf)
-    depth_pick = np.zeros(len(ce), dtype=np.int64)
+    depth_pick, got_depth = _depths(mesh, scanner, ce, vc, vl, grid[chosen], grid[chosen2],
+                                    np.isin(station_pass, twice), weight, max_view, clear, housing,
+                                    [len(r[2]) for r in runs])
 
     beam, line, position = path.beam_axis.copy(), path.laser_dir.copy(), path.position.copy()
     second: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
@@ -300,7 +371,6 @@ def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=Non
     for rows, s, si, *_ in runs:
         e = slice(e0, e0 + len(si))
         e0 += len(si)
-        depth_pick[e] = _viterbi(depth_score[e], move)
         beam[rows], line[rows] = _apply(path, rows, s, si, grid[chosen[e]])
         depth = DEPTHS[depth_pick[e]]
         moved = np.interp(s, si, depth) if len(si) > 1 else np.full(len(rows), depth[0])
@@ -308,38 +378,57 @@ def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=Non
         p = int(path.pass_index[rows[0]])
         second.setdefault(p, []).append((rows, *_apply(path, rows, s, si, grid[chosen2[e]])))
     total = float(weight.sum()) or 1.0
-    base = float(np.einsum("eb,eb->", seen[:, zero], weight)) / total
+    everywhere = np.arange(len(ce))
+    sees = seen[:, zero] & room.valid(everywhere, np.full(len(ce), zero))[:, None]
+    base = float(np.einsum("eb,eb->", sees, weight)) / total
     tilt = np.arccos(np.clip(np.einsum("ij,ij->i", beam, path.beam_axis), -1.0, 1.0))
     out = dataclasses.replace(path, beam_axis=beam, laser_dir=line, position=position)
     if twice:
         out = _with_second_passes(out, twice, rows_of_pass, second)
-    got_depth = float(depth_got[np.arange(len(ce)), depth_pick].sum())
     return Oriented(out, len(twice), base, min(1.0, got_depth / total), float(tilt.mean()) if len(tilt) else 0.0,
                     len(ce), float(np.abs(DEPTHS[depth_pick]).max(initial=0.0)))
 
 
 def _depths(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.ndarray,
             tilts: np.ndarray, tilts2: np.ndarray, twice: np.ndarray, weight: np.ndarray,
-            max_view: float, clear, housing) -> tuple[np.ndarray, np.ndarray]:
+            max_view: float, clear, housing, runs: list[int]) -> tuple[np.ndarray, float]:
     """The standoff at each station, given its chosen tilts (E, 2) and, where ``twice`` (E,),
     the second run's (E, 2): the scanner moved ``DEPTHS`` farther along the paper's beam where
     both runs together see the most of the footprint then (the same move for both runs: they
-    drive the same points), by ``DEPTH_STEP`` at most per station along a run, ``_TILT_COST`` a step off
-    the standoff d* (least noise). Returns, per station and candidate depth (E, D), the score
-    to choose by (:func:`_viterbi`, run by run) and the footprint length seen, m."""
+    drive the same points), by ``DEPTH_STEP`` at most per station along a run, ``_TILT_COST`` a
+    step off the standoff d* (least noise), chosen run by run (``runs``: the stations of each,
+    in order). Returns the depth chosen per station (E,) (an index of ``DEPTHS``) and the
+    footprint length seen then, m."""
     cands = [(tilts[:, 0], tilts[:, 1], dz) for dz in DEPTHS]
-    seen_len, _, _, valid = _cast(mesh, scanner, ce, vc, vl, cands, max_view, clear, housing)
+    seen_len, _, _, room = _cast(mesh, scanner, ce, vc, vl, cands, max_view, clear, housing)
     seen = _seen(seen_len, weight)
     rows = np.flatnonzero(twice)
+    room2 = None
     if len(rows):
-        w = weight[rows]
         cands2 = [(tilts2[rows, 0], tilts2[rows, 1], dz) for dz in DEPTHS]
-        seen2, _, _, valid2 = _cast(mesh, scanner, ce[rows], vc[rows], vl[rows], cands2, max_view, clear, housing)
-        seen[rows] |= _seen(seen2, w)
-        valid[rows] &= valid2
+        seen2_len, _, _, room2 = _cast(mesh, scanner, ce[rows], vc[rows], vl[rows], cands2, max_view, clear, housing)
+        seen2 = _seen(seen2_len, weight[rows])
+    both = _Both(room, room2, twice)
+    got = seen.copy()
+    if len(rows):
+        got[rows] |= seen2
+    got = np.einsum("edb,eb->ed", got, weight)
     steps = np.abs(DEPTHS / DEPTH_STEP).round()
-    got = np.einsum("edb,eb->ed", seen, weight)
-    return np.where(valid, got, -2.0 * scanner.laser_width) - _TILT_COST * steps[None, :], got
+    k = np.arange(len(DEPTHS))
+    move = np.abs(k[:, None] - k[None, :])
+    move = np.where(move <= 1, -_TURN_COST * move, -np.inf)
+    pick = np.zeros(len(ce), dtype=np.int64)
+    e0 = 0
+    for n in runs:
+        at = np.arange(e0, e0 + n)
+        pick[at] = _pick(got[at], _TILT_COST * steps[None, :], both, at, 2.0 * scanner.laser_width, move)
+        e0 += n
+    # what is seen at the depths chosen: each run's where the scanner may be there
+    at = np.arange(len(ce))
+    seen_at = seen[at, pick] & room.valid(at, pick)[:, None]
+    if len(rows):
+        seen_at[rows] |= seen2[np.arange(len(rows)), pick[rows]] & room2.valid(np.arange(len(rows)), pick[rows])[:, None]
+    return pick, float(np.einsum("eb,eb->", seen_at, weight))
 
 
 def _apply(path: ScanPath, rows: np.ndarray, s: np.ndarray, si: np.ndarray, tilts: np.ndarray):
