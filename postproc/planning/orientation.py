@@ -56,6 +56,9 @@ SECOND_GAIN = 0.05
 #: orientation
 _TURN_COST, _TILT_COST = 0.2 * BIN, 0.4 * BIN
 MODES = ("visibility", "normal")
+#: where a run's choice at a station is not checked yet, this many best candidates there are
+#: checked with it
+ASK_BEST = 8
 
 
 @dataclasses.dataclass(frozen=True)
@@ -208,17 +211,21 @@ class _Room:
         if not new.any():
             return False
         rows, cols = rows[new], cols[new]
-        for c in np.unique(cols):
-            r = np.unique(rows[cols == c])
-            a, b, depth = (np.asarray(q, float) for q in self.tilts[c])
-            a, b, depth = (q[r] if q.ndim else q for q in (a, b, depth))
-            z, x = _tilted(self.vc[r], self.vl[r], a, b)
-            at = self.ce[r] - depth.reshape(-1, 1) * self.vc[r]
-            ok = np.ones(len(r), dtype=bool) if self.clear is None else self.clear(at, z)
-            if self.housing is not None:
-                k = np.flatnonzero(ok)
-                ok[k] = self.housing(at[k], z[k], x[k])
-            self.state[r, c] = ok
+        key = np.unique(rows * len(self.tilts) + cols)  # each pair once, in order
+        rows, cols = np.divmod(key, len(self.tilts))
+        a, b, depth = np.zeros((3, len(rows)))
+        for c in np.unique(cols):  # the candidates' tilts and depths, pair by pair
+            k = np.flatnonzero(cols == c)
+            for out, q in zip((a, b, depth), self.tilts[c], strict=True):
+                q = np.asarray(q, float)
+                out[k] = q[rows[k]] if q.ndim else q
+        z, x = _tilted(self.vc[rows], self.vl[rows], a, b)
+        at = self.ce[rows] - depth[:, None] * self.vc[rows]
+        ok = np.ones(len(rows), dtype=bool) if self.clear is None else self.clear(at, z)
+        if self.housing is not None:
+            k = np.flatnonzero(ok)
+            ok[k] = self.housing(at[k], z[k], x[k])
+        self.state[rows, cols] = ok
         return True
 
     def state_of(self, rows: np.ndarray) -> np.ndarray:
@@ -262,10 +269,18 @@ def _pick(got: np.ndarray, cost, room: _Room | _Both, rows: np.ndarray, bad: flo
     and the run chosen again until all of them are checked: a candidate not checked counts
     as if the scanner may be there, which can only raise the score, so the run found then is
     the best one with every candidate checked."""
+    at = np.arange(len(rows))
     while True:
-        pick = _viterbi(np.where(room.state_of(rows) == 0, -bad, got) - cost, step)
-        if not room.ask(rows, pick):
+        state = room.state_of(rows)
+        score = np.where(state == 0, -bad, got) - cost
+        pick = _viterbi(score, step)
+        new = np.flatnonzero(state[at, pick] < 0)
+        if not len(new):
             return pick
+        # where a choice is not checked, the next best there too: a run that cannot take
+        # one goes to another, so fewer rounds
+        best = np.argsort(-score[new], axis=1, kind="stable")[:, :ASK_BEST]
+        room.ask(np.repeat(rows[new], best.shape[1] + 1), np.c_[pick[new], best].ravel())
 
 
 def _footprints(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.ndarray,
