@@ -707,26 +707,24 @@ def housing_clear(vertices: np.ndarray, faces: np.ndarray, body: tuple, standoff
     turned = tuple(((-c[0], -c[1], c[2]), tuple(size)) for c, size in body)
     both = tuple((tuple(c), tuple(size)) for c, size in body)
     both += tuple(b for b in turned if not any(np.allclose(np.r_[b[0], b[1]], np.r_[a[0], a[1]]) for a in both))
-    boxes = [(coal.Box(*size), np.asarray(centre, float)) for centre, size in both]
+    shapes = [coal.Box(*size) for _, size in both]
+    centres = np.array([centre for centre, _ in both], float).reshape(-1, 3)  # in the scanner frame
     request = coal.CollisionRequest()
     request.security_margin = clearance
     result = coal.CollisionResult()
     identity = coal.Transform3s()
 
     def clear(points: np.ndarray, beam: np.ndarray, laser: np.ndarray) -> np.ndarray:
+        z = beam
+        x = laser - np.einsum("ij,ij->i", laser, z)[:, None] * z
+        x /= np.linalg.norm(x, axis=1, keepdims=True)
+        frames = np.ascontiguousarray(np.stack([x, np.cross(z, x), z], 2))  # (n, 3, 3)
+        at = (points - standoff * z)[:, None, :] + np.einsum("nij,kj->nki", frames, centres)  # (n, k, 3)
         ok = np.ones(len(points), dtype=bool)
         for i in range(len(points)):
-            z = beam[i]
-            x = laser[i] - (laser[i] @ z) * z
-            x /= np.linalg.norm(x)
-            frame = np.stack([x, np.cross(z, x), z], 1)
-            origin = points[i] - standoff * z
-            for shape, centre in boxes:
-                tf = coal.Transform3s()
-                tf.setRotation(frame)
-                tf.setTranslation(origin + frame @ centre)
+            for k, shape in enumerate(shapes):
                 result.clear()
-                if coal.collide(shape, tf, bvh, identity, request, result):
+                if coal.collide(shape, coal.Transform3s(frames[i], at[i, k]), bvh, identity, request, result):
                     ok[i] = False
                     break
         return ok
