@@ -28,6 +28,11 @@ surface by as much), where the fan at the chosen tilts (both runs' where a pass 
 they drive the same points) sees more of the footprint — a step of a ridge or a trough
 beyond the range at d*. Chosen along the run the same way, at most one step per station
 (0.5 mm per mm), with a cost per step off d* (where the noise is least).
+
+Where the scanner may be (``clear``, ``housing``) costs more to check than the fan, and a run
+needs it only at the candidates it takes: it is checked there, the run chosen again until
+every candidate it takes is checked (:func:`_pick`), which gives the same runs as checking
+every candidate first.
 """
 
 from __future__ import annotations
