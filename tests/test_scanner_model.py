@@ -300,3 +300,30 @@ def test_the_papers_orientation_is_solved_where_the_robot_cannot_reach_the_turne
     calls.clear()
     monkeypatch.setattr(remedies, "solve_reachable", lambda p, *a, **k: (calls.append(1), (p, None, "ok"))[1])
     assert solve_oriented(plan, "rv-7frl")[0] is plan and calls == [1]
+
+
+
+def test_a_run_checked_only_where_it_goes_is_the_run_checked_everywhere():
+    """The orientation checks where the scanner may be only at the candidates a run takes
+    (``_pick``); on random scores and rooms it chooses what checking every candidate first
+    chooses, and checks fewer."""
+    from postproc.planning.orientation import _pick, _Room, _viterbi
+
+    rng = np.random.default_rng(7)
+    grid = [(0.0, 0.0, float(c)) for c in range(63)]  # candidate c: the scanner c m farther
+    for trial in range(40):
+        e = int(rng.integers(1, 30))
+        free = rng.random((e, 63)) > rng.uniform(0.1, 0.9)  # where the scanner may be
+        asked = []
+
+        def clear(points, beam, free=free, asked=asked):  # station e sits at x = e: (e, 0, c) is (e, c)
+            asked.append(len(points))
+            return free[np.rint(points[:, 0]).astype(int), np.rint(points[:, 2]).astype(int)]
+        room = _Room(np.c_[np.arange(e), np.zeros((e, 2))].astype(float), np.tile([0.0, 0.0, -1.0], (e, 1)),
+                     np.tile([1.0, 0.0, 0.0], (e, 1)), grid, np.ones((e, 63), dtype=bool), clear, None)
+        got = rng.random((e, 63))
+        cost = 0.05 * rng.random(63)[None, :]
+        lazy = _pick(got, cost, room, np.arange(e), bad=5.0)
+        assert np.array_equal(lazy, _viterbi(np.where(free, got, -5.0) - cost)), trial
+        assert (room.state[np.arange(e), lazy] >= 0).all()  # every candidate taken was checked
+        assert sum(asked) < free.size
