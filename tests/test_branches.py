@@ -83,6 +83,24 @@ def test_a_start_placement_is_taken_where_it_reaches_every_pass_else_searched_pa
     assert past.tried == first.tried and np.array_equal(past.part_pose, first.part_pose)
 
 
+def test_a_failed_search_says_where_it_came_nearest_and_the_next_try_starts_there(plate_path):
+    """A search that fails (here every placement it solves collides on pass 1) carries the
+    placement that failed on the fewest passes; the remedies' next try (pass 1 left out)
+    starts there, and takes it after one score and one solve."""
+    from postproc.robot.placement import PlacementError
+
+    robot = load_robot("rv-7frl")
+    tool = tool_for(robot)
+
+    def collides(part_pose, jp):
+        return PlacementError("the scanner housing would hit the part (pass 1)", unreachable=(0,), stage="placement")
+    with pytest.raises(PlacementError) as err:
+        place_part(robot, plate_path, tool, collides=collides)
+    assert err.value.unreachable == (0,) and err.value.placed is not None and err.value.placed.shape == (3,)
+    again, _ = place_part(robot, plate_path, tool, start=err.value.placed)
+    assert again.tried == 1 and np.array_equal(again.u, err.value.placed)
+
+
 def test_explicit_unreachable_placement_names_the_first_pass_and_point(plate_path):
     robot = load_robot("rv-7frl")
     far = pose((3.0, 0, 0.2), (0, 0, 0))

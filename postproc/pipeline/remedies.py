@@ -73,7 +73,7 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
             again = dataclasses.replace(tried, path=leaned)
             path, extra = to_path(again)
             try:
-                solved = again, extra, plan_robot(again, robot_model, cell, timings, path=path)
+                solved = again, extra, plan_robot(again, robot_model, _from(cell, exc), timings, path=path)
                 log.info("%s: placement: passes %s leaned to %.0f° from straight down to be reached",
                          os.path.basename(plan.surface.source), _numbers(lean), math.degrees(TILT_CAPS[1]))
                 return solved
@@ -101,12 +101,25 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
                 len(left), tried.path.n_passes, "; " + "; ".join(_lost_patches(tried, kept)) if viewed else "")
         path, extra = to_path(kept)
         try:
-            return kept, extra, plan_robot(kept, robot_model, cell, timings, path=path)
+            return kept, extra, plan_robot(kept, robot_model, _from(cell, exc), timings, path=path)
         except PlacementError as again:
             if attempt == DROP_ROUNDS - 1:
                 raise
             tried, exc = kept, again
     raise failure
+
+
+def _from(cell, before):
+    """The cell with the automatic placement trying first where a search placed the part
+    (``before``: a RobotPlan) or came nearest (a PlacementError: the passes it named are then
+    leaned or left out, the rest are reached there)."""
+    from ..robot.cell import Cell
+
+    cell = cell if cell is not None else Cell()
+    placed = getattr(before, "placed", None)
+    if cell.part is not None or placed is None:
+        return cell
+    return dataclasses.replace(cell, start=placed)
 
 
 #: how many times the passes that no placement reaches are left out before the job fails
@@ -178,8 +191,9 @@ def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
         if got is None:
             raise failure
         return warned(got)
+    near = failure if got is None else got[2]  # the paper's plan tried first where that one was placed
     try:
-        other = solve_reachable(paper, robot_model, cell, to_path, timings, warn=False)
+        other = solve_reachable(paper, robot_model, _from(cell, near), to_path, timings, warn=False)
     except CheckError:
         if got is None:
             raise failure from None

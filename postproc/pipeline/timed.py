@@ -143,7 +143,7 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
         _, toolpath = conditioned(plan)
         try:
             rp = dataclasses.replace(plan_robot(plan, robot_model, fixed, timings, path=toolpath.path),
-                                     placement=placement)
+                                     placement=placement, placed=rp.placed)
         except CheckError:
             if cell is not None and cell.part is not None:
                 raise

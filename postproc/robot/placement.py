@@ -61,17 +61,19 @@ FINE_CHUNKS = 8
 
 class PlacementError(CheckError):
     """No placement lets the robot scan every pass; ``unreachable``: the passes (0-based)
-    that the best placement found leaves out of reach."""
+    that the best placement found leaves out of reach; ``placed``: that placement's (3,)
+    numbers (:attr:`Placement.u`), or None."""
 
     def __init__(self, problem: str, *, unreachable: tuple[int, ...] = (), nothing: bool = False,
-                 **where) -> None:
+                 placed: np.ndarray | None = None, **where) -> None:
         self.unreachable = tuple(unreachable)
         self.nothing = nothing  # no placement reaches any pass: no remedy of the path will help
+        self.placed = None if placed is None else np.asarray(placed, float)
         super().__init__(problem, **where)
 
     def located(self, **where):
         new = super().located(**where)
-        new.unreachable, new.nothing = self.unreachable, self.nothing
+        new.unreachable, new.nothing, new.placed = self.unreachable, self.nothing, self.placed
         return new
 
 
@@ -409,11 +411,11 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     feasible = int((all_s.min(axis=1) > 0).sum())
     span = upper - lower
     tried: list[np.ndarray] = []
-    fewest: CheckError | None = None  # the failure that names the fewest passes
-    best: tuple[float, np.ndarray] | None = None  # the best fine score seen: (worst, per pass)
+    fewest: tuple[CheckError, np.ndarray] | None = None  # the failure that names the fewest passes, where
+    best: tuple[float, np.ndarray, np.ndarray] | None = None  # the best fine score seen: (worst, per pass, u)
     for u, s in _rescored(all_u, all_s, fine, scorer is fine, 0.05 * span):
         if best is None or s.min() > best[0]:
-            best = (float(s.min()), s)
+            best = (float(s.min()), s, u)
         if len(tried) >= SOLVED:
             break
         if s.min() <= 0 or any((np.abs(u - v) < 0.05 * span).all() for v in tried):
@@ -425,8 +427,8 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
             log.debug("placement %s mm, %.0f°: %s", np.round(u[:2] * 1e3), math.degrees(u[2]), hit)
             failure = failure or hit
             named = getattr(hit, "unreachable", ())
-            if named and (fewest is None or len(named) < len(fewest.unreachable)):
-                fewest = hit
+            if named and (fewest is None or len(named) < len(fewest[0].unreachable)):
+                fewest = hit, u
             continue
         return Placement(placed, _described(u, jp), len(all_u), feasible, u), jp
     never = np.flatnonzero(all_s.max(axis=0) <= 0)  # on the search's samples: out of reach on all
@@ -434,6 +436,7 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     guard = (", with the flange clear of the robot's base and the scanner's housing above the table"
              if keepout is not None else "")
     nothing = len(never) == len(scorer.present)
+    placed = None if best is None else best[2]  # where the fewest passes fail
     if nothing:
         msg = (f"no placement lets the robot reach any of the {len(never)} passes within the joint limits and "
                f"clear of the wrist singularity{guard} ({len(all_u)} placements tried): the part is beyond "
@@ -447,11 +450,11 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
                f"pass{'es' if len(left) > 1 else ''} {_passes(left)} out of reach")
     else:
         if fewest is not None:  # collisions: the placement that has them on the fewest passes
-            failure = fewest
+            failure, placed = fewest
         msg = f"no placement lets the robot scan the whole path: the best fails at {failure}"
         left = np.asarray(getattr(failure, "unreachable", ()), dtype=np.int64)
     raise PlacementError(msg, unreachable=tuple(int(p) for p in (never if len(never) else left)),
-                         nothing=nothing, stage="placement")
+                         nothing=nothing, placed=placed, stage="placement")
 
 
 def _described(u: np.ndarray, jp: JointPath) -> str:
@@ -486,7 +489,7 @@ def _from_start(start, fine: _Scorer, attempt):
     if reached.any() and len(left) <= START_LEFT * len(fine.present):
         raise PlacementError(f"the placement found before leaves pass{'es' if len(left) > 1 else ''} "
                              f"{_passes(left)} (of {fine.passes}) out of reach",
-                             unreachable=tuple(int(p) for p in left), stage="placement")
+                             unreachable=tuple(int(p) for p in left), placed=u, stage="placement")
     return None
 
 
