@@ -1,50 +1,57 @@
-"""The main job end to end: test_surface.stl → MELFA program, stage by stage.
+"""The main job against ``scanpost plan``, as a user runs them: each a fresh process, on the
+same part, one after the other.
 
     python benchmarks/bench_end_to_end.py [--robot melfa] [--part examples/parts/test_surface.stl]
+        [--options "--units in"]
 
-Runs the CLI in process (program to a temporary file) and prints the seconds of each stage
-and the total; the reference is the 10 s budget of the product's target, so the last line
-is ``ratio=<total seconds / 10 s> total_s=<seconds>``.
+Prints the wall seconds of both (imports and writing included), then each stage of the main
+job with its share of the main job's wall time; the last line is
+``ratio=<main command s ÷ plan s> main_s=<s> plan_s=<s>``.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import re
+import shlex
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-BUDGET_S = 10.0
+
+
+def _timed(args: list[str]) -> tuple[float, str]:
+    """(wall seconds, stderr) of ``python -m postproc.cli ARGS``; exits on a failure."""
+    t0 = time.perf_counter()
+    run = subprocess.run([sys.executable, "-m", "postproc.cli", *args], capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if run.returncode != 0:
+        sys.stderr.write(run.stderr)
+        raise SystemExit(run.returncode)
+    return wall, run.stderr
 
 
 def main(argv: list[str] | None = None) -> int:
-    from postproc.cli import main as cli
-
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robot", default="melfa")
     ap.add_argument("--part", default=str(REPO / "examples" / "parts" / "test_surface.stl"))
+    ap.add_argument("--options", default="", help="more options for both commands, e.g. '--units in'")
     args = ap.parse_args(argv)
+    more = shlex.split(args.options)
     suffix = {"melfa": ".prg", "kuka": ".src", "robodk": ".py"}[args.robot]
     with tempfile.TemporaryDirectory() as tmp:
-        err = io.StringIO()
-        t0 = time.perf_counter()
-        with contextlib.redirect_stderr(err):
-            code = cli([args.part, "--robot", args.robot, "-o", str(Path(tmp) / f"PROG{suffix}")])
-        total = time.perf_counter() - t0
-    if code != 0:
-        sys.stderr.write(err.getvalue())
-        return code
-    stages = re.search(r"stages\s+(.*)", err.getvalue()).group(1)
+        plan_s, _ = _timed(["plan", args.part, "-o", str(Path(tmp) / "plan.json"), *more])
+        main_s, err = _timed([args.part, "--robot", args.robot, "-o", str(Path(tmp) / f"PROG{suffix}"), *more])
+    print(f"{'plan command':<16} {plan_s:7.2f} s")
+    print(f"{'main command':<16} {main_s:7.2f} s")
+    stages = re.search(r"stages\s+(.*)", err).group(1)
     for item in stages.split(", "):
         name, seconds, _ = item.rsplit(" ", 2)
-        print(f"{name:<14} {float(seconds):6.2f} s")
-    print(f"{'total':<14} {total:6.2f} s (imports and writing included)")
-    print(f"ratio={total / BUDGET_S:.3f} total_s={total:.2f}")
+        print(f"  {name:<14} {float(seconds):7.2f} s {100 * float(seconds) / main_s:5.1f} %")
+    print(f"ratio={main_s / plan_s:.3f} main_s={main_s:.2f} plan_s={plan_s:.2f}")
     return 0
 
 

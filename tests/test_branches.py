@@ -302,3 +302,16 @@ def test_a_part_beyond_reach_from_any_placement_fails_at_once_saying_so(plate_pa
     assert info.value.nothing and set(info.value.unreachable) == set(range(huge.n_passes))
     tried = int(re.search(r"\((\d+) placements tried\)", str(info.value)).group(1))
     assert tried < 2 * GLOBAL_POINTS  # no second, denser round
+
+
+def test_the_placement_search_sobol_points_are_scipys():
+    """The placement search draws scipy's unscrambled Sobol points without importing
+    scipy.stats: the same points, continued across draws."""
+    from scipy.stats import qmc
+
+    from postproc.robot.sobol import sobol3
+
+    ref = qmc.Sobol(3, scramble=False)
+    first, then = ref.random(512), ref.random(2048)
+    np.testing.assert_array_equal(sobol3(0, 512), first)
+    np.testing.assert_array_equal(sobol3(512, 2048), then)

@@ -344,9 +344,8 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     every pass; where it leaves a few out of reach, those are named at once).
     Raises PlacementError naming the passes that no placement reaches.
     """
-    from scipy.stats import qmc
-
     from .branches import solve_path
+    from .sobol import sobol3
 
     if robot.opw is None:
         return _place_on_grid(robot, path, tool, motion, home, links, up)
@@ -375,13 +374,14 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     shoulder = robot.opw.c1
     lower = np.array([0.1 * reach, shoulder - 1.0 * reach, -math.pi])
     upper = np.array([1.1 * reach, shoulder + 0.5 * reach, math.pi])
-    sobol = qmc.Sobol(3, scramble=False)
+    drawn = 0  # Sobol points drawn so far
     seen_u: list[np.ndarray] = []
     seen_s: list[np.ndarray] = []
 
-    pattern = 2.0 * qmc.Sobol(3, scramble=False).random(LOCAL_POINTS) - 1.0  # (L, 3) in the unit cube
+    pattern = 2.0 * sobol3(0, LOCAL_POINTS) - 1.0  # (L, 3) in the unit cube
     for count in (GLOBAL_POINTS, 4 * GLOBAL_POINTS):  # the second round only where none is feasible
-        us = qmc.scale(sobol.random(count), lower, upper)
+        us = lower + sobol3(drawn, count) * (upper - lower)
+        drawn += count
         table = scorer.scores(us)  # (B, P)
         seen_u.append(us)
         seen_s.append(table)
