@@ -302,7 +302,6 @@ def test_the_papers_orientation_is_solved_where_the_robot_cannot_reach_the_turne
     assert solve_oriented(plan, "rv-7frl")[0] is plan and calls == [1]
 
 
-
 def test_a_run_checked_only_where_it_goes_is_the_run_checked_everywhere():
     """The orientation checks where the scanner may be only at the candidates a run takes
     (``_pick``); on random scores and rooms it chooses what checking every candidate first

@@ -73,7 +73,7 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
             again = dataclasses.replace(tried, path=leaned)
             path, extra = to_path(again)
             try:
-                solved = again, extra, plan_robot(again, robot_model, _from(cell, exc), timings, path=path)
+                solved = again, extra, plan_robot(again, robot_model, cell, timings, path=path)
                 log.info("%s: placement: passes %s leaned to %.0f° from straight down to be reached",
                          os.path.basename(plan.surface.source), _numbers(lean), math.degrees(TILT_CAPS[1]))
                 return solved
@@ -109,17 +109,16 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     raise failure
 
 
-def _from(cell, before):
-    """The cell with the automatic placement trying first where a search placed the part
-    (``before``: a RobotPlan) or came nearest (a PlacementError: the passes it named are then
-    leaned or left out, the rest are reached there)."""
+def _from(cell, failed):
+    """The cell with the automatic placement trying first where the failed search ``failed``
+    (a PlacementError) came nearest: there the passes it named fail and the others are
+    reached, so that with those passes left out it may be taken at once."""
     from ..robot.cell import Cell
 
     cell = cell if cell is not None else Cell()
-    placed = getattr(before, "placed", None)
-    if cell.part is not None or placed is None:
+    if cell.part is not None or getattr(failed, "placed", None) is None:
         return cell
-    return dataclasses.replace(cell, start=placed)
+    return dataclasses.replace(cell, start=failed.placed)
 
 
 #: how many times the passes that no placement reaches are left out before the job fails
@@ -191,9 +190,8 @@ def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
         if got is None:
             raise failure
         return warned(got)
-    near = failure if got is None else got[2]  # the paper's plan tried first where that one was placed
     try:
-        other = solve_reachable(paper, robot_model, _from(cell, near), to_path, timings, warn=False)
+        other = solve_reachable(paper, robot_model, cell, to_path, timings, warn=False)
     except CheckError:
         if got is None:
             raise failure from None

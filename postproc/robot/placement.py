@@ -64,7 +64,8 @@ FINE_CHUNKS = 8
 class PlacementError(CheckError):
     """No placement lets the robot scan every pass; ``unreachable``: the passes (0-based)
     that the best placement found leaves out of reach; ``placed``: that placement's (3,)
-    numbers (:attr:`Placement.u`), or None."""
+    numbers (:attr:`Placement.u`) where it reaches the others, or None (the passes named are
+    those no placement reaches)."""
 
     def __init__(self, problem: str, *, unreachable: tuple[int, ...] = (), nothing: bool = False,
                  placed: np.ndarray | None = None, **where) -> None:
@@ -408,8 +409,9 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
             break
         if (np.vstack(seen_s).max(axis=0) <= 0).all():  # no pass reached at all: fail fast
             break
-        fewest_left = min(int((t[:, scorer.present] <= 0).sum(axis=1).min()) for t in seen_s)
-        if fewest_left <= START_LEFT * len(scorer.present):  # a few out of reach: for the remedies
+        table = np.vstack(seen_s)
+        best_row = table[int(np.argmax(table.min(axis=1)))]  # the placement a failure would name
+        if (best_row[scorer.present] <= 0).sum() <= START_LEFT * len(scorer.present):  # a few out: for the remedies
             break
     all_u = np.clip(np.vstack(seen_u), lower, upper)
     all_s = np.vstack(seen_s)
@@ -441,7 +443,7 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     guard = (", with the flange clear of the robot's base and the scanner's housing above the table"
              if keepout is not None else "")
     nothing = len(never) == len(scorer.present)
-    placed = None if best is None else best[2]  # where the fewest passes fail
+    placed = None  # where the passes named fail and the others are reached, where that is known
     if nothing:
         msg = (f"no placement lets the robot reach any of the {len(never)} passes within the joint limits and "
                f"clear of the wrist singularity{guard} ({len(all_u)} placements tried): the part is beyond "
@@ -453,6 +455,7 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     elif len(left):
         msg = (f"no placement reaches every pass at once: the best of {len(all_u)} tried leaves "
                f"pass{'es' if len(left) > 1 else ''} {_passes(left)} out of reach")
+        placed = best[2]
     else:
         if fewest is not None:  # collisions: the placement that has them on the fewest passes
             failure, placed = fewest
