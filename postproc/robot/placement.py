@@ -11,9 +11,7 @@ threshold); unreachable points score below every reachable placement, by their s
 placement's score is its worst pass's. The search is global then local — scipy's Sobol
 sequence over the three numbers, then a shrinking pattern search from the best few (every
 candidate of a round scored in one vectorised batch), a second and denser
-round where no placement reaches every pass (a small arm and a large part) and the best
-leaves more than ``START_LEFT`` of them out (fewer: the remedies lean or leave out those
-passes, from that placement) — on a thinned
+round where no placement reaches every pass (a small arm and a large part) — on a thinned
 sample of the path (about ``SEARCH_POINTS`` points, so that its cost does not grow with the
 path's); its best distinct placements are scored again on the full sample, and the best of
 those are then solved in full (:func:`~postproc.robot.branches.solve_path`: continuity,
@@ -408,10 +406,6 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         if max(float(t.min(axis=1).max()) for t in seen_s) > 0:
             break
         if (np.vstack(seen_s).max(axis=0) <= 0).all():  # no pass reached at all: fail fast
-            break
-        table = np.vstack(seen_s)
-        best_row = table[int(np.argmax(table.min(axis=1)))]  # the placement a failure would name
-        if (best_row[scorer.present] <= 0).sum() <= START_LEFT * len(scorer.present):  # a few out: for the remedies
             break
     all_u = np.clip(np.vstack(seen_u), lower, upper)
     all_s = np.vstack(seen_s)
