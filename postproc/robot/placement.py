@@ -412,7 +412,7 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     feasible = int((all_s.min(axis=1) > 0).sum())
     span = upper - lower
     tried: list[np.ndarray] = []
-    fewest: tuple[CheckError, np.ndarray] | None = None  # the failure that names the fewest passes, where
+    fewest: tuple[CheckError, np.ndarray] | None = None  # the failure naming the fewest passes, and its u
     best: tuple[float, np.ndarray, np.ndarray] | None = None  # the best fine score seen: (worst, per pass, u)
     for u, s in _rescored(all_u, all_s, fine, scorer is fine, 0.05 * span):
         if best is None or s.min() > best[0]:
