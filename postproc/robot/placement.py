@@ -225,8 +225,9 @@ class _Scorer:
                                                   & (p[..., 2] > k.bottom) & (p[..., 2] < k.top))
             low = (f[..., 2, :3] @ k.corners.T).min(axis=-1) + p[..., 2]  # the tool's lowest corner
             q[:, fi][inside | (low < table[:, None] + k.margin)] = np.nan
-            # the arm: its shoulder, elbow and wrist centre (and between) above the table
-            t = q[:, fi] * opw.sign + opw.offset  # (b, n, 8, 6)
+            # the arm: its shoulder, elbow and wrist centre (and between) above the table; joints
+            # 1 to 3 are the same in both wrist branches (opw.ik: index 4·shoulder + 2·elbow + wrist)
+            t = q[:, fi, :, ::2, :3] * opw.sign[:3] + opw.offset[:3]  # (b, n, 4, 3)
             c1, s1 = np.cos(t[..., 0]), np.sin(t[..., 0])
             kk, psi = np.hypot(opw.a2, opw.c3), np.arctan2(opw.a2, opw.c3)
             xs = [np.full_like(c1, opw.a1), opw.a1 + opw.c2 * np.sin(t[..., 1])]
@@ -252,20 +253,17 @@ class _Scorer:
                 if not len(pts):
                     continue
                 ca, sa = np.cos(turn), np.sin(turn)
-                across, along = pts[:, 0, None, None, None], pts[:, 1, None, None, None]  # (K, 1, 1, 1)
-                low = jz + along * ca - across * sa < table[:, None, None] + k.margin  # (K, b, n, 8)
+                across, along, sideways = (pts[:, c, None, None, None] for c in range(3))  # (K, 1, 1, 1)
+                low = jz + along * ca - across * sa < table[:, None, None] + k.margin  # (K, b, n, 4)
                 if not low.any():
                     continue
-                at = np.nonzero(low)  # below the table's top: over the table, or beside it?
-                cell = at[1:]
-                corner = pts[at[0]]
-                x = jx[cell] + corner[:, 1] * sa[cell] + corner[:, 0] * ca[cell]
-                side = opw.b + corner[:, 2]
-                px, py = c1[cell] * x - s1[cell] * side, s1[cell] * x + c1[cell] * side
-                row = at[1]  # the placement
-                over = (px > lo[row, 0]) & (px < hi[row, 0]) & (py > lo[row, 1]) & (py < hi[row, 1])
-                hit[tuple(i[over] for i in cell)] = True
-            q[:, fi][hit] = np.nan
+                x = jx + along * sa + across * ca  # below the table's top: over the table, or beside it?
+                side = opw.b + sideways
+                px, py = c1 * x - s1 * side, s1 * x + c1 * side
+                over = ((px > lo[:, 0, None, None]) & (px < hi[:, 0, None, None])
+                        & (py > lo[:, 1, None, None]) & (py < hi[:, 1, None, None]))
+                hit |= (low & over).any(axis=0)
+            q[:, fi][np.repeat(hit, 2, axis=-1)] = np.nan
 
     def _pass_scores(self, q: np.ndarray) -> np.ndarray:
         """q: (B, F, n, 8, 6) → (B, P): per pass (samples ``starts``…), per flip and branch, the
@@ -279,7 +277,7 @@ class _Scorer:
         nan = np.isnan(qs)
         bad = nan.any(-1)  # (B, F, n, 8)
         share = np.add.reduceat(bad, starts, axis=2) / self.counts[:, None]  # (B, F, P', 8)
-        qu = np.unwrap(np.where(nan, 0.0, qs), axis=2)  # a pass's unwrapping, up to whole turns
+        qu = _unwrap(np.where(nan, 0.0, qs))  # a pass's unwrapping, up to whole turns
         jump = np.zeros(bad.shape, dtype=bool)
         jump[:, :, :-1] = (np.abs(np.diff(qu, axis=2)) > self.max_step).any(-1) & self.pair[:-1, None]
         broken = np.logical_or.reduceat(bad | jump, starts, axis=2)  # (B, F, P', 8)
@@ -308,6 +306,16 @@ class _Scorer:
         else:
             res[:, self.present] = best.max(axis=1)
         return res
+
+
+def _unwrap(q: np.ndarray) -> np.ndarray:
+    """``np.unwrap(q, axis=2)`` for angles in (−π, π] (steps below 2π): a step past π is a
+    whole turn the other way."""
+    d = np.diff(q, axis=2)
+    turns = (d < -math.pi).astype(np.int8) - (d > math.pi)
+    out = q.copy()
+    out[:, :, 1:] += (2 * math.pi) * np.cumsum(turns, axis=2, dtype=np.int32)
+    return out
 
 
 def _samples(path: ScanPath, run: np.ndarray, step: float = SAMPLE_STEP, turn: float = SAMPLE_TURN) -> np.ndarray:
