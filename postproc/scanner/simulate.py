@@ -224,7 +224,7 @@ def _crossings(points: np.ndarray, ids: np.ndarray, c0: np.ndarray, w: np.ndarra
     ``ids`` from ahead to behind: (sample ids, frame index k, fraction t in [0, 1] towards
     k + 1), every crossing (a plane that turns fast can pass a point more than once)."""
     p = points[ids]
-    side = np.einsum("sx,kx->sk", p, w) - np.einsum("kx,kx->k", c0, w)[None, :]  # (n, m)
+    side = p @ w.T - np.einsum("kx,kx->k", c0, w)[None, :]  # (n, m)
     s_id, k = np.nonzero((side[:, :-1] >= 0) & (side[:, 1:] < 0))
     a, b = side[s_id, k], side[s_id, k + 1]
     return ids[s_id], k, np.clip(a / (a - b), 0.0, 1.0)
@@ -318,7 +318,8 @@ def simulate(mesh: Mesh, surface: Surface, path: ScanPath, scanner: Scanner,
     noise = scanner.noise(depth, np.arccos(np.clip(cos_v, -1.0, 1.0)))
 
     n_pass = path.n_passes
-    pairs = np.unique(np.stack([pas[good], ids[good]], 1), axis=0) if good.any() else np.zeros((0, 2), np.int64)
+    key = np.unique(pas[good].astype(np.int64) * n_s + ids[good])  # (pass, sample) pairs, sorted so
+    pairs = np.stack([key // n_s, key % n_s], 1)
     sample_passes = np.bincount(pairs[:, 1], minlength=n_s) if len(pairs) else np.zeros(n_s, np.int64)
     # the reason of a sample never digitized: its nearest miss (camera > view > range > occluded > not swept)
     why = np.full(n_s, NOT_SWEPT, dtype=np.int64)
