@@ -216,3 +216,51 @@ def test_a_plan_of_every_side_that_fails_on_the_robot_is_planned_from_above(monk
     monkeypatch.setattr(robot, "_plan_timed", lambda p, *a, **k: (_ for _ in ()).throw(CheckError("x")))
     with pytest.raises(CheckError):
         robot.plan_timed(up, "rv-7frl")
+
+
+def test_a_pass_still_too_near_after_the_remedies_is_left_out_and_named(monkeypatch, caplog):
+    """timed_plan: where a plan of every side still comes too near on the robot after the
+    remedies (here the arm near itself on the linking move into pass 2, faked once), that
+    pass is left out, named with its patch, kept as lost to a collision, and the rest is
+    timed from the same placement; the passes of other patches stay."""
+    import dataclasses
+
+    import postproc.motion.timing as timing
+    import postproc.robot.collision as collision
+    from postproc.pipeline import PlanSettings, plan_mesh
+    from postproc.pipeline.timed import timed_plan
+    from postproc.robot.collision import Contact
+
+    plan = plan_mesh(_box(), PlanSettings())
+    real_sampled, real_check = timing.sampled, collision.check_samples
+    trajs, checks = [], []
+
+    def recorded(traj, *a, **kw):
+        trajs.append(real_sampled(traj, *a, **kw))
+        return trajs[-1]
+
+    def faked(scene, q, wanted, *a, **kw):
+        got = real_check(scene, q, wanted, *a, **kw)
+        if len(q) < 1000:  # the placement's checks
+            return got
+        checks.append(len(q))
+        if len(checks) > 1:
+            return got
+        traj = trajs[-1]
+        link = next(m for m in traj.moves if m.kind == "link" and m.pass_no == 2)
+        i = int(np.searchsorted(traj.t, link.start + 0.5 * link.duration))
+        near = Contact(0.002, i, "link_4", "base")
+        return dataclasses.replace(got, below=[(i, near)])
+
+    monkeypatch.setattr(timing, "sampled", recorded)
+    monkeypatch.setattr(collision, "check_samples", faked)
+    with caplog.at_level("WARNING", logger="scanpost"):
+        tp = timed_plan(plan, "rv-7frl")
+    solved = tp.robot_plan.plan
+    assert len(checks) == 2 and not tp.clearance.below
+    assert solved.path.n_passes == plan.path.n_passes - 1
+    assert solved.collided is not None and solved.collided.n_passes == 1
+    kept = solved.collided.position
+    np.testing.assert_allclose(kept, plan.path.position[plan.path.pass_index == 1])
+    assert "leaving pass 2 of" in caplog.text and "the link_4 comes within 2.0 mm of the base" in caplog.text
+    assert "patch " in caplog.text  # the patch that loses it, with its area

@@ -230,8 +230,11 @@ def _numbers(passes: list[int]) -> str:
     return ", ".join(str(p + 1) for p in passes[:8]) + (" …" if len(passes) > 8 else "")
 
 
-def _drop_passes(plan: Plan, passes: list[int]) -> Plan:
-    """The plan without ``passes`` (0-based), the others renumbered; they go to ``dropped``."""
+def _drop_passes(plan: Plan, passes: list[int], collided: bool = False) -> Plan:
+    """The plan without ``passes`` (0-based), the others renumbered; they go to ``dropped``
+    (out of reach), or to ``collided`` (kept clear of a collision), with those left out before."""
+    from ..planning.ordering import concatenate
+
     path = plan.path
     out = np.isin(path.pass_index, passes)
 
@@ -248,7 +251,12 @@ def _drop_passes(plan: Plan, passes: list[int]) -> Plan:
     patches = []
     for i, p in enumerate(plan.patches):
         n = len(np.unique(kept.pass_index[kept.patch_index == i])) if kept.patch_index is not None else p.passes
+        why = "kept clear of a collision" if collided else "out of reach"
         note = p.note if n == p.passes else \
-            (p.note or (f"{p.passes - n} of its {p.passes} passes out of reach" if n else "out of reach"))
+            (p.note or (f"{p.passes - n} of its {p.passes} passes {why}" if n else why))
         patches.append(dataclasses.replace(p, passes=n, note=note))
-    return dataclasses.replace(plan, path=kept, patches=tuple(patches), dropped=subset(np.flatnonzero(out)))
+    left = subset(np.flatnonzero(out))
+    before = plan.collided if collided else plan.dropped
+    if before is not None and len(before.position):
+        left = concatenate([before, left], [0, 0])
+    return dataclasses.replace(plan, path=kept, patches=tuple(patches), **{"collided" if collided else "dropped": left})

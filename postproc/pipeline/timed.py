@@ -97,14 +97,15 @@ def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
 
 def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
                scan_speed: float | None = None, override: float = 1.0,
-               rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
+               rate: float = 250.0, rise: int = 0, replan: int = 0, leave: int = 0) -> TimedPlan:
     """Condition the path, solve the IK on it (:func:`solve_reachable`), time it (TOPP-RA +
     ruckig) and check it for collisions. Where only linking moves come too near the part or
     the table, every crossing rises to the clearance height, then twice that (``rise``: how many times so
     far); where the scanner (or the wrist) comes too near while scanning (the smoothing turned
     it), the part is planned again with the housing ``REPLAN_MARGIN`` farther, twice at most
-    (``replan``);
-    any other collision is a CheckError naming where. The plan as solved is
+    (``replan``); where a plan of every side still comes too near, the passes whose moves do
+    are left out (reported as lost to a collision), ``LEAVE_ROUNDS`` times at most
+    (``leave``); any other collision is a CheckError naming where. The plan as solved is
     ``TimedPlan.robot_plan.plan``."""
     from ..motion.conditioning import Conditioning, condition
     from ..motion.timing import TimingSettings, sampled, time_path
@@ -161,7 +162,8 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
                  collision_message(clearance, traj, m.collision, rp), wider.motion.clearance * 1e3)
         wider = dataclasses.replace(wider, part=None if cell is None else cell.part,  # placed anew,
                                     start=rp.placed)  # where it was first
-        return timed_plan(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1)
+        return timed_plan(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1,
+                          replan, leave)
     if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj) \
             and _scanner_near(clearance):
         from ..robot.cell import Cell
@@ -173,10 +175,45 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
                  collision_message(clearance, traj, rp.cell.motion.collision, rp), (wider.margin - s.margin) * 1e3)
         again = plan_mesh(original.mesh, wider, original.timings)
         start = dataclasses.replace(cell if cell is not None else Cell(), start=rp.placed)  # placed where it was first
-        return timed_plan(again, robot_model, start, conditioning, scan_speed, override, rate, rise, replan + 1)
+        return timed_plan(again, robot_model, start, conditioning, scan_speed, override, rate, rise, replan + 1,
+                          leave)
     if clearance.below:
-        raise CheckError(collision_message(clearance, traj, rp.cell.motion.collision, rp), stage="collision")
+        problem = collision_message(clearance, traj, rp.cell.motion.collision, rp)
+        kept = _without_collisions(plan, clearance, traj, problem) if leave < LEAVE_ROUNDS else None
+        if kept is None:
+            raise CheckError(problem, stage="collision")
+        from ..robot.cell import Cell
+
+        start = dataclasses.replace(cell if cell is not None else Cell(), start=rp.placed)  # placed where it was
+        return timed_plan(kept, robot_model, start, conditioning, scan_speed, override, rate, rise, replan,
+                          leave + 1)
     return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings, clearance=clearance)
+
+
+#: how many times a plan of every side leaves out the passes that still come too near
+LEAVE_ROUNDS = 2
+
+
+def _without_collisions(plan: Plan, clearance, traj, problem: str) -> Plan | None:
+    """The plan of every side without the passes whose moves (their scanning, or the linking
+    moves to and from them) came too near (``clearance.below``), with a warning naming them
+    and the patches that lose them; None for any other plan, where a move to or from home
+    came too near, or where no pass would be left."""
+    from .remedies import _drop_passes, _lost_patches, _numbers
+
+    viewed = plan.segmentation is not None and getattr(plan.segmentation, "views", None) is not None
+    moves = [_move_at(traj, i) for i, _ in clearance.below]
+    if not viewed or any(m.pass_no == 0 for m in moves):
+        return None
+    passes = sorted({m.pass_no - 1 for m in moves})
+    if len(passes) >= plan.path.n_passes:
+        return None
+    kept = _drop_passes(plan, passes, collided=True)
+    lost = _lost_patches(plan, kept)
+    log.warning("%s: collision: %s; leaving pass%s %s of %d out (their area is reported as lost to a "
+                "collision)%s", os.path.basename(plan.surface.source), problem, "es" if len(passes) > 1 else "",
+                _numbers(passes), plan.path.n_passes, "; " + "; ".join(lost) if lost else "")
+    return kept
 
 
 #: how much farther the planner keeps the housing each time the timed trajectory still came
