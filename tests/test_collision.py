@@ -413,3 +413,45 @@ def test_every_pair_near_a_sample_is_made_exact():
     found = check_samples(Stub(), np.zeros((1, 6)), 0.005)
     assert found.smallest.first == "b" and found.smallest.distance == pytest.approx(0.0045)
     assert [(i, c.first) for i, c in found.below] == [(0, "b")]
+
+
+def test_a_near_miss_after_a_loose_bound_below_the_clearance_is_not_stepped_over():
+    """A body closing in on the part from 5.2 to 4.8 mm by less than FINE (0.5 mm) over the
+    samples, its bound 1 mm loose: the first bound (4.2 mm) is below the 5 mm clearance but
+    its exact distance is not; the steps from there must follow the exact distance, so the
+    samples nearer than 5 mm are found (they were stepped over)."""
+    from postproc.robot.collision import Body, Contact
+
+    s = np.linspace(0.0, 1.0, 200)
+    q = np.zeros((len(s), 6))
+    q[:, 0] = s * 0.0004 / 1.1  # the body's displacement bound: 1.1 × |Δq| × reach (1 m)
+
+    def exact_at(qi):
+        return 0.0052 - 0.0004 * qi[0] / (0.0004 / 1.1)
+
+    class Robot:
+        @staticmethod
+        def fk_fast(q):
+            return np.tile(np.eye(4), (len(q), 1, 1))
+
+    class Stub:
+        robot = Robot()
+        bodies = [Body("a", 3, "box", (0.1, 0.1, 0.1), np.eye(4), np.zeros(3), 0.1)]
+
+        def distances(self, qi, best=math.inf, clearance=0.0):
+            d = exact_at(qi) - 0.001
+            return np.array([d]), [Contact(d, -1, "a", "part")], [np.eye(4)]
+
+        def reach(self, qi, poses):
+            return np.ones((1, 6))
+
+        def exact(self, qi, first, second):
+            return exact_at(qi)
+
+        def nearer(self, qi, first, second, than):
+            return exact_at(qi) < than
+
+    found = check_samples(Stub(), q, 0.005)
+    assert found.below, "the samples below 5 mm were stepped over"
+    assert all(exact_at(q[i]) < 0.005 for i, _ in found.below)
+    assert found.smallest.distance < 0.005
