@@ -312,7 +312,15 @@ def choose_rest(part: Part, mesh: Mesh) -> tuple[np.ndarray, str, list[dict]]:
     z = np.array([0.0, 0.0, 1.0])
     ups, probs = [z], [None]
     try:
-        poses, prob = trimesh.poses.compute_stable_poses(trimesh.Trimesh(part.vertices, part.faces, process=False))
+        mesh_tm = trimesh.Trimesh(part.vertices, part.faces, process=False)
+        hull = mesh_tm.convex_hull
+        # the centre of mass strictly inside the hull (trimesh draws it again until it is, for
+        # ever where it is not): the part's own where it is a closed solid, else the hull's
+        com = mesh_tm.center_mass if mesh_tm.is_watertight else hull.center_mass
+        if not _inside_hull(com, hull):
+            com = hull.center_mass
+        poses, prob = trimesh.poses.compute_stable_poses(mesh_tm, center_mass=com) \
+            if _inside_hull(com, hull) else ([], [])
     except Exception:  # a degenerate hull (a flat sheet): as the file has it
         poses, prob = [], []
     near = math.cos(math.radians(5.0))
@@ -356,6 +364,11 @@ def choose_rest(part: Part, mesh: Mesh) -> tuple[np.ndarray, str, list[dict]]:
     return u, (f"laid on its stable pose with up ({', '.join(f'{x:.3g}' for x in u)}) in the part frame "
                f"(--up to choose another): {100 * scored[best]['accessible_share']:.1f} % of the area accessible, "
                f"{100 * score[best]:.1f} % scored; {why}"), scored
+
+
+def _inside_hull(point: np.ndarray, hull) -> bool:
+    """True where ``point`` (3,) is strictly inside the convex ``hull`` (a trimesh)."""
+    return bool(np.all(np.einsum("ij,ij->i", point - hull.triangles_center, hull.face_normals) < 0))
 
 
 def _labels(part: Part, mesh: Mesh, dirs: np.ndarray, room: np.ndarray, sides: np.ndarray, up: np.ndarray,
