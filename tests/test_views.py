@@ -118,7 +118,7 @@ def test_an_open_tube_past_180_degrees_is_scanned_on_its_flanks(cli, tmp_path):
     """An open half tube wrapping 200°, R 40: every side of it is accessible, the flanks get
     views of their own, and the passes digitize 97 % of its whole surface (simulated)."""
     f = write_stl(_tube(), tmp_path / "tube.stl")
-    run = cli("simulate", f, "--report", tmp_path / "r.json")
+    run = cli("simulate", f, "--up", "0,0,1", "--report", tmp_path / "r.json")  # the arch as its file has it
     assert run.code == 0, run.err
     r = json.loads((tmp_path / "r.json").read_text())
     assert r["coverage_of"].startswith("every face not facing the table")
@@ -127,7 +127,7 @@ def test_an_open_tube_past_180_degrees_is_scanned_on_its_flanks(cli, tmp_path):
     assert r["coverage"] >= 0.97 and r["coverage_up"] >= 0.97
     beams = [p["view"] for p in r["patches"] if p["passes"]]
     assert min(b[2] for b in beams) < -0.9 and sum(abs(b[0]) > 0.5 for b in beams) >= 2  # the top and both flanks
-    up = cli("simulate", f, "--views", "up", "--report", tmp_path / "u.json")
+    up = cli("simulate", f, "--up", "0,0,1", "--views", "up", "--report", tmp_path / "u.json")
     assert up.code == 0, up.err
     u = json.loads((tmp_path / "u.json").read_text())
     assert u["coverage_sides"] < r["coverage_sides"] - 0.1  # from above only, the flanks are missed
@@ -170,8 +170,8 @@ def test_second_setup_turns_the_box_over_and_merges_the_coverage(cli, tmp_path):
 
 def test_a_bar_standing_on_its_end_is_laid_flat_with_up_auto(cli, tmp_path):
     """A 40 × 20 × 200 mm bar standing on its end in its file, which it would not rest on: --up
-    auto lays it on a stable side (its long faces up and down), and says so; without it the
-    file's +z stays up."""
+    auto (the default) lays it on a stable side (its long faces up and down), and says so;
+    with --up 0,0,1 the file's +z stays up."""
     import trimesh
 
     bar = trimesh.creation.box((0.04, 0.02, 0.2))
@@ -185,10 +185,13 @@ def test_a_bar_standing_on_its_end_is_laid_flat_with_up_auto(cli, tmp_path):
     assert r["rest"]["why"].startswith("laid on its stable pose") and "rests" in run.err
     assert r["scannable_area_mm2"] == pytest.approx(2 * (40 * 200 + 40 * 20 + 20 * 200) - 20 * 200, rel=1e-6)
     assert "it would not rest on a table" in r["rest"]["why"]
-    run = cli("plan", f, "--report", tmp_path / "b.json", "-o", tmp_path / "b.csv")
+    run = cli("plan", f, "--report", tmp_path / "d.json", "-o", tmp_path / "d.csv")
+    assert run.code == 0, run.err
+    assert json.loads((tmp_path / "d.json").read_text())["up"] == r["up"]  # the default
+    run = cli("plan", f, "--up", "0,0,1", "--report", tmp_path / "b.json", "-o", tmp_path / "b.csv")
     assert run.code == 0, run.err
     r = json.loads((tmp_path / "b.json").read_text())
-    assert r["up"] == [0.0, 0.0, 1.0] and r["rest"]["why"].startswith("as the file has it")
+    assert r["up"] == [0.0, 0.0, 1.0] and r["rest"]["why"].startswith("as given")
 
 
 def test_a_plan_of_every_side_that_fails_on_the_robot_is_planned_from_above(monkeypatch, caplog):
@@ -264,3 +267,25 @@ def test_a_pass_still_too_near_after_the_remedies_is_left_out_and_named(monkeypa
     np.testing.assert_allclose(kept, plan.path.position[plan.path.pass_index == 1])
     assert "leaving pass 2 of" in caplog.text and "the link_4 comes within 2.0 mm of the base" in caplog.text
     assert "patch " in caplog.text  # the patch that loses it, with its area
+
+
+def test_the_resting_pose_of_an_open_tube_is_chosen_without_hanging():
+    """trimesh draws the centre of mass again until it falls inside the convex hull — for
+    ever where the mesh's own is outside it (an open tube is no solid: its centre of mass
+    is meaningless); the hull's centre is taken there. The tube lies on its side as its
+    file has it (none of its 21 sides is 5 % probable, nor an end)."""
+    import signal
+
+    from postproc.planning.views import choose_rest
+
+    from conftest import cylinder
+
+    part, mesh = _prepared(cylinder(radius=0.04, length=0.2, angle=2 * np.pi, n=21, m=65))
+    signal.signal(signal.SIGALRM, lambda *_: (_ for _ in ()).throw(TimeoutError("choose_rest hangs")))
+    signal.alarm(60)
+    try:
+        up, why, scored = choose_rest(part, mesh)
+    finally:
+        signal.alarm(0)
+    np.testing.assert_allclose(up, [0.0, 0.0, 1.0])
+    assert "as the file has it" in why

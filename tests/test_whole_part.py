@@ -290,7 +290,8 @@ def test_surface_under_an_overhang_is_left_alone(cli, tmp_path):
     m = part.to_mesh()
     path = tmp_path / "table.stl"
     trimesh.Trimesh(np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts)).export(path)
-    run = cli("plan", path, "--views", "up", "-o", tmp_path / "p.csv", "--report", tmp_path / "r.json")
+    run = cli("plan", path, "--views", "up", "--up", "0,0,1", "-o", tmp_path / "p.csv", "--report",
+              tmp_path / "r.json")  # as the file has it (turned over, the plate would face up)
     assert run.code == 0, run.err
     z = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)[:, 4]
     assert z.min() > 200 - 1e-6  # every pass from above on the table top

@@ -73,11 +73,11 @@ def add_planning(parser: argparse.ArgumentParser) -> None:
     add_part_file(g)
     add_plan_faces(g)
     g.add_argument("--up", type=_up, metavar="X,Y,Z|auto",
-                   help="the part's up as it rests (part frame, towards the scanner; default: the "
-                        "file's +z, or the cell's [part] up; auto: the file's +z where the part "
-                        "rests so on a table and no stable pose lets the scanner reach clearly "
-                        "more, else its best stable pose): closed parts, meshes of several pieces "
-                        "and sheets that wrap round are scanned whole, in patches")
+                   help="the part's up as it rests (part frame, towards the scanner; default and "
+                        "auto: the file's +z where the part rests so on a table and no stable pose "
+                        "lets the scanner reach clearly more, else its best stable pose, or the "
+                        "cell's [part] up; 0,0,1: as the file has it): closed parts, meshes of "
+                        "several pieces and sheets that wrap round are scanned whole, in patches")
     g.add_argument("--view", type=_vector, metavar="X,Y,Z",
                    help="scan only the faces that look towards this direction (part frame, from "
                         "the part to the scanner): one patch")
@@ -150,7 +150,7 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
         bridge=None if args.bridge is None else args.bridge * 1e-3,
         tessellation=None if args.tessellation is None else args.tessellation * 1e-3,
         plan_faces=getattr(args, "plan_faces", PLAN_FACES),
-        choose_rest=args.up == "auto",
+        choose_rest=True,  # unless up is given (--up, the cell's [part] up)
         **{**extra, "up": args.up if args.up not in (None, "auto") else extra.get("up")})
     return settings.validate()
 

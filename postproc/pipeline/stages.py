@@ -57,6 +57,9 @@ class PlanSettings:
     indices) that no view is planned for: digitized in an earlier set-up
     (:mod:`~postproc.pipeline.setups`). rest: how ``up`` was chosen, in words, where the
     planner chose it (:func:`~postproc.planning.views.choose_rest`); "" where it was given.
+    choose_rest: where ``up`` is None, a closed part rests on the pose
+    :func:`~postproc.planning.views.choose_rest` chooses (its file's own where that rests on a
+    table and no stable pose scores clearly better); False: as its file has it (+z up).
     orientation: "visibility" (the scanner turned to see the most of its whole laser line,
     :mod:`~postproc.planning.orientation`; ISOvScan and adaptive) or "normal" (the paper's:
     the beam along the surface normal at the driven point). The zigzag keeps its constant
@@ -80,7 +83,7 @@ class PlanSettings:
     views: str = "all"
     skip_faces: tuple[int, ...] = ()
     rest: str = ""
-    choose_rest: bool = False
+    choose_rest: bool = True
 
     def validate(self) -> PlanSettings:
         from ..geometry.cad import TESSELLATION_RANGE
