@@ -315,3 +315,28 @@ def test_the_placement_search_sobol_points_are_scipys():
     first, then = ref.random(512), ref.random(2048)
     np.testing.assert_array_equal(sobol3(0, 512), first)
     np.testing.assert_array_equal(sobol3(512, 2048), then)
+
+
+def test_the_global_search_stops_once_enough_placements_reach_every_pass(monkeypatch):
+    """A 500 × 350 mm plate on two robots: many placements reach it, so the global round
+    stops after its first chunks of Sobol points (fewer placements scored), and the local
+    searches from the best of those find a placement as good as the whole round's (its worst
+    margin, below the local search's 45° cap here, within 1°)."""
+    import postproc.robot.placement as placement
+
+    surf = select_surface(plane(width=0.5, height=0.35, n=31, m=21))
+    path = isovscan(surf, flatten(surf), ZEPHYR, 0.06545)
+
+    def worst(jp):
+        return min(float(jp.limit_margin.min()), float(jp.wrist.min()))
+
+    for model in ("rv-7frl", "kr6-r900-sixx"):
+        robot = load_robot(model)
+        tool = tool_for(robot)
+        monkeypatch.setattr(placement, "FEASIBLE_ENOUGH", 32)
+        early, jp = place_part(robot, path, tool)
+        monkeypatch.setattr(placement, "FEASIBLE_ENOUGH", 10**9)  # every Sobol point of the round
+        whole, jp_whole = place_part(robot, path, tool)
+        assert early.tried <= whole.tried - placement.GLOBAL_CHUNK, model
+        assert worst(jp_whole) < placement.LOCAL_CAP, model  # the comparison means something
+        assert worst(jp) >= worst(jp_whole) - math.radians(1.0), model

@@ -45,6 +45,10 @@ SOLVED = 12
 #: pattern of points about each (a Sobol cube of ±LOCAL_STEP of the range, shrinking by
 #: LOCAL_SHRINK a round), scored together
 GLOBAL_POINTS = 512
+#: ... drawn in chunks of GLOBAL_CHUNK, the round's global part ending once FEASIBLE_ENOUGH of
+#: them reach every pass (the local searches then start from the best of those)
+GLOBAL_CHUNK = 128
+FEASIBLE_ENOUGH = 32
 LOCAL_STARTS = 4
 LOCAL_POINTS = 16
 LOCAL_ROUNDS = 5
@@ -389,9 +393,14 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
 
     pattern = 2.0 * sobol3(0, LOCAL_POINTS) - 1.0  # (L, 3) in the unit cube
     for count in (GLOBAL_POINTS, 4 * GLOBAL_POINTS):  # the second round only where none is feasible
-        us = lower + sobol3(drawn, count) * (upper - lower)
-        drawn += count
-        table = scorer.scores(us)  # (B, P)
+        # the Sobol points in chunks, until FEASIBLE_ENOUGH of them reach every pass
+        us, table = np.zeros((0, 3)), np.zeros((0, scorer.passes))
+        for a in range(0, count, GLOBAL_CHUNK):
+            more = lower + sobol3(drawn, min(GLOBAL_CHUNK, count - a)) * (upper - lower)
+            drawn += len(more)
+            us, table = np.vstack([us, more]), np.vstack([table, scorer.scores(more)])  # (B, P)
+            if int((table.min(axis=1) > 0).sum()) >= FEASIBLE_ENOUGH:
+                break
         seen_u.append(us)
         seen_s.append(table)
         worst = table.min(axis=1)
