@@ -13,10 +13,9 @@ the next is the farthest whose joint motion cannot have moved any body by more t
 distance above the clearance wanted, nor by more than max(1 mm, 10 %) of its distance (each
 joint's turn times the body's reach from that joint's axis: conservative advancement), so no
 contact is stepped over and the smallest distance is found within that much (and where it is
-made exact, the samples next to it are searched for a nearer one); a bound within
-max(1 mm, 10 %) above the clearance, or below it, is made exact at once, so that the steps
-near a near miss follow the exact distance (only a body nearer than the clearance, a
-collision found, steps on by ``FINE``). The distance of
+made exact, the samples next to it are searched for a nearer one); a bound below the
+clearance is made exact at once, so that the steps near a near miss follow the exact
+distance (only a body nearer than the clearance, a collision found, steps on by ``FINE``). The distance of
 a body near the part is a lower bound within max(1 mm, 10 %) of it: the distance to the
 nearest of the points spread over the part less how far the part can be from them, where
 that is within the tolerance (a BVH distance query of a box over a finely meshed face visits
@@ -526,14 +525,14 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
     slices = [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:])]
     radii = [r for _, r in local]
     index = {b.name: k for k, b in enumerate(scene.bodies)}
-    near_enough = clearance + float(tolerance(clearance))
+    near_enough = clearance  # a bound above it is a lower bound: half of what is above holds
     i, last_step = 0, 16
     while i < n:
         dist, found, poses = scene.distances(q[i], best.distance, clearance)
         evaluated += 1
         contacts[i] = [Contact(c.distance, i, c.first, c.second) for c in found]
         if any(c.distance < near_enough for c in contacts[i]):
-            # bounds this near the clearance made exact: the steps from here follow the exact
+            # bounds below the clearance made exact: the steps from here follow the exact
             # distance, so that a near miss is not stepped over
             for m, c in enumerate(contacts[i]):
                 if c.distance < near_enough:
