@@ -271,13 +271,13 @@ def choose_views(part: Part, mesh: Mesh, up: np.ndarray, scanner: Scanner, keep:
                  normal_open=open_, candidates=len(cands))
 
 
-def _draw(pool: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(faces, weights m²): the faces ``pool`` (indices), or at most ``MAX_POINTS`` of them
-    drawn by area (a fixed seed), each then standing for an equal share of their area."""
+def _draw(pool: np.ndarray, area: np.ndarray, most: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """(faces, weights m²): the faces ``pool`` (indices), or at most ``most`` of them drawn by
+    area (a fixed seed), each then standing for an equal share of their area."""
     weight = area[pool]
-    if len(pool) > MAX_POINTS:
+    if len(pool) > most:
         rng = np.random.default_rng(0)
-        pick = np.unique(rng.choice(len(pool), size=MAX_POINTS, replace=True, p=weight / weight.sum()))
+        pick = np.unique(rng.choice(len(pool), size=most, replace=True, p=weight / weight.sum()))
         weight = np.full(len(pick), weight.sum() / len(pick))
         pool = pool[pick]
     return pool, weight
@@ -292,6 +292,9 @@ REST_POSES = 6
 #: another scores this share of the part's area more; stable poses less probable than
 #: REST_STABLE (on a needle's point) are not tried
 REST_SIDE = 0.6
+#: the poses are scored on at most this many faces (area-weighted draw, fixed seed): a share
+#: to about a point, against the REST_GAIN asked of another pose
+REST_POINTS = 2000
 REST_GAIN = 0.05
 REST_STABLE = 0.05
 
@@ -339,7 +342,7 @@ def choose_rest(part: Part, mesh: Mesh) -> tuple[np.ndarray, str, list[dict]]:
     lo, hi = bounds(verts)
     scale = float(np.linalg.norm(hi - lo))
     centre = part.vertices[part.faces].mean(axis=1)
-    rows, weight = _draw(np.arange(len(part.faces)), part.areas)
+    rows, weight = _draw(np.arange(len(part.faces)), part.areas, REST_POINTS)
     total = float(part.areas.sum())
     scored = []
     for u, p in zip(ups, probs):
