@@ -289,3 +289,35 @@ def test_the_resting_pose_of_an_open_tube_is_chosen_without_hanging():
         signal.alarm(0)
     np.testing.assert_allclose(up, [0.0, 0.0, 1.0])
     assert "as the file has it" in why
+
+
+def test_passes_are_left_out_to_a_collision_only_in_the_last_plan_tried(monkeypatch):
+    """_plan_timed: the whole-line orientation's plan is tried without leaving passes out to
+    a collision; where it collides, the paper's orientation's plan is tried, and it may leave
+    them out; where there is no paper's plan, the same plan is tried again leaving them out.
+    A failure that is no collision is not retried so."""
+    import postproc.pipeline.timed as timed
+    from postproc.errors import CheckError
+    from postproc.pipeline import PlanSettings, plan_mesh
+
+    plan = plan_mesh(_box(), PlanSettings())
+    calls = []
+
+    def fake(p, *args, leave=0, **kw):
+        calls.append((p, leave))
+        if len(calls) == 1:
+            raise CheckError("the link_4 comes within 4.5 mm of the link_1", stage=stage)
+        return "timed"
+
+    monkeypatch.setattr(timed, "timed_plan", fake)
+    for paper, stage in (("paper", "collision"), (None, "collision")):
+        calls.clear()
+        monkeypatch.setattr(timed, "paper_plan", lambda p, paper=paper: paper)
+        assert timed._plan_timed(plan, "rv-7frl") == "timed"
+        assert calls == [(plan, timed.LEAVE_ROUNDS), (paper or plan, 0)]
+    calls.clear()
+    monkeypatch.setattr(timed, "paper_plan", lambda p: None)
+    stage = "placement"
+    with pytest.raises(CheckError):
+        timed._plan_timed(plan, "rv-7frl")
+    assert calls == [(plan, timed.LEAVE_ROUNDS)]

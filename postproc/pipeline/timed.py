@@ -80,16 +80,22 @@ def from_above(plan: Plan, exc: CheckError) -> Plan:
 def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
                 scan_speed: float | None = None, override: float = 1.0,
                 rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
-    """:func:`plan_timed` without the fallback to ``views="up"``."""
+    """:func:`plan_timed` without the fallback to ``views="up"``. Passes are left out to a
+    collision (``LEAVE_ROUNDS``) only in the last plan tried: the paper's orientation's plan
+    where the whole-line orientation's fails, which may clear every pass (the machined block:
+    the arm near itself on one pass of the whole-line plan, none of the paper's)."""
     s = plan.settings
     if s.orientation != "visibility" or s.strategy == "zigzag" or plan.mesh is None:
         return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
     try:
-        return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+        return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan,
+                          leave=LEAVE_ROUNDS)
     except CheckError as exc:
         paper = None if getattr(exc, "nothing", False) else paper_plan(plan)
         if paper is None:
-            raise
+            if exc.stage != "collision":
+                raise
+            return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
         log.warning("%s: the whole-line orientation's plan fails on the robot (%s); the paper's orientation "
                     "is used", os.path.basename(plan.surface.source), exc.problem)
         return timed_plan(paper, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
