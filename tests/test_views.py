@@ -294,29 +294,48 @@ def test_the_resting_pose_of_an_open_tube_is_chosen_without_hanging():
 def test_passes_are_left_out_to_a_collision_only_in_the_last_plan_tried(monkeypatch):
     """_plan_timed: the whole-line orientation's plan is tried without leaving passes out to
     a collision; where it collides, the paper's orientation's plan is tried, and it may leave
-    them out; where there is no paper's plan, the same plan is tried again leaving them out.
-    A failure that is no collision is not retried so."""
+    them out; where that digitizes 5 % of the surface less than the whole-line plan would, the
+    whole-line plan is tried again leaving them out, and kept where it digitizes more; where
+    there is no paper's plan, the same plan is tried again so. A failure that is no collision
+    is not retried so."""
+    from types import SimpleNamespace
+
+    import postproc.pipeline.stages as stages
     import postproc.pipeline.timed as timed
     from postproc.errors import CheckError
     from postproc.pipeline import PlanSettings, plan_mesh
 
     plan = plan_mesh(_box(), PlanSettings())
-    calls = []
+    paper = plan_mesh(_box(), PlanSettings(orientation="normal"))
+    area = plan.surface.area
+    calls, digitized = [], {}
 
     def fake(p, *args, leave=0, **kw):
         calls.append((p, leave))
         if len(calls) == 1:
             raise CheckError("the link_4 comes within 4.5 mm of the link_1", stage=stage)
-        return "timed"
+        name = "paper" if p is paper else "plan"
+        return SimpleNamespace(robot_plan=SimpleNamespace(plan=SimpleNamespace(path=(name, len(calls)))))
+
+    def area_of(path):
+        return digitized["planned" if path is plan.path else path]
 
     monkeypatch.setattr(timed, "timed_plan", fake)
-    for paper, stage in (("paper", "collision"), (None, "collision")):
+    monkeypatch.setattr(stages, "digitized", lambda m, s, paths, sc: (np.array([area_of(p) for p in paths]), None))
+    stage = "collision"
+    for whole, left_out, want in ((0.9, 0.0, [(paper, 0)]),  # the paper's digitizes as much: kept
+                                  (1.0, 0.97, [(paper, 0), (plan, 0)])):  # far less: the other kept
         calls.clear()
-        monkeypatch.setattr(timed, "paper_plan", lambda p, paper=paper: paper)
-        assert timed._plan_timed(plan, "rv-7frl") == "timed"
-        assert calls == [(plan, timed.LEAVE_ROUNDS), (paper or plan, 0)]
+        digitized.update({("paper", 2): 0.9 * area, "planned": whole * area, ("plan", 3): left_out * area})
+        monkeypatch.setattr(timed, "paper_plan", lambda p: paper)
+        got = timed._plan_timed(plan, "rv-7frl")
+        assert calls == [(plan, timed.LEAVE_ROUNDS)] + want
+        assert got.robot_plan.plan.path == ("paper" if want[-1][0] is paper else "plan", len(calls))
     calls.clear()
     monkeypatch.setattr(timed, "paper_plan", lambda p: None)
+    timed._plan_timed(plan, "rv-7frl")
+    assert calls == [(plan, timed.LEAVE_ROUNDS), (plan, 0)]
+    calls.clear()
     stage = "placement"
     with pytest.raises(CheckError):
         timed._plan_timed(plan, "rv-7frl")

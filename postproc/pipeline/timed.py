@@ -81,9 +81,12 @@ def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
                 scan_speed: float | None = None, override: float = 1.0,
                 rate: float = 250.0, rise: int = 0, replan: int = 0) -> TimedPlan:
     """:func:`plan_timed` without the fallback to ``views="up"``. Passes are left out to a
-    collision (``LEAVE_ROUNDS``) only in the last plan tried: the paper's orientation's plan
-    where the whole-line orientation's fails, which may clear every pass (the machined block:
-    the arm near itself on one pass of the whole-line plan, none of the paper's)."""
+    collision (``LEAVE_ROUNDS``) only after the whole-line orientation's plan failed whole:
+    in the paper's orientation's plan, which may clear every pass (the machined block: the
+    arm near itself on one pass of the whole-line plan, none of the paper's), and then, where
+    the paper's digitizes ``LEAVE_GAIN`` of the surface less than the whole-line plan would,
+    in the whole-line plan too, the one digitizing more kept (a rocker-arm scan: the paper's
+    orientation loses a sixth of it to the view angle and the depth of field)."""
     s = plan.settings
     if s.orientation != "visibility" or s.strategy == "zigzag" or plan.mesh is None:
         return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
@@ -98,7 +101,28 @@ def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
             return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
         log.warning("%s: the whole-line orientation's plan fails on the robot (%s); the paper's orientation "
                     "is used", os.path.basename(plan.surface.source), exc.problem)
-        return timed_plan(paper, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+        got = timed_plan(paper, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+        if exc.stage != "collision":
+            return got
+        # where the paper's plan digitizes clearly less than the whole-line plan would, that
+        # plan with the passes too near left out may digitize more: the one that does is kept
+        from .stages import digitized
+
+        solid = plan.solid or plan.mesh
+        area = digitized(solid, plan.surface, [got.robot_plan.plan.path, plan.path], s.scanner)[0]
+        if area[1] < area[0] + LEAVE_GAIN * plan.surface.area:
+            return got
+        try:
+            other = timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+        except CheckError:
+            return got
+        more = digitized(solid, plan.surface, [other.robot_plan.plan.path], s.scanner)[0][0]
+        if more < area[0] + LEAVE_GAIN * plan.surface.area:
+            return got
+        log.warning("%s: the whole-line orientation's plan with those passes left out digitizes %.1f %% of the "
+                    "surface, the paper's %.1f %%: it is used", os.path.basename(plan.surface.source),
+                    100 * more / plan.surface.area, 100 * area[0] / plan.surface.area)
+        return other
 
 
 def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
@@ -198,6 +222,9 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
 
 #: how many times a plan of every side leaves out the passes that still come too near
 LEAVE_ROUNDS = 2
+#: the whole-line plan with passes left out to a collision is tried after the paper's plan
+#: where, whole, it would digitize this share of the surface more than the paper's did
+LEAVE_GAIN = 0.05
 
 
 def _without_collisions(plan: Plan, clearance, traj, problem: str) -> Plan | None:
