@@ -284,7 +284,7 @@ def test_the_resting_pose_of_an_open_tube_is_chosen_without_hanging():
     signal.signal(signal.SIGALRM, lambda *_: (_ for _ in ()).throw(TimeoutError("choose_rest hangs")))
     signal.alarm(60)
     try:
-        up, why, scored = choose_rest(part, mesh)
+        up, why, _ = choose_rest(part, mesh)
     finally:
         signal.alarm(0)
     np.testing.assert_allclose(up, [0.0, 0.0, 1.0])
