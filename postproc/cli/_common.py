@@ -150,7 +150,6 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
         bridge=None if args.bridge is None else args.bridge * 1e-3,
         tessellation=None if args.tessellation is None else args.tessellation * 1e-3,
         plan_faces=getattr(args, "plan_faces", PLAN_FACES),
-        choose_rest=True,  # unless up is given (--up, the cell's [part] up)
         **{**extra, "up": args.up if args.up not in (None, "auto") else extra.get("up")})
     return settings.validate()
 

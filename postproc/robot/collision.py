@@ -525,17 +525,16 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
     slices = [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:])]
     radii = [r for _, r in local]
     index = {b.name: k for k, b in enumerate(scene.bodies)}
-    near_enough = clearance  # a bound above it is a lower bound: half of what is above holds
     i, last_step = 0, 16
     while i < n:
         dist, found, poses = scene.distances(q[i], best.distance, clearance)
         evaluated += 1
         contacts[i] = [Contact(c.distance, i, c.first, c.second) for c in found]
-        if any(c.distance < near_enough for c in contacts[i]):
-            # bounds below the clearance made exact: the steps from here follow the exact
-            # distance, so that a near miss is not stepped over
+        if any(c.distance < clearance for c in contacts[i]):
+            # bounds below the clearance made exact (one above it is a lower bound: half of what
+            # is above holds as the step), so that a near miss is not stepped over
             for m, c in enumerate(contacts[i]):
-                if c.distance < near_enough:
+                if c.distance < clearance:
                     contacts[i][m] = Contact(scene.exact(q[i], c.first, c.second), i, c.first, c.second)
             for c in contacts[i]:
                 for name in (c.first, c.second):
