@@ -380,6 +380,14 @@ def test_a_scan_past_a_wall_leans_away_from_it(tmp_path):
     assert sim["coverage"] > 0.85
 
 
+class _StillRobot:
+    """A stub arm for stub scenes: the flange at the origin whatever the joints."""
+
+    @staticmethod
+    def fk_fast(q):
+        return np.tile(np.eye(4), (len(q), 1, 1))
+
+
 def test_every_pair_near_a_sample_is_made_exact():
     """At one sample pair A's bound is the lowest (4.2 mm, exact 5.1 mm) but pair B is the one
     below the 5 mm clearance (bound 4.4 mm, exact 4.5 mm): the check reports B."""
@@ -387,13 +395,8 @@ def test_every_pair_near_a_sample_is_made_exact():
 
     exact = {("a", "part"): 0.0051, ("b", "part"): 0.0045}
 
-    class Robot:
-        @staticmethod
-        def fk_fast(q):
-            return np.tile(np.eye(4), (len(q), 1, 1))
-
     class Stub:
-        robot = Robot()
+        robot = _StillRobot()
         bodies = [Body("a", 3, "box", (0.1, 0.1, 0.1), np.eye(4), np.zeros(3), 0.1),
                   Body("b", 4, "box", (0.1, 0.1, 0.1), np.eye(4), np.zeros(3), 0.1)]
 
@@ -429,13 +432,8 @@ def test_a_near_miss_after_a_loose_bound_below_the_clearance_is_not_stepped_over
     def exact_at(qi):
         return 0.0052 - 0.0004 * qi[0] / (0.0004 / 1.1)
 
-    class Robot:
-        @staticmethod
-        def fk_fast(q):
-            return np.tile(np.eye(4), (len(q), 1, 1))
-
     class Stub:
-        robot = Robot()
+        robot = _StillRobot()
         bodies = [Body("a", 3, "box", (0.1, 0.1, 0.1), np.eye(4), np.zeros(3), 0.1)]
 
         def distances(self, qi, best=math.inf, clearance=0.0):
