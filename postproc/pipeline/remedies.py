@@ -47,9 +47,13 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     margin = (cell.motion.collision if cell is not None else 0.005)
     clear = [k for k, cap in enumerate(caps) if _housing_above_table(
         plan, plan.path if cap is None else tilt_towards(plan.path, up, cap), up, margin)]
+    searched = None  # the last path searched: a cap no beam leans past gives it again
     for cap in caps[clear[0] if clear else 0:]:
-        tried = plan if cap is None else dataclasses.replace(
-            plan, path=tilt_towards(plan.path, up, cap), tilt_cap=cap)
+        leaned = plan.path if cap is None else tilt_towards(plan.path, up, cap)
+        if leaned is searched:
+            continue
+        searched = leaned
+        tried = plan if cap is None else dataclasses.replace(plan, path=leaned, tilt_cap=cap)
         path, extra = to_path(tried)
         try:
             return tried, extra, plan_robot(tried, robot_model, cell, timings, path=path)
