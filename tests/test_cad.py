@@ -103,6 +103,15 @@ def _in_inches(text: str) -> str:
     return text.replace("ENDSEC;\nEND-ISO-10303-21;", extra + "ENDSEC;\nEND-ISO-10303-21;")
 
 
+def _small_block():
+    """A 40 × 30 × 10 box with a boss of radius 5, 5 high (in mm; in inches, 1 m long)."""
+    occ = gmsh.model.occ
+    box, boss = occ.addBox(0, 0, 0, 40, 30, 10), occ.addCylinder(20, 15, 10, 0, 0, 5, 5)
+    occ.fuse([(3, box)], [(3, boss)])
+    occ.synchronize()
+    return {}
+
+
 def _cone():
     gmsh.model.occ.addCone(0, 0, 0, 0, 0, 60, 30, 0)  # a full cone: its apex is a singular point
     gmsh.model.occ.synchronize()
@@ -123,7 +132,9 @@ def cad_dir(tmp_path_factory) -> tuple[Path, dict]:
     for old in sorted(set(re.findall(r"PRODUCT\('([^']*\.\d+)'", text))):
         text = text.replace(f"'{old}'", f"'{next(names)}'")
     (d / "two.step").write_text(text)
-    (d / "inch.step").write_text(_in_inches((d / "block.step").read_text()))
+    _write(d / "small.step", _small_block)
+    _write(d / "small.igs", _small_block)
+    (d / "inch.step").write_text(_in_inches((d / "small.step").read_text()))
     return d, ref
 
 
@@ -193,13 +204,15 @@ def test_tessellation_is_the_same_every_time(cad_dir, block):
     np.testing.assert_array_equal(again.cad_face, block[0].cad_face)
 
 
-def test_units_come_from_the_file(cad_dir, block, caplog):
+def test_units_come_from_the_file(cad_dir, caplog):
+    """A STEP file in inches (a 40 × 30 × 10 box with a boss; 1 m long) is read in inches, and
+    --units given with it is ignored, saying so."""
     d, _ = cad_dir
-    scaled = 25.4 * 0.1e-3  # the default tolerance scaled with the part: as few triangles as the block's
-    inch = load_mesh(d / "inch.step", tessellation=scaled)
-    np.testing.assert_allclose(inch.vertices.max(axis=0), block[0].vertices.max(axis=0) * 25.4, rtol=1e-9)
+    inch = load_mesh(d / "inch.step")
+    np.testing.assert_allclose(inch.vertices.min(axis=0), [0, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(inch.vertices.max(axis=0), np.array([40, 30, 15]) * 25.4e-3, rtol=1e-9)
     with caplog.at_level("WARNING", logger="scanpost"):
-        again = load_mesh(d / "inch.step", units="mm", tessellation=scaled)
+        again = load_mesh(d / "inch.step", units="mm")
     assert "--units mm is ignored" in caplog.text
     np.testing.assert_array_equal(again.vertices, inch.vertices)
 
@@ -312,10 +325,10 @@ def test_gmsh_chatter_stays_off_the_console(cad_dir, tmp_path, capfd):
 
     d, _ = cad_dir
     capfd.readouterr()
-    code = main(["plan", str(d / "block.igs"), "-o", str(tmp_path / "p.csv"), "-q", "--views", "up"])
+    code = main(["plan", str(d / "small.igs"), "-o", str(tmp_path / "p.csv"), "-q", "--views", "up"])
     out, err = capfd.readouterr()
     assert code == 0 and out == "" and err == ""
-    code = main(["plan", str(d / "block.step"), "-o", str(tmp_path / "p.csv"), "--views", "up"])
+    code = main(["plan", str(d / "small.step"), "-o", str(tmp_path / "p.csv"), "--views", "up"])
     out, err = capfd.readouterr()
     assert code == 0 and out == ""
     assert all(line.startswith(("scanpost", "  ", "    ")) for line in err.splitlines()), err
@@ -337,13 +350,15 @@ def test_plan_summary_and_report_show_the_cad_and_its_stages(cad_dir, tmp_path, 
 
 def test_main_command_digitizes_the_block(cad_dir, tmp_path, cli):
     """The main command on the STEP block, replayed independently on gmsh's own tessellation
-    of the file: at least 93 % of the up-facing area digitized."""
+    of the file: at least 93 % of the up-facing area digitized. Only the up-facing faces are
+    planned (--views up): the whole-part job is tested on the STL block (test_whole_part.py),
+    and here it would only add half a minute."""
     from replay import replay
 
     d, _ = cad_dir
     traj, rep = tmp_path / "t.csv", tmp_path / "r.json"
     run = cli(d / "block.step", "--robot", "melfa", "-o", tmp_path / "BLOCK.prg", "--trajectory", traj,
-              "--report", rep, "--save-cell", tmp_path / "cell.toml")
+              "--report", rep, "--save-cell", tmp_path / "cell.toml", "--views", "up")
     assert run.code == 0, run.err
     assert "tessellate" in run.err.splitlines()[-1]
     # the program, checked with the STEP part where the cell put it: no collision
@@ -352,11 +367,8 @@ def test_main_command_digitizes_the_block(cad_dir, tmp_path, cli):
     assert check.code == 0, check.err
     got = replay(d / "block.step", "mm", traj, rep)
     assert got["coverage"] >= 0.93, got
-    # every side not facing the table (its walls from views of their own): measured 99.1–99.2 %
     r = json.loads(rep.read_text())
-    sides = replay(d / "block.step", "mm", traj, rep, cone=math.degrees(math.acos(-0.2)))
-    assert sides["coverage"] >= 0.95, sides
-    assert abs(r["coverage_sides"] - sides["coverage"]) <= 0.03 and r["coverage_sides"] <= sides["coverage"] + 0.02
+    assert abs(r["coverage_up"] - got["coverage"]) <= 0.03 and r["coverage_up"] <= got["coverage"] + 0.02
     # the up-facing area replayed is the block's: the flat top (boss top and pocket floor in
     # its place) and the fillets' arcs within 60° of up
     flat = (BOX[0] - 2 * FILLET) * (BOX[1] - 2 * FILLET)
@@ -479,7 +491,7 @@ def test_an_interrupt_crosses_from_the_child_with_its_signal():
 def test_gmsh_output_reaches_the_log_at_debug_level(cad_dir, tmp_path, cli):
     """What OpenCASCADE prints (in the child process) comes back as scanpost's debug lines."""
     d, _ = cad_dir
-    run = cli("plan", d / "block.igs", "-o", tmp_path / "p.csv", "-vv", "--views", "up")
+    run = cli("plan", d / "small.igs", "-o", tmp_path / "p.csv", "-vv", "--views", "up")
     assert run.code == 0 and "DEBUG" in run.err and "gmsh: Total number of loaded entities" in run.err
-    quiet = cli("plan", d / "block.igs", "-o", tmp_path / "p.csv", "--views", "up")
+    quiet = cli("plan", d / "small.igs", "-o", tmp_path / "p.csv", "--views", "up")
     assert "gmsh:" not in quiet.err

@@ -11,9 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from postproc.model import Mesh
-
-from conftest import REPO, machined_block
+from conftest import REPO, plane
 
 PARTS = REPO / "examples" / "parts"
 
@@ -59,9 +57,15 @@ def test_y_up_part_and_the_cell_up(block, cli, tmp_path):
     run = cli("plan", yup, "--up", "0,1,0", "--views", "up", "--report", tmp_path / "a.json", "-o", tmp_path / "a.csv")
     assert run.code == 0, run.err
     assert json.loads((tmp_path / "a.json").read_text())["scannable_area_mm2"] == pytest.approx(block[1], rel=2e-3)
+    # the cell's [part] up (a robot stage's option) on a small plate exported Y-up: the block's
+    # IK would only take longer
+    small = plane(width=0.12, height=0.08, n=7, m=5)
+    plate = trimesh.Trimesh(small.vertices * 1e3, small.faces)
+    plate.apply_transform(trimesh.transformations.rotation_matrix(-math.pi / 2, [1, 0, 0]))
+    plate.export(tmp_path / "plate.stl")
     cell = tmp_path / "cell.toml"
     cell.write_text("[part]\nup = [0, 1, 0]\n")
-    run = cli("ik", yup, "--robot", "melfa", "--cell", cell, "--views", "up", "-o", tmp_path / "j.csv",
+    run = cli("ik", tmp_path / "plate.stl", "--robot", "melfa", "--cell", cell, "-o", tmp_path / "j.csv",
               "--report", tmp_path / "b.json")
     assert run.code == 0, run.err
     assert json.loads((tmp_path / "b.json").read_text())["up"] == [0.0, 1.0, 0.0]
@@ -114,9 +118,8 @@ def test_a_near_miss_while_scanning_plans_again_with_a_wider_margin(monkeypatch,
     from postproc.pipeline import PlanSettings, plan_mesh, plan_timed
     from postproc.pipeline.timed import REPLAN_MARGIN
 
-    tm, _ = machined_block()
-    mesh = Mesh(np.asarray(tm.vertices, float) * 1e-3, np.asarray(tm.faces, np.int64), "block.stl")
-    plan = plan_mesh(mesh, PlanSettings(views="up"))
+    mesh = plane(width=0.12, height=0.08, n=13, m=9)
+    plan = plan_mesh(mesh, PlanSettings())
     real, calls, margins = collision.check_samples, [], []
 
     def once_too_near(scene, q, wanted, *args, **kw):
