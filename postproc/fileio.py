@@ -12,6 +12,7 @@ import os
 import re
 import shutil
 import signal
+import sys
 import tempfile
 import threading
 from collections.abc import Iterable
@@ -88,12 +89,39 @@ def check_targets(outputs: dict[str, str | None], inputs: Iterable[str | None] =
             raise InputError(f"{opt}: this is not a regular file", **where)
 
 
-def write_all(files: dict[str, str | bytes]) -> None:
-    """Write every ``{path: text or bytes}`` or none of them.
+def write_stdout(text: str) -> None:
+    """Write ``text`` to standard output and flush it; an OSError there (a full disk, a closed
+    descriptor) is an InputError naming standard output. BrokenPipeError (the reader went
+    away, ``| head``) is raised as it is: the CLI stops quietly on it."""
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        stdout_to_devnull()  # what is left in its buffer must not fail again at exit
+        raise InputError(f"cannot write to standard output ({exc.strerror or exc})", file="<stdout>",
+                         stage="write") from exc
 
-    Each file is first written to a temp file in its target's folder; only when all are
-    written are they renamed into place. If a rename fails (or the run is interrupted) the
-    targets already renamed are put back as they were; the temp files are always removed.
+
+def stdout_to_devnull() -> None:
+    """Point file descriptor 1 at /dev/null (where it can be), so that the interpreter's last
+    flush of what standard output still holds does not fail again."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        fd = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(fd, sys.stdout.fileno())
+        os.close(fd)
+
+
+def write_all(files: dict[str, str | bytes], stdout: str | None = None) -> None:
+    """Write every ``{path: text or bytes}`` or none of them, and ``stdout`` (if given) to
+    standard output.
+
+    Each file is first written to a temp file in its target's folder; then ``stdout`` is
+    written and flushed; only then are the files renamed into place. If a rename fails (or
+    the run is interrupted) the targets already renamed are put back as they were; the temp
+    files are always removed. Standard output that cannot take the text (a full disk) is an
+    InputError and no file is left; a reader that went away raises BrokenPipeError.
     """
     temps: list[tuple[str, str]] = []  # (temp, target)
     done: list[tuple[str, str | None]] = []  # (target, backup of what it held, None: it was new)
@@ -123,6 +151,8 @@ def write_all(files: dict[str, str | bytes]) -> None:
         os.umask(umask)
         for tmp, target in temps:
             os.chmod(tmp, 0o666 & ~umask)
+        if stdout is not None:
+            write_stdout(stdout)
         with _signals_held():  # the renames (and their undo) are not cut short by SIGINT/SIGTERM
             try:
                 for tmp, target in temps:
@@ -144,6 +174,8 @@ def write_all(files: dict[str, str | bytes]) -> None:
                             os.unlink(placed)
                         else:
                             os.replace(backup, placed)
+    except BrokenPipeError:
+        raise
     except OSError as exc:
         raise InputError(f"cannot write the file ({exc.strerror or exc})", file=target, stage="write") from exc
     finally:

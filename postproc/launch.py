@@ -50,4 +50,10 @@ def run() -> None:
         from .cli import stdout_gone
 
         code = stdout_gone()
+    except OSError as exc:  # a full disk: what the last write left in the buffer did not fit
+        from .fileio import stdout_to_devnull
+
+        stdout_to_devnull()
+        sys.stderr.write(f"scanpost: error: <stdout>: write: cannot write to standard output ({exc.strerror or exc})\n")
+        code = 2
     sys.exit(code)

@@ -4,6 +4,9 @@ no output file left behind."""
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -211,3 +214,21 @@ def test_main_job_bad_input_writes_nothing(cli, tmp_path):
 def test_no_arguments_is_a_usage_error(cli):
     run = cli()
     assert run.code == 2 and run.out == "" and "usage" in run.err
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full here")
+@pytest.mark.parametrize("argv", [["robots"], ["plan", "{part}", "--report", "{tmp}/r.json"]])
+def test_standard_output_on_a_full_disk_is_one_error_line_and_no_file(tmp_path, argv):
+    """stdout on /dev/full (ENOSPC): one error line naming standard output, exit 2, no
+    traceback, and no report left (the files are renamed into place only once stdout took
+    the text)."""
+    part = write_stl(plane(width=0.12, height=0.08, n=7, m=5), tmp_path / "plate.stl")
+    argv = [a.format(part=part, tmp=tmp_path) for a in argv]
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "postproc", *argv], stdout=full, stderr=subprocess.PIPE,
+                              text=True, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == ("scanpost: error: <stdout>: write: cannot write to standard "
+                                                    "output (No space left on device)")
+    assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plate.stl"]

@@ -101,10 +101,9 @@ def main(argv: list[str] | None = None) -> int:
 def stdout_gone() -> int:
     """Exit code 141 (as SIGPIPE's) once the reader of stdout has gone; stdout to /dev/null, so
     that the interpreter's last flush does not fail again."""
-    with contextlib.suppress(OSError, ValueError):
-        fd = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(fd, sys.stdout.fileno())
-        os.close(fd)
+    from ..fileio import stdout_to_devnull
+
+    stdout_to_devnull()
     return 128 + signal.SIGPIPE
 
 

@@ -68,10 +68,7 @@ def run(args: argparse.Namespace) -> int:
         files[args.output] = text
     if args.report:
         files[args.report] = report_json({**plan_report(plan), **rep})
-    write_all(files)
-    if not args.output:
-        sys.stdout.write(text)
-        sys.stdout.flush()
+    write_all(files, stdout=None if args.output else text)
     if args.quiet == 0:
         print(summary(rp, rep), file=sys.stderr)
     return 0

@@ -249,10 +249,7 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
         with stage("page", plan.timings, args.html):
             files[args.html] = scan_page(plan, cov, report, tp.toolpath.path, tp.toolpath.scanning, tp)
     lines = summary(report, plan.timings)
-    write_all(files)
-    if not args.output:
-        sys.stdout.write(next(iter(texts.values())))
-        sys.stdout.flush()
+    write_all(files, stdout=None if args.output else next(iter(texts.values())))
     if args.quiet == 0:
         print(lines, file=sys.stderr)
     return 0

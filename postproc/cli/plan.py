@@ -61,10 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if args.report:
         files[args.report] = report_json(report)
     lines = summary(report, plan.timings)  # before writing: a failure leaves nothing behind
-    write_all(files)
-    if not args.output:
-        sys.stdout.write(text)
-        sys.stdout.flush()
+    write_all(files, stdout=None if args.output else text)
     if args.quiet == 0:
         print(lines, file=sys.stderr)
     return 0

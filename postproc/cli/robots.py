@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -16,11 +15,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..fileio import write_stdout
     from ..robot.arm import ALIASES, list_robots, load_robot
 
     rows = [load_robot(name).describe() for name in list_robots()]
     if args.json:
-        sys.stdout.write(json.dumps(rows, indent=1) + "\n")
+        write_stdout(json.dumps(rows, indent=1) + "\n")
         return 0
     default = {}
     for alias, model in ALIASES.items():
@@ -34,5 +34,5 @@ def run(args: argparse.Namespace) -> int:
                            enumerate(zip(r["lower_deg"], r["upper_deg"])))
         out.append(f"{'':15} range deg: {ranges}")
         out.append(f"{'':15} speed deg/s: {'  '.join(f'J{i + 1} {v:g}' for i, v in enumerate(r['velocity_deg_s']))}")
-    sys.stdout.write("\n".join(out) + "\n")
+    write_stdout("\n".join(out) + "\n")
     return 0
