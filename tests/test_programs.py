@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import re
 from pathlib import Path
@@ -172,8 +173,11 @@ def test_main_command_program_to_stdout_and_files(cli, tmp_path):
     run = cli(PARTS / "test_surface.stl", "--robot", "melfa", "-q")
     assert run.code == 0, run.err
     assert run.out.startswith("1 ' scanpost") and run.out.rstrip().splitlines()[-1].startswith("JHome=")
-    again = cli(PARTS / "test_surface.stl", "--robot", "melfa", "-q")
+    again = cli(PARTS / "test_surface.stl", "--robot", "melfa", "--report", tmp_path / "s.json")
     assert again.out == run.out  # byte-identical
+    # no file was written: the summary and the report do not name one
+    assert "positions to standard output" in again.err and "test_surface.prg" not in again.err
+    assert json.loads((tmp_path / "s.json").read_text())["program_files"] == ["<stdout>"]
     out = tmp_path / "scan.src"
     run = cli(PARTS / "test_surface.stl", "--robot", "kuka", "-o", out, "--report", tmp_path / "r.json")
     assert run.code == 0 and run.out == ""

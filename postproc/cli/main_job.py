@@ -317,7 +317,7 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
         else:
             texts = module.write(program, robot)
     report["program_positions"] = len(program.targets)
-    report["program_files"] = list(texts)
+    report["program_files"] = list(texts) if output else ["<stdout>"]  # no file of that name
     if tp.toolpath.deviation_angle > cond.angle_tolerance or tp.toolpath.deviation_position > cond.position_tolerance:
         log.warning("the smoothed path deviates up to %.3f mm and %.2f° from the driven points "
                     "(tolerances %.3f mm, %.2f°), mostly where passes meet the outline; -v names "
@@ -453,7 +453,8 @@ def summary(r: dict, timings: dict[str, float]) -> str:
         *patch_lines(r),
         f"  clearance {r['min_clearance_mm']:.1f} mm at the closest ({' and '.join(r['min_clearance_at']['bodies'])}, "
         f"t = {r['min_clearance_at']['t_s']:.2f} s); held to {r['clearance_mm']:g} mm",
-        f"  program   {r['program_positions']} positions in {', '.join(r['program_files'])}",
+        f"  program   {r['program_positions']} positions "
+        + ("to standard output" if r["program_files"] == ["<stdout>"] else f"in {', '.join(r['program_files'])}"),
         *setup_lines(r),
         f"  stages    {stages}",
     ])
