@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import re
@@ -112,6 +113,11 @@ def test_melfa_split_into_callp_programs_reads_back_the_same():
     for text in list(split.values())[1:]:  # each sub-program holds whole runs
         first = next(ln for ln in text.splitlines() if "' pass" in ln)
         assert first.endswith(": approach")
+    # the CallP rule (FORMATS.md): a sub-program does not keep the caller's Accel, so each
+    # sets the override's own
+    slow = mod.write(dataclasses.replace(program, override=0.5), tp.robot_plan.robot)
+    assert all(re.search(r"^\d+ Accel 50,50$", text, re.M) for text in slow.values())
+    assert all(not re.search(r"^\d+ (Tool|JOvrd) ", text, re.M) for text in list(slow.values())[1:])
     whole = mod.write(build_program(tp, "plate.stl"), tp.robot_plan.robot)
     a, b = mod.read(split), mod.read(whole)
     np.testing.assert_allclose(a.poses, b.poses)

@@ -19,7 +19,8 @@ Moves: ``Mov`` (joint) to approach poses and home (``JHome``), ``Mvs`` (linear) 
 in mm/s, ``Cnt 1`` along a pass and ``Cnt 0`` outside, the scanner output switched with
 ``Wth M_Out(n)=1`` on the move that starts where the scanned region starts (and ``=0`` where
 it ends). Beyond ``max_positions`` positions the passes go into sub-programs called with
-``CallP``.
+``CallP``; each sets its own ``Accel`` (and ``Spd`` before its linear moves): the manual's
+CallP rule is that the caller's tool and speed hold in a sub-program, its Accel and Spd not.
 """
 
 from __future__ import annotations
@@ -186,10 +187,11 @@ def write(program: Program, robot) -> dict[str, str]:
                                    accel=f"{100 * program.override:.0f}", port=port,
                                    body="\n".join(body))
         lines = [ln for ln in text.splitlines() if ln.strip()]
-        if not with_setup:
-            lines = [ln for ln in lines if not ln.startswith(("Tool ", "Ovrd ", "JOvrd ", "Accel ",
-                                                                "LoadSet ", "' Tool:", "' Ovrd",
-                                                                "' payload"))]
+        if not with_setup:  # Tool, Ovrd and the load hold in a sub-program; Accel (and Spd) do not
+            lines = [ln for ln in lines if not ln.startswith(("Tool ", "Ovrd ", "JOvrd ", "LoadSet ",
+                                                                "' Tool:", "' Ovrd", "' payload"))]
+            at = next(i for i, ln in enumerate(lines) if ln.startswith("Accel "))
+            lines.insert(at, _comment("Accel again: a sub-program called by CallP does not keep the caller's"))
         return "\n".join(_number(lines) + positions + [home]) + "\n"
 
     n_positions = sum(1 for st in program.steps if st.target is not None)
