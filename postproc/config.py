@@ -89,7 +89,10 @@ MASS_LIMIT, COG_LIMIT, INERTIA_LIMIT = 100.0, 1.0, 100.0
 
 def read_toml(path: str | os.PathLike, stage: str) -> dict:
     """The parsed TOML file, or an InputError naming the file and the stage."""
+    from .fileio import check_readable
+
     name = os.fspath(path)
+    check_readable(name, stage, "TOML file")
     try:
         with open(name, "rb") as fh:
             return tomllib.load(fh)

@@ -62,6 +62,30 @@ def _same(a: str, b: str) -> bool:
         return os.path.realpath(a) == os.path.realpath(b)
 
 
+def check_readable(path: str, stage: str = "read", what: str = "file") -> None:
+    """Raise InputError naming ``path`` unless it is a regular file that can be opened for
+    reading: missing, a folder, a FIFO or a device (whose reading would block or never end),
+    or permission denied. ``what`` names the kind of file in the message."""
+    import stat
+
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise InputError("no such file", file=path, stage=stage) from None
+    except OSError as exc:
+        raise InputError(f"cannot read the {what} ({exc.strerror or exc})", file=path, stage=stage) from None
+    if stat.S_ISDIR(info.st_mode):
+        raise InputError(f"is a folder, not a {what}", file=path, stage=stage)
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"not a regular file (a pipe or a device): give the {what} itself",
+                         file=path, stage=stage)
+    try:
+        with open(path, "rb"):
+            pass
+    except OSError as exc:
+        raise InputError(f"cannot read the {what} ({exc.strerror or exc})", file=path, stage=stage) from None
+
+
 def check_targets(outputs: dict[str, str | None], inputs: Iterable[str | None] = ()) -> None:
     """Before any work: every output can be written and none is an input or another output.
 

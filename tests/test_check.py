@@ -4,6 +4,7 @@ are read; infeasible edits fail naming the position; unreadable files exit 2."""
 from __future__ import annotations
 
 import json
+import os
 import re
 
 import numpy as np
@@ -124,7 +125,11 @@ def test_hand_edits_are_read_speed_removed_and_added_lines(cli, plate):
         (path.parent / "removed.src").write_text("\n".join(lines) + "\n")
         (path.parent / "removed.dat").write_text(dat.replace("DEFDAT plate", "DEFDAT removed"))
         names = ["fast.src", "removed.src"]
-    results = {n: check(cli, path.parent / n, robot) for n in names}
+    # the fast one scans at 60 mm/s: the check holds it to the scan speed it was written for
+    too_fast = check(cli, path.parent / names[0], robot)[0]
+    assert too_fast.code == 1 and "above the scan speed 30 mm/s" in too_fast.err, too_fast.err
+    results = {n: check(cli, path.parent / n, robot, *(("--scan-speed", "60") if n == names[0] else ()))
+               for n in names}
     for n, (r, rep) in results.items():
         assert r.code == 0, (n, r.err)
     fast = results[names[0]][1]["cycle_time_s"]
@@ -222,7 +227,7 @@ def test_kuka_turn_flags_of_joints_at_zero_match(cli, tmp_path):
     lines = ["DEF zeros( )", "$TOOL = {X 0,Y 0,Z 0,A 0,B 0,C 0}"]
     lines += [f"PTP {krl.e6pos(robot.fk_fast(q[None])[0], *krl.status_turn(robot, q))}" for q in qs]
     (tmp_path / "zeros.src").write_text("\n".join(lines + ["END"]) + "\n")
-    r = cli("check", tmp_path / "zeros.src", "--robot", "kuka")
+    r = cli("check", tmp_path / "zeros.src", "--robot", "kuka", "--output-port", "0")
     assert r.code == 0, r.err
 
 
@@ -246,7 +251,7 @@ def test_unreadable_programs_exit_2(cli, tmp_path, plate):
     cases["goto.prg"] = "goto.prg:2: read: scanpost check reads straight-line programs"
     (tmp_path / "call.prg").write_text('10 CallP "NOSUCH"\n')
     cases["call.prg"] = "NOSUCH.prg is not beside it"
-    (tmp_path / "comment.prg").write_text("10 Mov JHome ' CallP \"NOSUCH\" was here\nJHome=(0,0,90,0,90,0)\n")
+    (tmp_path / "comment.prg").write_text("5 Tool (0,0,0,0,0,0)\n10 Mov JHome ' CallP \"NOSUCH\" was here\n20 End\nJHome=(0,0,90,0,90,0)\n")
     (tmp_path / "badpos.prg").write_text("10 Mov P1\nP1=(400,zero,400,180,0,0)(7,0)\n")
     cases["badpos.prg"] = "cannot read the position"
     (tmp_path / "empty.prg").write_text("")
@@ -255,13 +260,17 @@ def test_unreadable_programs_exit_2(cli, tmp_path, plate):
     for name, why in cases.items():
         r = cli("check", tmp_path / name, "--robot", "melfa")
         assert r.code == 2 and why in r.err and r.out == "", (name, r.err)
-    assert cli("check", tmp_path / "comment.prg", "--robot", "melfa").code == 0  # a CallP in a comment
+    assert cli("check", tmp_path / "comment.prg", "--robot", "melfa", "--output-port", "0").code == 0  # a CallP in a comment
     r = cli("check", tmp_path / "prog.src", "--robot", "kuka")
     assert r.code == 2 and "straight-line programs" in r.err
     r = cli("check", tmp_path / "prog.src", "--robot", "melfa")
     assert r.code == 2 and "a melfa program is a .prg file" in r.err
     r = cli("check", tmp_path / "missing.prg", "--robot", "melfa")
-    assert r.code == 2 and "cannot read the file" in r.err
+    assert r.code == 2 and "missing.prg: read: no such file" in r.err
+    if hasattr(os, "mkfifo"):  # a FIFO would block the read for ever (issue 28)
+        os.mkfifo(tmp_path / "fifo.prg")
+        r = cli("check", tmp_path / "fifo.prg", "--robot", "melfa")
+        assert r.code == 2 and "fifo.prg: read: not a regular file (a pipe or a device)" in r.err, r.err
     r = cli("check", tmp_path / "no" / "such" / "folder.prg", "--robot", "melfa")
     assert r.code == 2 and "cannot read the folder" in r.err
     krl_cases = {
@@ -404,7 +413,7 @@ REFUSED = [
     ("melfa", "speed-negative", ".prg", r"^\d+ Spd ", _sub(r"Spd .*", "Spd -30"), 2, "Spd -30 is refused"),
     ("melfa", "override-zero", ".prg", r"^\d+ Ovrd ", _sub(r"Ovrd .*", "Ovrd 0"), 2, "Ovrd 0 is refused"),
     ("melfa", "joint-override-over", ".prg", r"^\d+ JOvrd ", _sub(r"JOvrd .*", "JOvrd 101"), 2,
-     "JOvrd 101 is refused by the controller: it must be above 0 and at most 100"),
+     "JOvrd 101 is refused by the controller: it must be at least 1 and at most 100"),
     ("melfa", "accel-zero", ".prg", r"^\d+ Accel ", _sub(r"Accel .*", "Accel 0,100"), 2,
      "Accel acceleration 0 is refused"),
     ("melfa", "cnt-two", ".prg", r"^\d+ Cnt 1", _sub(r"Cnt 1", "Cnt 2"), 2, "Cnt is Cnt 0, or Cnt 1"),
@@ -420,6 +429,15 @@ REFUSED = [
     ("melfa", "bare-mov", ".prg", r"^\d+ Mov P\d+$", _sub(r"Mov P\d+", "Mov "), 2, "Mov without a position"),
     ("melfa", "step-out-of-order", ".prg", r"^\d+ Mvs P\d+$", _sub(r"^\d+", "3"), 2,
      "the controller keeps the steps in the order of their numbers"),
+    # the hostile campaign of issue 28: what the controller or the main command's ranges refuse
+    ("melfa", "accel-over", ".prg", r"^\d+ Accel ", _sub(r"Accel .*", "Accel 1000,1000"), 2,
+     "Accel acceleration 1000 is refused by the controller: it must be above 0 and at most 100"),
+    ("melfa", "output-beyond", ".prg", r"Wth M_Out\(1\)=1", _sub(r"M_Out\(1\)", "M_Out(99999999)"), 2,
+     "output 99999999 is outside 1..4096"),
+    ("melfa", "line-too-long", ".prg", r"^\d+ ' pass 2: approach", _sub(r"' .*", "' " + "x" * 200), 2,
+     "the line is 205 characters long; the controller takes at most 127"),
+    ("kuka", "output-beyond", ".src", r"DO \$OUT\[1\]=TRUE", _sub(r"\$OUT\[1\]", "$OUT[99999]"), 2,
+     "output 99999 is outside 1..4096"),
     # found by fuzzing (random byte flips of written programs)
     ("melfa", "fuzz-digit-to-letter", ".prg", r"^P\d+=\(", _sub(r"\.(\d)", r"n\1"), 2, "is not a number"),
     ("melfa", "fuzz-bad-utf8", ".prg", r"^P\d+=\(", _sub(r",", ",\ufffd"), 2,
@@ -460,6 +478,83 @@ def test_what_the_controller_refuses_is_refused_naming_file_and_line(cli, tmp_pa
         assert re.search(rf"FAILED  X?P\d+ \({re.escape(target.name)}:{line}\b", r.err), r.err
     else:
         assert len(r.err.strip().splitlines()) == 1 and r.err.startswith("scanpost: error: "), r.err
+
+
+#: broken scan programs the controller would run: (robot, case, the line edited (a regex; its
+#: 2nd match), the edit (None: the line deleted), the line named (a regex on the edited file;
+#: its 2nd match), what stderr says). Each fails the check (exit 1) naming the file and line.
+FAULTY = [
+    ("melfa", "scanner-on-removed", r"Wth M_Out\(1\)=1$", _sub(r" Wth .*", ""), r"Wth M_Out\(1\)=0$",
+     "switches the scanner output 1 off where it is not on"),
+    ("melfa", "scanner-off-removed", r"Wth M_Out\(1\)=0$", _sub(r" Wth .*", ""), r"^\d+ Mov P\d+$",
+     "the scanner output 1 is on during the joint move to it"),
+    ("melfa", "speed-times-100", r"^\d+ Spd 30\.00$", _sub(r"Spd .*", "Spd 3000"), r"Wth M_Out\(1\)=1$",
+     "it scans at 3000 mm/s, above the scan speed 30 mm/s"),
+    ("melfa", "speed-absurd", r"^\d+ Spd 30\.00$", _sub(r"Spd .*", "Spd 1E30"), r"Wth M_Out\(1\)=1$",
+     "it scans at 1e+30 mm/s"),
+    ("melfa", "speed-crawling", r"^\d+ Spd 30\.00$", _sub(r"Spd .*", "Spd 0.0001"), r"^\d+ Mvs P\d+$",
+     "runs at 0.0001 mm/s, slower than the 0.1 mm/s"),
+    ("melfa", "wait-absurd", r"^\d+ ' pass \d: approach$", _sub(r"' .*", "Dly 1E30"), r"^\d+ Mov P\d+$",
+     "the program waits 1e+30 s before the move to it, longer than the 3600 s"),
+    ("melfa", "end-removed", r"^\d+ End$", None, r"^\d+ M_Out\(1\)=0$", "the program has no End"),
+    ("melfa", "tool-removed", r"^\d+ Tool ", None, None, "the program sets no Tool"),
+    ("kuka", "scanner-on-removed", r"\$OUT\[1\]=TRUE$", None, r"^LIN XP\d+",
+     "switches the scanner output 1 off where it is not on"),
+    ("kuka", "scanner-off-removed", r"\$OUT\[1\]=FALSE$", None, r"^PTP XP\d+$",
+     "the scanner output 1 is on during the joint move to it"),
+    ("kuka", "speed-times-100", r"^\$VEL\.CP = ", _sub(r"= .*", "= 3.0"), r"^LIN XP\d+ C_DIS$",
+     "it scans at 3000 mm/s, above the scan speed 30 mm/s"),
+    ("kuka", "speed-crawling", r"^\$VEL\.CP = ", _sub(r"= .*", "= 0.0000001"), r"^LIN XP\d+ C_DIS$",
+     "runs at 0.0001 mm/s"),
+    ("kuka", "trigger-delay-absurd", r"DELAY=0 DO \$OUT\[1\]=TRUE$", _sub(r"DELAY=0", "DELAY=-999999"),
+     r"DELAY=-999999", "the TRIGGER DELAY=-999999 ms shifts the switching 999.999 s"),
+]
+
+
+@pytest.mark.parametrize("robot,case,pattern,change,named,why", FAULTY, ids=[f"{r[0]}-{r[1]}" for r in FAULTY])
+def test_broken_scan_programs_fail_naming_file_and_line(cli, tmp_path_factory, tmp_path, robot, case, pattern,
+                                                        change, named, why):
+    """Issue 28: what check passed with "ok" — the scanner output switched wrong, speeds the
+    scanner cannot digitize at or absurd ones, an absurd wait, End or Tool gone — fails."""
+    path, _ = written(tmp_path_factory, robot)
+    main = _copy(path, tmp_path)
+    lines = main.read_text().splitlines()
+    k = _nth(lines, pattern, 1)
+    if change is None:
+        del lines[k]
+    else:
+        lines[k] = change(lines[k])
+    main.write_text("\n".join(lines) + "\n")
+    r, rep = check(cli, main, robot)
+    assert r.code == 1 and "Traceback" not in r.err, r.err
+    hit = next((f for f in rep["findings"] if why in f["problem"]), None)
+    assert hit is not None and why in r.err, r.err
+    file, no = re.match(r"([^:]+):(\d+)", hit["where"]).groups()
+    assert file == main.name and (int(no) == 1 if named is None else re.search(named, lines[int(no) - 1])), hit
+    assert rep["cycle_time_s"] is None and not rep["ok"]
+
+
+def test_a_keyword_program_name_is_refused_as_the_writer_refuses_it(cli, tmp_path_factory, tmp_path):
+    """Issue 28: a KRL file lin.src with DEF lin( ) (a keyword, which the writer refuses)."""
+    path, _ = written(tmp_path_factory, "kuka")
+    src = tmp_path / "lin.src"
+    src.write_text(path.read_text().replace("DEF plate(", "DEF lin("))
+    src.with_suffix(".dat").write_text(path.with_suffix(".dat").read_text().replace("DEFDAT plate", "DEFDAT lin"))
+    r = cli("check", src, "--robot", "kuka")
+    assert r.code == 2 and "lin.src:3: read: a KRL program cannot be named 'lin': it is a KRL keyword" in r.err, r.err
+
+
+def test_a_sub_program_without_end_fails(cli, tmp_path_factory, tmp_path):
+    """Issue 28: End deleted from a MELFA sub-program (the split program's second file)."""
+    path, _ = written(tmp_path_factory, "melfa", "--max-positions", "80")
+    main = _copy(path, tmp_path)
+    sub = sorted(f for f in tmp_path.glob("*.prg") if f != main)[0]
+    lines = sub.read_text().splitlines()
+    end = _nth(lines, r"^\d+ End$")
+    sub.write_text("\n".join(lines[:end] + lines[end + 1:]) + "\n")
+    r, _ = check(cli, main, "melfa")
+    assert r.code == 1 and f"{sub.name}:{end}: the program has no End" in r.err, r.err
+    assert check(cli, path, "melfa")[0].code == 0  # the program as written passes
 
 
 def test_empty_and_cut_sub_programs_are_refused(cli, tmp_path_factory, tmp_path):

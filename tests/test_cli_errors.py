@@ -42,6 +42,28 @@ def test_missing_file(cli, tmp_path):
     check_fails(cli, tmp_path, [tmp_path / "nope.stl"], "nope.stl", "no such file")
 
 
+def test_unreadable_and_pipe_part_files(cli, tmp_path, monkeypatch):
+    """Issue 28: a part file that cannot be opened (PermissionError: faked, as root reads any
+    file) is one line, exit 2; a FIFO is refused at once instead of blocking the read."""
+    import builtins
+
+    path = tmp_path / "locked.stl"
+    write_stl(plane(n=5, m=5), path)
+    real_open = builtins.open
+
+    def denied(file, *args, **kwargs):
+        if os.fspath(file) == str(path):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_open(file, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "open", denied)
+    check_fails(cli, tmp_path, [path], "locked.stl: read: cannot read the mesh file (Permission denied)")
+    monkeypatch.undo()
+    if hasattr(os, "mkfifo"):
+        os.mkfifo(tmp_path / "pipe.stl")
+        check_fails(cli, tmp_path, [tmp_path / "pipe.stl"], "pipe.stl: read: not a regular file")
+
+
 def test_empty_file(cli, tmp_path):
     f = tmp_path / "empty.stl"
     f.write_bytes(b"")

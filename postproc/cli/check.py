@@ -9,7 +9,7 @@ import os
 import sys
 
 from ..errors import InputError
-from ._common import add_part_file, add_verbosity, input_files
+from ._common import _number, add_part_file, add_verbosity, input_files
 
 #: --robot choice -> program suffix
 PROGRAMS = {"melfa": ".prg", "kuka": ".src"}
@@ -30,14 +30,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="robot model (default: rv-7frl for melfa, kr6-r900-sixx for kuka); "
                         "'scanpost robots' lists them")
     p.add_argument("--report", metavar="FILE.json", help="the findings and figures as JSON")
+    p.add_argument("--output-port", type=int, default=1, metavar="N",
+                   help="the output that switches the scanner, as the main command's (default 1): "
+                        "it must be switched on, off before each joint move and at the end; 0: "
+                        "a program that does not scan (the output is not checked)")
+    p.add_argument("--scan-speed", type=_number, metavar="MM/S",
+                   help="the fastest a move with the scanner on may run: the main command's "
+                        "--scan-speed (default: the scanner's frame rate × line pitch)")
     g = p.add_argument_group("collisions", "with --part and --cell (the part placed as the cell says, "
                                            "e.g. the main command's --save-cell): the robot's links "
                                            "and the scanner against the part, its table and the arm")
     g.add_argument("--part", metavar="PART", help="the part: STL, OBJ or PLY mesh, or STEP or IGES")
     add_part_file(g)
     g.add_argument("--cell", metavar="FILE", help="work cell (TOML) with the part's place fixed")
-    g.add_argument("--scanner", metavar="FILE", help="scanner description (TOML): standoff and "
-                                                      "housing; default: the Kreon Zephyr II")
+    g.add_argument("--scanner", metavar="FILE", help="scanner description (TOML): its scan speed, "
+                                                      "standoff and housing; default: the Kreon "
+                                                      "Zephyr II")
     add_verbosity(p)
     p.set_defaults(run=run)
 
@@ -45,6 +53,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def read_program(path: str, robot: str) -> dict[str, str]:
     """The program file and the files it needs beside it, ``{file name: text}``, main first."""
     from ..emit.dialects import dialect
+    from ..fileio import check_readable
 
     suffix = PROGRAMS[robot]
     if os.path.splitext(path)[1].lower() != suffix:
@@ -58,6 +67,7 @@ def read_program(path: str, robot: str) -> dict[str, str]:
 
     def load(name: str) -> str:
         full = os.path.join(folder, name)
+        check_readable(full, what="program file")
         try:
             with open(full, "rb") as fh:
                 data = fh.read()
@@ -101,13 +111,36 @@ def read_program(path: str, robot: str) -> dict[str, str]:
     return files
 
 
-def _scene(args: argparse.Namespace, robot):
-    """(tool → collision scene, the clearance wanted in mm) from --part, --cell, --scanner."""
+def _settings(args: argparse.Namespace, scanner):
+    """The check's settings from --output-port and --scan-speed (or the scanner's)."""
+    from ..config import SCAN_SPEED_RANGE
+    from ..emit.dialects import OUTPUT_PORTS
+    from ..offline.check import CheckSettings
+    from ..pipeline.timed import scan_speed_of
+
+    lo, hi = OUTPUT_PORTS
+    if not (lo <= args.output_port <= hi or args.output_port == 0):
+        raise InputError(f"--output-port {args.output_port} is outside {lo}..{hi} (or 0: not checked)",
+                         stage="settings")
+    speed = scan_speed_of(scanner) if args.scan_speed is None else args.scan_speed * 1e-3
+    if not SCAN_SPEED_RANGE[0] <= speed <= SCAN_SPEED_RANGE[1]:
+        raise InputError(f"the scan speed {speed * 1e3:g} mm/s is outside {SCAN_SPEED_RANGE[0] * 1e3:g}.."
+                         f"{SCAN_SPEED_RANGE[1] * 1e3:g} mm/s", stage="settings")
+    return CheckSettings(port=args.output_port or None, scan_speed=speed, min_speed=SCAN_SPEED_RANGE[0])
+
+
+def _scanner(args: argparse.Namespace):
+    from ..config import load_scanner
+    from ..model import Scanner
+
+    return load_scanner(args.scanner) if args.scanner else Scanner()
+
+
+def _scene(args: argparse.Namespace, robot, scanner):
+    """(tool → collision scene, the clearance wanted in mm) from --part and --cell."""
     import numpy as np
 
-    from ..config import load_scanner
     from ..geometry.mesh import load_mesh
-    from ..model import Scanner
     from ..robot.cell import load_cell
     from ..robot.collision import cell_scene
 
@@ -120,7 +153,6 @@ def _scene(args: argparse.Namespace, robot):
         raise InputError("the cell places the part automatically; the collision check needs "
                          "[part] place = \"fixed\" with its pose (the main command's --save-cell "
                          "writes it)", file=args.cell, stage="cell")
-    scanner = load_scanner(args.scanner) if args.scanner else Scanner()
     mesh = load_mesh(args.part, args.units, None if args.tessellation is None else args.tessellation * 1e-3)
     up = next((u for u in (cell.table_up, cell.up) if u is not None), np.array([0.0, 0.0, 1.0]))
 
@@ -164,12 +196,14 @@ def run(args: argparse.Namespace) -> int:
     if robot.dialect != wanted:
         raise InputError(f"--robot {args.robot} reads {wanted.upper()} programs, but the model "
                          f"{robot.name!r} is a {robot.dialect or 'unknown'} robot", stage="settings")
-    scene, wanted_mm = _scene(args, robot) if (args.part or args.cell or args.scanner) else (None, None)
+    scanner = _scanner(args)
+    settings = _settings(args, scanner)
+    scene, wanted_mm = _scene(args, robot, scanner) if (args.part or args.cell) else (None, None)
     files = read_program(args.program, args.robot)
     check_targets({"--report": args.report},  # nor the .dat or a called program
                   [os.path.join(os.path.dirname(args.program), n) for n in files])
     program = module.parse(files)
-    result = check_program(program, robot, module)
+    result = check_program(program, robot, module, settings)
     closest = None
     if scene is not None:
         from ..offline.check import collision_findings
@@ -195,6 +229,8 @@ def run(args: argparse.Namespace) -> int:
         "joint_limit_margin_deg": [round(math.degrees(v), 3) if math.isfinite(v) else None
                                    for v in result.limit_margin],
         "wrist_min_deg": round(math.degrees(result.wrist), 3),
+        "scanner_output": settings.port,
+        "scan_speed_mm_s": round(settings.scan_speed * 1e3, 6),
         "notes": result.notes,
     }
     if closest is not None:
@@ -216,7 +252,9 @@ def run(args: argparse.Namespace) -> int:
             margins = [v for v in report["joint_limit_margin_deg"] if v is not None]
             margin = f"{min(margins):.1f}°" if margins else "no Cartesian position"
             lines += [f"  ok      reach, flags, joint limits (closest {margin}), wrist "
-                      f"(closest {report['wrist_min_deg']:.1f}°), continuity" +
+                      f"(closest {report['wrist_min_deg']:.1f}°), continuity, "
+                      + (f"the scanner output {settings.port} and " if settings.port else "")
+                      + f"scanning at most {report['scan_speed_mm_s']:g} mm/s" +
                       (f", collisions (closest {report['min_clearance_mm']:.1f} mm: "
                        f"{' and '.join(report['min_clearance_at']['bodies'])} at "
                        f"{report['min_clearance_at']['position']}; held to {wanted_mm:g} mm)"

@@ -16,6 +16,7 @@ import sys
 import numpy as np
 
 from ..config import SCAN_SPEED_RANGE
+from ..emit.dialects import OUTPUT_PORTS
 from ..errors import InputError
 from ._common import (
     _number,
@@ -49,7 +50,7 @@ MAIN_RANGES = {
     "rate": (1.0, 2000.0, "Hz"),
     "position_tolerance": (0.001, 10.0, "mm"),
     "angle_tolerance": (0.01, 10.0, "°"),
-    "output_port": (1, 4096, ""),
+    "output_port": (*OUTPUT_PORTS, ""),
     "trigger_delay": (0.0, 1000.0, "ms"),
     "max_positions": (10, 100000, ""),
     "program_tolerance": (0.001, 10.0, "mm"),

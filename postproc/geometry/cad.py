@@ -193,10 +193,9 @@ def _child(conn, work, name: str, args: tuple) -> None:  # pragma: no cover - ru
 
 def _check_file(name: str, fmt: str) -> None:
     """Refuse, before OpenCASCADE sees it, a file that is not what its name says or is cut short."""
-    if not os.path.exists(name):
-        raise InputError("no such file", file=name, stage="read")
-    if os.path.isdir(name):
-        raise InputError(f"is a folder, not a {fmt} file", file=name, stage="read")
+    from ..fileio import check_readable
+
+    check_readable(name, what=f"{fmt} file")
     size = os.path.getsize(name)
     if size == 0:
         raise InputError("the file is empty", file=name, stage="read")

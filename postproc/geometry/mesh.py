@@ -46,6 +46,7 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
     InputError: the file is missing, unreadable, empty, not a triangle mesh, holds NaN or
     infinite coordinates, or has a size that the units make absurd.
     """
+    from ..fileio import check_readable
     from .cad import is_cad, load_cad
 
     name = os.fspath(path)
@@ -59,10 +60,7 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
     if units not in UNITS:
         raise InputError(f"unknown units {units!r}; choose one of {', '.join(UNITS)}",
                          file=name, stage="read")
-    if not os.path.exists(name):
-        raise InputError("no such file", file=name, stage="read")
-    if os.path.isdir(name):
-        raise InputError("is a folder, not a mesh file", file=name, stage="read")
+    check_readable(name, what="mesh file")
     suffix = os.path.splitext(name)[1].lower()
     if suffix not in SUFFIXES:
         raise InputError(f"unsupported file type {suffix or '(none)'!r}; scanpost reads meshes "

@@ -120,7 +120,8 @@ def _toppra_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray
 def time_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray, v_scan: float,
              sigma: np.ndarray | None = None, pass_no: int | None = None, where: str | None = None,
              strict: bool = True):
-    """Time one run from rest to rest with TOPP-RA and check it at 1 kHz.
+    """Time one run from rest to rest with TOPP-RA and check it at 1 kHz (at most 200 samples a
+    gridpoint).
 
     q: (n, 6) rad at the arc lengths s (n,) m. The TCP speed is held to ``v_scan`` (m/s)
     through a seventh path coordinate, ``sigma`` (n,) m, by default s itself; a sigma that
@@ -137,7 +138,8 @@ def time_run(q: np.ndarray, s: np.ndarray, vmax: np.ndarray, amax: np.ndarray, v
         if traj is None:
             raise CheckError("TOPP-RA found no feasible timing (the path may pass too close "
                              "to a singularity)", stage="timing", pass_index=pass_no, file=where)
-        t_grid = np.linspace(0.0, traj.duration, max(2, int(math.ceil(traj.duration * 1000)) + 1))
+        # 1 kHz, but at most 200 samples a gridpoint: a slow run (a crawl of hours) stays bounded
+        t_grid = np.linspace(0.0, traj.duration, max(2, min(int(math.ceil(traj.duration * 1000)), 200 * len(q)) + 1))
         problem = _verify(traj, t_grid, vmax, amax)
         if problem is None:
             return traj, t_grid, None

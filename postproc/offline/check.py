@@ -32,12 +32,20 @@ from ..errors import InputError
 class CheckSettings:
     """step: largest TCP step when following a linear move, m; angle_step: rad.
     singularity: smallest |θ5| on linear moves, rad. max_joint_step: largest joint change
-    between two steps of a linear move, rad."""
+    between two steps of a linear move, rad. port: the output that switches the scanner
+    (None: its switching is not checked). scan_speed: the fastest a scanning move (one with
+    the scanner on) may run, m/s — the scanner's frame rate × line pitch, or the main
+    command's --scan-speed (None: not checked). min_speed: the slowest linear move, m/s (the
+    main command's least scan speed). max_wait: the longest wait at one place, s."""
 
     step: float = 1e-3
     angle_step: float = math.radians(0.5)
     singularity: float = math.radians(5.0)
     max_joint_step: float = math.radians(5.0)
+    port: int | None = None
+    scan_speed: float | None = None
+    min_speed: float = 1e-4
+    max_wait: float = 3600.0
 
 
 @dataclass(frozen=True)
@@ -49,7 +57,8 @@ class Finding:
     problem: str
 
     def __str__(self) -> str:
-        return f"{self.position} ({self.where}): {self.problem}"
+        return f"{self.position} ({self.where}): {self.problem}" if self.position else \
+            f"{self.where}: {self.problem}"
 
 
 @dataclass(frozen=True)
@@ -236,7 +245,7 @@ def check_program(program, robot, dialect, settings: CheckSettings = CheckSettin
                          f"model; {robot.name!r} is not one", stage="check")
     tool_inv = np.linalg.inv(program.tool)
     lo, hi = robot.limits.lower, robot.limits.upper
-    findings: list[Finding] = []
+    findings: list[Finding] = _program_findings(program, settings)
     notes = list(program.notes)
     q_end = np.full((len(program.moves), 6), np.nan)
     margin = np.full(6, np.inf)
@@ -326,6 +335,65 @@ def check_program(program, robot, dialect, settings: CheckSettings = CheckSettin
     return CheckResult(q=q_end, findings=findings, cycle_time=cycle, limit_margin=margin,
                        wrist=wrist_min, positions=n_pos, linear_length=length, notes=notes,
                        samples=samples, sample_move=sample_move)
+
+
+def _program_findings(program, settings: CheckSettings) -> list[Finding]:
+    """What the program does wrong as a scan program, before any position is solved: the
+    reader's faults (no Tool, no End, a trigger shifted too far), the scanner output (never
+    switched on, on during a joint move, switched off by a linear move where it is not on,
+    on after the last move), the speeds (a scanning move faster than ``scan_speed``, a
+    linear move slower than ``min_speed``) and waits longer than ``max_wait``."""
+    found = [Finding("", where, problem) for where, problem in program.faults]
+    moves = program.moves
+    mm = 1e3
+
+    def add(mv, problem: str) -> None:
+        found.append(Finding(mv.name, mv.where, problem))
+
+    on = ever = False
+    flagged_joint = False
+    last_fast = last_slow = None
+    for mv in moves:
+        if settings.port is not None and mv.output is not None and mv.output[0] == settings.port:
+            if not mv.output[1] and not on and mv.kind == "linear":
+                add(mv, f"the linear move to it switches the scanner output {settings.port} off where "
+                        "it is not on (was the switch-on before it removed?)")
+            if mv.output[1] and not on:
+                flagged_joint = False
+            on, ever = mv.output[1], ever or mv.output[1]
+        if on and mv.kind == "joint" and not flagged_joint:
+            add(mv, f"the scanner output {settings.port} is on during the joint move to it (was the "
+                    "switch-off at the end of the pass before it removed?)")
+            flagged_joint = True
+        if mv.kind == "linear":
+            fast = on and settings.scan_speed is not None and \
+                mv.speed > settings.scan_speed * 1.01 + 1e-5
+            if fast and mv.speed != last_fast:
+                add(mv, f"it scans at {mv.speed * mm:.6g} mm/s, above the scan speed "
+                        f"{settings.scan_speed * mm:g} mm/s (frame rate × line pitch, or --scan-speed): "
+                        f"laser lines {mv.speed / settings.scan_speed:.3g} times as far apart")
+            last_fast = mv.speed if fast else None
+            slow = mv.speed < settings.min_speed
+            if slow and mv.speed != last_slow:
+                add(mv, f"the linear move to it runs at {mv.speed * mm:.6g} mm/s, slower than the "
+                        f"{settings.min_speed * mm:g} mm/s a scan program moves at least")
+            last_slow = mv.speed if slow else None
+        if mv.wait > settings.max_wait:
+            add(mv, f"the program waits {mv.wait:.6g} s before the move to it, longer than the "
+                    f"{settings.max_wait:g} s checked for one wait")
+    if moves and program.wait_end > settings.max_wait:
+        add(moves[-1], f"the program waits {program.wait_end:.6g} s after its last move, longer than "
+                       f"the {settings.max_wait:g} s checked for one wait")
+    if settings.port is not None and moves:
+        if on:
+            add(moves[-1], f"the scanner output {settings.port} is still on after the last move")
+        if not ever:
+            others = sorted({m.output[0] for m in moves if m.output is not None and m.output[1]})
+            add(next((m for m in moves if m.kind == "linear"), moves[0]),
+                f"the scanner output {settings.port} is never switched on: the program digitizes "
+                "nothing" + (f" (it switches on output {', '.join(map(str, others))}: give "
+                             "--output-port)" if others else ""))
+    return found
 
 
 def _samples(pieces: list, moves) -> tuple[np.ndarray, np.ndarray]:

@@ -82,6 +82,8 @@ class ParsedProgram:
     files: list[str]
     wait_end: float = 0.0
     notes: list[str] = field(default_factory=list)
+    #: what the controller takes but a scan program must not do: (``file:line``, problem)
+    faults: list[tuple[str, str]] = field(default_factory=list)
 
     def readback(self) -> ReadBack:
         """The Cartesian targets, their flags and speeds, the outputs switched (index of the
@@ -108,6 +110,9 @@ class Refused(ValueError):
 
 #: a number as controllers write it: 12, -0.5, .5, 1.5E+02
 NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+#: the outputs a program may switch (MELFA M_Out(n), KRL $OUT[n]): the main command's
+#: --output-port range, KRL's $OUT[1..4096]
+OUTPUT_PORTS = (1, 4096)
 #: the largest magnitude a controller's REAL holds (IEEE single precision, as KRL REAL)
 REAL_LIMIT = 3.4e38
 
@@ -122,6 +127,16 @@ def scalar(text: str) -> float:
     if not abs(value) <= REAL_LIMIT:
         raise Refused(f"{text[:30]} is beyond the range of a controller's REAL (±3.4E+38)")
     return value
+
+
+def port(text: str) -> int:
+    """The output number ``text`` within :data:`OUTPUT_PORTS`; :class:`Refused` otherwise."""
+    n = int(text)
+    lo, hi = OUTPUT_PORTS
+    if not lo <= n <= hi:
+        raise Refused(f"output {text.strip()[:12]} is outside {lo}..{hi}, the outputs scanpost writes "
+                      "and checks")
+    return n
 
 
 def numbers(text: str) -> list[float]:

@@ -33,7 +33,23 @@ import numpy as np
 
 from ...errors import InputError
 from ..program import Payload, Program, Step, split_runs, zyx_angles, zyx_matrix
-from . import NUMBER, Instruction, ParsedProgram, ReadBack, Refused, foreign, in_range, lines_of, scalar, template
+from . import (
+    NUMBER,
+    Instruction,
+    ParsedProgram,
+    ReadBack,
+    Refused,
+    foreign,
+    in_range,
+    lines_of,
+    port,
+    scalar,
+    template,
+)
+
+#: the TRIGGER DELAY, ms, that the check reads without a fault: the main command's
+#: --trigger-delay range, either way
+TRIGGER_DELAY_MS = 1000.0
 
 NAME_LIMIT = 24
 #: LIN ignores S and T: a linear move may arrive in another configuration than its target says
@@ -71,20 +87,20 @@ SYSTEM_NAMES = frozenset("""
 RESERVED = KEYWORDS | TYPES | SYSTEM_NAMES
 
 
-def check_program_name(name: str, file: str | None = None) -> None:
+def check_program_name(name: str, file: str | None = None, stage: str = "settings") -> None:
     """Raise InputError (naming ``file``) unless ``name`` can name a KRL program: letters,
     digits and '_', starting with a letter, at most 24 characters, and not a KRL keyword,
     data type or system name (any letter case)."""
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,%d}" % (NAME_LIMIT - 1), name):
         raise InputError(f"a KRL program is named after its file: {name!r} cannot be one (the name "
                          f"must be letters, digits and '_', start with a letter, at most "
-                         f"{NAME_LIMIT} characters)", file=file, stage="settings")
+                         f"{NAME_LIMIT} characters)", file=file, stage=stage)
     if name.upper() in RESERVED:
         kind = ("a KRL keyword" if name.upper() in KEYWORDS else "a KRL data type"
                 if name.upper() in TYPES else "the name of a program or function of the controller")
         raise InputError(f"a KRL program cannot be named {name!r}: it is {kind} (DEF {name}( ) would "
                          "not compile or would shadow it); choose another file name",
-                         file=file, stage="settings")
+                         file=file, stage=stage)
 
 
 def program_name(name: str) -> str:
@@ -443,7 +459,8 @@ def parse(files: dict[str, str]) -> ParsedProgram:
     main = next(iter(srcs))
     moves: list[Instruction] = []
     notes: list[str] = []
-    state = {"tool": np.eye(4), "base": np.eye(4), "ov": 1.0, "ptp": 1.0, "vel": float("nan"),
+    faults: list[tuple[str, str]] = []
+    state = {"tool": None, "base": np.eye(4), "ov": 1.0, "ptp": 1.0, "vel": float("nan"),
              "out": None, "wait": 0.0, "last": {}, "last_kind": None, "trigger": None}
     stack: list[str] = []
 
@@ -472,6 +489,7 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                     raise bad(f"a KRL module starts with DEF {module.lower()}( )")
                 if m.group(1).upper() != module:
                     raise bad(f"DEF {m.group(1)} in {fname}: the program must have the name of its file")
+                check_program_name(m.group(1), file=where, stage="read")
                 defined = True
                 continue
             if up == "END":
@@ -528,14 +546,18 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                             (m.group(1) == "DISTANCE" and scalar(m.group(2)) not in (0, 1)):
                         raise bad("scanpost check reads TRIGGER WHEN PATH=0 or DISTANCE=0|1 DELAY=d DO "
                                   "$OUT[n]=TRUE|FALSE")
-                    scalar(m.group(3))
+                    delay = scalar(m.group(3))
+                    if abs(delay) > TRIGGER_DELAY_MS:
+                        faults.append((where, f"the TRIGGER DELAY={delay:g} ms shifts the switching "
+                                       f"{abs(delay) / 1e3:g} s from its point (scanpost writes and "
+                                       f"checks at most {TRIGGER_DELAY_MS:g} ms either way)"))
                     at_end = m.group(1) == "PATH" or scalar(m.group(2)) == 1
-                    state["trigger"] = (at_end, (int(m.group(4)), m.group(5) == "TRUE"))
+                    state["trigger"] = (at_end, (port(m.group(4)), m.group(5) == "TRUE"))
                 elif re.match(r"^\$OUT\s*\[", up):
                     m = re.fullmatch(r"\$OUT\s*\[\s*(\d+)\s*\]\s*=\s*(TRUE|FALSE)", up)
                     if not m:
                         raise bad("cannot read the output")
-                    state["out"] = (int(m.group(1)), m.group(2) == "TRUE")
+                    state["out"] = (port(m.group(1)), m.group(2) == "TRUE")
                 elif word == "WAIT":
                     if re.match(r"WAIT\s+SEC\b", up):
                         state["wait"] += in_range("WAIT SEC", scalar(code[code.upper().index("SEC") + 3:]),
@@ -649,11 +671,15 @@ def parse(files: dict[str, str]) -> ParsedProgram:
     run(main)
     if not moves:
         raise InputError("the program has no PTP or LIN move", file=srcs[main], stage="read")
+    if state["tool"] is None:
+        faults.insert(0, (f"{srcs[main]}:1", "the program sets no $TOOL: the controller would move the "
+                          "TCP of whatever tool is active to the positions (give $TOOL = {X ..,Y ..,Z ..,"
+                          "A ..,B ..,C ..} before the first move)"))
     if state["out"] is not None:
         notes.append(f"output {state['out'][0]} set to {int(state['out'][1])} after the last move: "
                      "not part of any move")
-    return ParsedProgram(moves=moves, tool=state["tool"], files=list(files), wait_end=state["wait"],
-                         notes=notes)
+    return ParsedProgram(moves=moves, tool=np.eye(4) if state["tool"] is None else state["tool"],
+                         files=list(files), wait_end=state["wait"], notes=notes, faults=faults)
 
 
 def read(files: dict[str, str]) -> ReadBack:

@@ -42,6 +42,7 @@ from . import (
     in_range,
     lines_of,
     numbers,
+    port,
     scalar,
     template,
 )
@@ -301,18 +302,22 @@ def parse(files: dict[str, str]) -> ParsedProgram:
     assignments to other variables are skipped with a note.
 
     Raises InputError naming ``file:line`` for what the controller refuses — a word that is
-    no MELFA-BASIC instruction (``Msv P1``), a control character, a move without a position,
-    Spd, Accel or Dly of zero or below (Dly: below zero), Ovrd or JOvrd outside 1..100, Cnt
-    other than 0 or 1, FL1 or FL2 beyond their bits, a number that is none (``nan``) or beyond
-    a REAL, step numbers out of order or outside 1..32767, a called program that moves
-    nothing — and for what a straight-line reading cannot follow (branches, loops, Mvr, Mvc).
+    no MELFA-BASIC instruction (``Msv P1``), a control character, a line over 127 characters,
+    a move without a position, Spd or Dly of zero or below (Dly: below zero), Accel outside
+    0..100 (above 0), Ovrd or JOvrd outside 1..100, an output outside 1..4096, Cnt other than 0
+    or 1, FL1 or FL2 beyond their bits, a number that is none (``nan``) or beyond a REAL, step
+    numbers out of order or outside 1..32767, a called program that moves nothing — and for
+    what a straight-line reading cannot follow (branches, loops, Mvr, Mvc). A program without
+    ``Tool``, and a program or sub-program without ``End``, are read, with a fault each
+    (``ParsedProgram.faults``: the check fails them).
     """
     names = list(files)
     by_name = {k.upper(): k for k in names}
     moves: list[Instruction] = []
     notes: list[str] = []
+    faults: list[tuple[str, str]] = []
     state = {"tool": np.eye(4), "ovrd": 1.0, "jovrd": 1.0, "spd": float("nan"), "cnt": False,
-             "wait": 0.0, "out": None}
+             "wait": 0.0, "out": None, "tool_set": False}
     stack: list[str] = []
 
     def run(fname: str) -> None:
@@ -327,6 +332,9 @@ def parse(files: dict[str, str]) -> ParsedProgram:
         last_step = 0
         for no, raw in enumerate(lines_of(files[fname], fname), 1):
             line = raw.strip()
+            if len(line) > MAX_LINE:
+                raise InputError(f"the line is {len(line)} characters long; the controller takes at most "
+                                 f"{MAX_LINE}: {line[:40]!r}...", file=f"{fname}:{no}", stage="read")
             m = re.match(r"^(\d+)(?=\s|'|$)\s*(.*)$", line)
             step = ""
             if m:
@@ -366,6 +374,7 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                 raise InputError(f"cannot read the position ({exc}): {line[:60]!r}", file=f"{fname}:{no}",
                                  stage="read") from None
             code_lines.append((no, step, line))
+        ended = False
         for no, step, line in code_lines:
             where = f"{fname}:{no}" + (f" step {step}" if step else "")
             up = line.upper()
@@ -379,6 +388,7 @@ def parse(files: dict[str, str]) -> ParsedProgram:
 
             try:
                 if word in ("END", "HLT") and up.strip() in ("END", "HLT"):
+                    ended = True
                     break
                 if word == "TOOL":
                     if moves:
@@ -389,11 +399,11 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                     v = numbers(m.group(1))
                     if len(v) != 6:
                         raise Refused("the tool is six numbers (X,Y,Z,A,B,C)")
-                    state["tool"] = _pose_of(v)
+                    state["tool"], state["tool_set"] = _pose_of(v), True
                 elif word == "OVRD":
-                    state["ovrd"] = in_range("Ovrd", scalar(args()), 0.0, 100.0) / 100.0
+                    state["ovrd"] = in_range("Ovrd", scalar(args()), 1.0, 100.0, low_open=False) / 100.0
                 elif word == "JOVRD":
-                    state["jovrd"] = in_range("JOvrd", scalar(args()), 0.0, 100.0) / 100.0
+                    state["jovrd"] = in_range("JOvrd", scalar(args()), 1.0, 100.0, low_open=False) / 100.0
                 elif word == "SPD":
                     state["spd"] = in_range("Spd", scalar(args()), 0.0) * 1e-3
                 elif word == "CNT":
@@ -409,7 +419,7 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                     for k, part in enumerate(args().split(",") if args().strip() else []):
                         if part.strip():
                             in_range("Accel " + ("deceleration" if k else "acceleration"),
-                                     scalar(part), 0.0)
+                                     scalar(part), 0.0, 100.0)
                     notes.append(f"{where}: Accel not used by the check")
                 elif word == "BASE":
                     if any(float(x) for x in re.findall(NUMBER, up)):
@@ -425,7 +435,7 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                                   "sub-program)")
                 elif _OUT.match(line):
                     m = _OUT.match(line)
-                    state["out"] = (int(m.group(1)), m.group(2) == "1")
+                    state["out"] = (port(m.group(1)), m.group(2) == "1")
                 elif word in ("MOV", "MVS"):
                     if not args().strip():
                         raise bad(f"{line.split()[0]} without a position")
@@ -453,7 +463,7 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                         raise bad("no Spd is set before this linear move")
                     output = state["out"]
                     if m.group(4) is not None:
-                        output = (int(m.group(4)), m.group(5) == "1")
+                        output = (port(m.group(4)), m.group(5) == "1")
                     moves.append(Instruction(kind, target, where, pose=pose, joints=q, flags=flags,
                                              speed=state["spd"] * state["ovrd"] if kind == "linear" else float("nan"),
                                              blend=bool(state["cnt"]), output=output,
@@ -474,6 +484,10 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                 raise bad(str(exc)) from None
             except (ValueError, IndexError):
                 raise bad("cannot read the value") from None
+        if not ended:
+            last = code_lines[-1][0] if code_lines else 1
+            faults.append((f"{fname}:{last}", "the program has no End after its last statement (the "
+                           "writer ends every program, and every sub-program, with End)"))
         stack.pop()
 
     if not names:
@@ -481,11 +495,15 @@ def parse(files: dict[str, str]) -> ParsedProgram:
     run(names[0])
     if not moves:
         raise InputError("the program has no Mov or Mvs move", file=names[0], stage="read")
+    if not state["tool_set"]:
+        faults.insert(0, (f"{names[0]}:1", "the program sets no Tool: the controller would move the TCP "
+                          "of whatever tool it holds to the positions (give Tool (X,Y,Z,A,B,C) before "
+                          "the first move)"))
     if state["out"] is not None:
         notes.append(f"output {state['out'][0]} set to {int(state['out'][1])} after the last move: "
                      "not part of any move")
     return ParsedProgram(moves=moves, tool=state["tool"], files=names, wait_end=state["wait"],
-                         notes=notes)
+                         notes=notes, faults=faults)
 
 
 def read(files: dict[str, str]) -> ReadBack:
