@@ -141,6 +141,9 @@ def load_scanner(path: str | os.PathLike) -> Scanner:
         if factor is None:
             if not isinstance(raw, str):
                 raise InputError(f"{key} must be a string", file=name, stage="scanner")
+            if not raw.isprintable() or not 0 < len(raw) <= 100:
+                raise InputError(f"{key} must be one line of 1 to 100 printable characters (it is written "
+                                 f"into the programs' comments), not {raw[:40]!r}", file=name, stage="scanner")
             values[field] = raw
         else:
             if isinstance(raw, bool) or not isinstance(raw, (int, float)):

@@ -251,7 +251,8 @@ def test_unreadable_programs_exit_2(cli, tmp_path, plate):
     cases["goto.prg"] = "goto.prg:2: read: scanpost check reads straight-line programs"
     (tmp_path / "call.prg").write_text('10 CallP "NOSUCH"\n')
     cases["call.prg"] = "NOSUCH.prg is not beside it"
-    (tmp_path / "comment.prg").write_text("5 Tool (0,0,0,0,0,0)\n10 Mov JHome ' CallP \"NOSUCH\" was here\n20 End\nJHome=(0,0,90,0,90,0)\n")
+    (tmp_path / "comment.prg").write_text("5 Tool (0,0,0,0,0,0)\n10 Mov JHome ' CallP \"NOSUCH\" was here\n"
+                                          "20 End\nJHome=(0,0,90,0,90,0)\n")
     (tmp_path / "badpos.prg").write_text("10 Mov P1\nP1=(400,zero,400,180,0,0)(7,0)\n")
     cases["badpos.prg"] = "cannot read the position"
     (tmp_path / "empty.prg").write_text("")
@@ -260,7 +261,8 @@ def test_unreadable_programs_exit_2(cli, tmp_path, plate):
     for name, why in cases.items():
         r = cli("check", tmp_path / name, "--robot", "melfa")
         assert r.code == 2 and why in r.err and r.out == "", (name, r.err)
-    assert cli("check", tmp_path / "comment.prg", "--robot", "melfa", "--output-port", "0").code == 0  # a CallP in a comment
+    # a CallP in a comment; a program that scans nothing, checked without its scanner output
+    assert cli("check", tmp_path / "comment.prg", "--robot", "melfa", "--output-port", "0").code == 0
     r = cli("check", tmp_path / "prog.src", "--robot", "kuka")
     assert r.code == 2 and "straight-line programs" in r.err
     r = cli("check", tmp_path / "prog.src", "--robot", "melfa")

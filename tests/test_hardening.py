@@ -127,6 +127,10 @@ SCANNER = """[scanner]
     ("overlap = 0.99", ["overlap", "0.9"]),
     ("noise_threshold_mm = 1e6", ["noise_threshold"]),
     ("frame_rate_hz = 20000.0\nline_pitch_mm = 1.0", ["frame rate × line pitch", "--scan-speed"]),
+    # issue 28: a name that would add lines to the programs' comments
+    ('name = "evil\\nDEF evil( )"', ["name must be one line of 1 to 100 printable characters"]),
+    ('name = "bell\\u0007"', ["name must be one line"]),
+    ('name = ""', ["name must be one line"]),
 ])
 def test_absurd_scanner_values_are_refused(cli, tmp_path, line, words):
     s = tmp_path / "s.toml"

@@ -62,6 +62,29 @@ def test_read_back_equals_the_plan(generated):
     assert [o[2] for o in back.outputs] == [True, False] * tp.robot_plan.plan.path.n_passes
 
 
+def test_no_text_from_input_adds_a_statement(generated):
+    """Issue 28: header and comment texts (the scanner's and robot's names, the part file's)
+    with line breaks of every kind, control and non-ASCII characters stay one comment line: the
+    program reads back the same, its line count is that of the clean program, and no line of
+    the injected text starts a line."""
+    robot, tp, program, files = generated
+    evil = "x\nDEF evil( )\r\x0bEND\x0c\x1c\x85\u2028import os\x07; é"
+    bad = dataclasses.replace(program, header=[*program.header, evil],
+                              steps=[dataclasses.replace(s, comment=s.comment + evil) if s.comment else s
+                                     for s in program.steps])
+    out = dialect(robot).write(bad, tp.robot_plan.robot)
+    for name, text in out.items():
+        lines = text.splitlines()
+        assert len(lines) == len(files[name].splitlines()) + files[name].count(program.header[-1]), name
+        assert not any(re.match(r"(\d+ )?(DEF evil|END\x0c|import os)", ln) for ln in lines), name
+        assert "\x07" not in text and "\u2028" not in text
+        if robot != "robodk":
+            assert text.isascii()
+    back, clean = dialect(robot).read(out), dialect(robot).read(files)
+    np.testing.assert_array_equal(back.poses, clean.poses)
+    assert back.outputs == clean.outputs
+
+
 def test_configuration_flags_follow_the_branch(generated):
     robot, tp, program, files = generated
     if robot == "robodk":

@@ -174,6 +174,13 @@ def lines_of(text: str, fname: str) -> list[str]:
     return lines
 
 
+def one_line(text: str, ascii_only: bool = True) -> str:
+    """``text`` as one line of a comment: every character that is not printable (controls, line
+    breaks of any kind: CR, VT, FF, NEL, U+2028 …) and, with ``ascii_only``, every one beyond
+    ASCII becomes '?'. What the input gives a program text cannot start a statement."""
+    return "".join(c if c.isprintable() and (c < "\x7f" or not ascii_only) else "?" for c in text)
+
+
 def foreign(code: str) -> str | None:
     """The first character of ``code`` (a line without its comment) outside "…" strings that
     is not ASCII, which neither controller reads in code (an undecodable byte reads as U+FFFD),

@@ -42,6 +42,7 @@ from . import (
     foreign,
     in_range,
     lines_of,
+    one_line,
     port,
     scalar,
     template,
@@ -175,7 +176,7 @@ def _body(steps: list[Step], robot, decl: list[str], inline: bool) -> list[str]:
     for i, step in enumerate(steps):
         after = steps[i + 1] if i + 1 < len(steps) else None
         if step.comment:
-            lines.append(f"; {step.comment}")
+            lines.append(f"; {one_line(step.comment)}")
         if step.kind == "home":
             lines.append(f"PTP {HOME}" if not inline else f"PTP {e6axis(step.q)}")
             continue
@@ -207,12 +208,12 @@ def write(program: Program, robot, inline: bool = False) -> dict[str, str]:
     ``inline`` one ``.src`` with the positions in the motion lines."""
     s = program.settings
     name = program_name(program.name)
-    header = "\n".join(f"; {h}" for h in program.header)
+    header = "\n".join(f"; {one_line(h)}" for h in program.header)
     src = Template(template("krl.src"))
     dat = Template(template("krl.dat"))
     home = f"DECL E6AXIS {HOME}={e6axis(program.home)}"
     load = "" if program.payload is None else (
-        f"; payload: {program.payload.name} on the flange (M kg, CM mm and deg, J kg*m2)\n"
+        f"; payload: {one_line(program.payload.name)} on the flange (M kg, CM mm and deg, J kg*m2)\n"
         + load_text(program.payload))
 
     def render_src(nm: str, body: list[str], setup: bool = True) -> str:

@@ -42,6 +42,7 @@ from . import (
     in_range,
     lines_of,
     numbers,
+    one_line,
     port,
     scalar,
     template,
@@ -102,7 +103,7 @@ def _number(lines: list[str]) -> list[str]:
 
 
 def _comment(text: str) -> str:
-    return "' " + text.replace("\n", " ")[:MAX_LINE - 10]
+    return "' " + one_line(text)[:MAX_LINE - 10]
 
 
 def check_program_name(name: str, file: str | None = None) -> None:
@@ -138,7 +139,7 @@ def _body(steps: list[Step], robot, positions: list[str]) -> list[str]:
             if cnt:
                 lines.append("Cnt 0")
                 cnt = False
-            lines.append("Mov JHome" + (f" ' {step.comment}" if step.comment else ""))
+            lines.append("Mov JHome" + (" " + _comment(step.comment)[:MAX_LINE - 24] if step.comment else ""))
             continue
         if step.delay:
             raise InputError("MELFA: the trigger delay must be 0 (Wth switches the output when "

@@ -13,7 +13,6 @@ robots only): the scanner's payload is a comment for the controller's tool data.
 
 from __future__ import annotations
 
-import re
 import sys
 import types
 from string import Template
@@ -21,7 +20,7 @@ from string import Template
 import numpy as np
 
 from ..program import Payload, Program
-from . import ReadBack, template
+from . import ReadBack, one_line, template
 
 SUFFIX = ".py"
 #: blending radius along the passes (mm), as MELFA Cnt and KRL C_DIS
@@ -56,7 +55,7 @@ def write(program: Program, robot=None) -> dict[str, str]:
         if step.output is not None:
             steps.append(("output", (step.output[0], int(step.output[1]))))
         steps.append((step.kind, len(targets) - 1))
-    header = "\n".join(f"# {h}" for h in program.header)
+    header = "\n".join(f"# {one_line(h, ascii_only=False)}" for h in program.header)
     payload = "" if program.payload is None else _payload_comment(program.payload)
     text = Template(template("robodk.py")).substitute(
         header=header, program_name=repr(program.name), payload=payload,
@@ -70,7 +69,7 @@ def write(program: Program, robot=None) -> dict[str, str]:
 def _payload_comment(payload: Payload) -> str:
     """Comment lines with the scanner's payload (robolink has no instruction for it)."""
     x, y, z = np.round(payload.cog * 1e3, 2) + 0.0
-    name = re.sub(r"[\x00-\x1f\x7f]", "?", payload.name)
+    name = one_line(payload.name, ascii_only=False)
     return (f"# payload: {name}, {payload.mass:.3f} kg, centre of gravity X {x:.2f}, Y {y:.2f}, "
             f"Z {z:.2f} mm on the flange:\n# set it in the robot controller's tool data (robolink "
             "has no payload instruction for programs)")
