@@ -64,6 +64,46 @@ def test_unreadable_and_pipe_part_files(cli, tmp_path, monkeypatch):
         check_fails(cli, tmp_path, [tmp_path / "pipe.stl"], "pipe.stl: read: not a regular file")
 
 
+def _ply(path, faces_said: int, binary: bool = False):
+    """A pyramid's PLY (5 vertices, 4 faces) whose header says ``faces_said`` faces."""
+    import struct
+
+    v = [(0, 0, 0), (100, 0, 0), (100, 100, 0), (0, 100, 0), (50, 50, 10)]
+    f = [(0, 1, 4), (1, 2, 4), (2, 3, 4), (3, 0, 4)]
+    head = (f"ply\nformat {'binary_little_endian' if binary else 'ascii'} 1.0\nelement vertex 5\n"
+            "property float x\nproperty float y\nproperty float z\n"
+            f"element face {faces_said}\nproperty list uchar int vertex_indices\nend_header\n").encode()
+    if binary:
+        body = b"".join(struct.pack("<3f", *p) for p in v) + b"".join(struct.pack("<B3i", 3, *t) for t in f)
+    else:
+        body = "".join(f"{x} {y} {z}\n" for x, y, z in v).encode() + "".join(
+            f"3 {a} {b} {c}\n" for a, b, c in f).encode()
+    path.write_bytes(head + body)
+    return path
+
+
+@pytest.mark.parametrize("said, binary", [(2, False), (6, False), (2, True), (6, True)])
+def test_ply_whose_header_disagrees_with_its_body(cli, tmp_path, said, binary):
+    """Issue 28: such files were read as far as the header said, exit 0 and no word."""
+    path = _ply(tmp_path / "p.ply", said, binary)
+    check_fails(cli, tmp_path, [path], "p.ply: read: the PLY header promises 5 vertices and "
+                f"{said} faces", "the file is cut short or its header is wrong")
+
+
+def test_ply_and_obj_as_written_are_read(cli, tmp_path):
+    for binary in (False, True):
+        path = _ply(tmp_path / f"ok{int(binary)}.ply", 4, binary)
+        run = cli("plan", path, "-o", tmp_path / "p.csv")
+        assert run.code == 0, run.err
+
+
+def test_obj_face_index_zero_is_refused(cli, tmp_path):
+    """Issue 28: OBJ counts vertices from 1; a 0 was dropped as a degenerate face."""
+    path = tmp_path / "zero.obj"
+    path.write_text("v 0 0 0\nv 100 0 0\nv 0 100 0\nv 100 100 5\nf 1 2 3\nf 0/1 2 4\nf 2 3 4\n")
+    check_fails(cli, tmp_path, [path], "zero.obj:6: read: a face names vertex 0, which OBJ does not have")
+
+
 def test_empty_file(cli, tmp_path):
     f = tmp_path / "empty.stl"
     f.write_bytes(b"")

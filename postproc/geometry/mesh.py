@@ -71,6 +71,10 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
 
     single = _check_stl(name) == "binary" if suffix == ".stl" else suffix == ".ply" and _ply_float32(name)
 
+    if suffix in (".ply", ".obj"):
+        from .formats import check_obj, check_ply
+
+        (check_ply if suffix == ".ply" else check_obj)(name)
     if suffix == ".stl" and single:  # binary STL: its records read as they are (a corner a vertex)
         vertices, faces = _read_binary_stl(name)
     else:

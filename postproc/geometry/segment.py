@@ -80,6 +80,17 @@ def facing_up(part: Part, up) -> Part:
     return dataclasses.replace(part, faces=faces, normals=normals) if turned else part
 
 
+def _heights(part: Part, up: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """The vertices' heights along ``up`` (V,), m, and the lowest and highest of those the
+    faces use; InputError where no face is left (every one degenerate or dropped)."""
+    height = part.vertices @ up
+    used = used_vertices(part.faces, len(part.vertices))
+    if not used.any():
+        raise InputError("no usable face is left (every face is degenerate or was dropped)",
+                         file=part.source, stage="select")
+    return height, float(height[used].min()), float(height[used].max())
+
+
 def segment(part: Part, up, max_angle: float = math.radians(60.0)) -> Segmentation:
     """Scannable faces of ``part`` seen from ``up`` and their patches (module docstring).
 
@@ -89,9 +100,7 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0)) -> Segmentati
     from .rays import first_hits
 
     up = unit_up(up)
-    height = part.vertices @ up
-    used = used_vertices(part.faces, len(part.vertices))
-    rest, top = float(height[used].min()), float(height[used].max())
+    height, rest, top = _heights(part, up)
     scannable = part.normals @ up >= math.cos(max_angle) - 1e-12
     if not scannable.any():
         raise InputError(f"no face of the part looks up within {math.degrees(max_angle):g}° of "
@@ -100,7 +109,7 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0)) -> Segmentati
     idx = np.flatnonzero(scannable)
     centre = part.vertices[part.faces[idx]].mean(axis=1)
     n = part.normals[idx]
-    lo, hi = bounds(part.vertices[used])
+    lo, hi = bounds(part.vertices[used_vertices(part.faces, len(part.vertices))])
     scale = float(np.linalg.norm(hi - lo))
     start = centre + 1e-6 * scale * n  # just off the face itself
     mesh = Mesh(part.vertices, part.faces, part.source)
@@ -129,9 +138,7 @@ def segment_views(part: Part, mesh, up, scanner, keep: float, merge: float = 0.0
     from ..planning.views import choose_views
 
     up = unit_up(up)
-    height = part.vertices @ up
-    used = used_vertices(part.faces, len(part.vertices))
-    rest, top = float(height[used].min()), float(height[used].max())
+    height, rest, top = _heights(part, up)
     views = choose_views(part, mesh, up, scanner, keep, merge, skip)
     if not views.sides.any():
         raise InputError(f"every face of the part faces the table (up = ({', '.join(f'{x:g}' for x in up)})); "
