@@ -359,3 +359,40 @@ def test_an_interrupt_inside_a_finalizer_is_not_printed(capsys):
         assert seen == [other]
     finally:
         signals.clear()
+
+
+# --- a robot folder of one's own that is broken (issue 28) ----------------------------------
+
+def _robot_folder(tmp_path, name, change):
+    import re
+    import shutil
+
+    folder = tmp_path / name
+    shutil.copytree(REPO / "robots" / "rv-7frl", folder)
+    for file, (pattern, repl) in change.items():
+        path = folder / file
+        text = path.read_text()
+        new = re.sub(pattern, repl, text, count=1, flags=re.S) if pattern else repl
+        assert new != text
+        path.write_text(new)
+    return folder
+
+
+@pytest.mark.parametrize("name, change, words", [
+    ("garbage", {"robot.urdf": (None, "<robot><link")}, ["robot.urdf: robot: not a valid URDF robot model"]),
+    ("nan-origin", {"robot.urdf": (r'xyz="[^"]*"', 'xyz="nan 0 0"')}, ["robot.urdf: robot: not a valid URDF"]),
+    ("nan-limit", {"robot.urdf": (r'lower="[^"]*"', 'lower="nan"')}, ["robot.urdf: robot:"]),
+    ("collision-list", {"collision.yaml": (None, "links: [1, {a: nan}]\n")},
+     ["collision.yaml: collision: cannot read the collision model"]),
+    ("collision-nan", {"collision.yaml": (r"radius: [\d.]+|size: \[[^\]]*\]", "size: [nan, 0.1, 0.1]")},
+     ["collision.yaml: collision: cannot read the collision model", "finite numbers"]),
+])
+def test_a_broken_robot_folder_is_one_line(cli, tmp_path, name, change, words):
+    """A URDF that does not parse or holds NaN, a collision model that is no list of bodies:
+    one line naming the file, exit 2 (they were Python tracebacks)."""
+    folder = _robot_folder(tmp_path, name, change)
+    stl = write_stl(plane(width=0.12, height=0.08, n=7, m=5), tmp_path / "p.stl")
+    run = cli(stl, "--robot", "melfa", "--robot-model", folder, "-o", tmp_path / "P.prg")
+    assert run.code == 2 and run.out == "" and "Traceback" not in run.err, run.err
+    assert len(run.err.strip().splitlines()) == 1 and all(w in run.err for w in words), run.err
+    assert not (tmp_path / "P.prg").exists()

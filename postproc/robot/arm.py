@@ -90,7 +90,15 @@ class Robot:
         self.vendor: str = str(meta.get("vendor", ""))
         self.dialect: str = str(meta.get("dialect", ""))
         self.euler: str = str(meta.get("euler", ""))
-        model = self.model
+        try:
+            model = self.model
+        except (ValueError, RuntimeError) as exc:  # Pinocchio's word for a broken URDF
+            raise InputError(f"not a valid URDF robot model ({str(exc).strip()[:160]})", file=str(urdf),
+                             stage="robot") from None
+        placements = [np.r_[m.translation, m.rotation.ravel()] for m in model.jointPlacements]
+        if not all(np.isfinite(p).all() for p in placements):
+            raise InputError("a joint's origin in the URDF is not a finite number (NaN or infinite)",
+                             file=str(urdf), stage="robot")
         if model.nq != 6:
             raise InputError(f"the URDF has {model.nq} joints; scanpost drives 6-axis arms",
                              file=str(urdf), stage="robot")
@@ -101,6 +109,9 @@ class Robot:
         jerk = self._six(meta, "jerk", acc * 10.0, limits_file)
         if not (np.isfinite(vel).all() and (vel > 0).all()):
             raise InputError("every joint needs a positive velocity limit", file=str(urdf), stage="robot")
+        lower, upper = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
+        if not (np.isfinite(lower).all() and np.isfinite(upper).all() and (lower < upper).all()):
+            raise InputError("every joint needs finite limits, lower below upper", file=str(urdf), stage="robot")
         self.limits = Limits(lower=np.asarray(model.lowerPositionLimit, float).copy(),
                              upper=np.asarray(model.upperPositionLimit, float).copy(),
                              velocity=vel.copy(), acceleration=acc, jerk=jerk)

@@ -95,25 +95,47 @@ def robot_bodies(robot) -> list[Body]:
             log.warning("the robot model %r has no collision model (%s): its links are not checked for "
                         "collisions, only the scanner is", robot.name, path)
         return []
-    data = yaml.safe_load(path.read_text())
     names = ["base"] + [f"link_{i}" for i in range(1, 7)]
     out = []
-    for link, caps in (data.get("links") or {}).items():
-        if link not in names:
-            raise InputError(f"unknown link {link!r}", file=str(path), stage="collision")
-        for k, c in enumerate(caps):
-            name = f"{link}" + (f" ({k + 1})" if len(caps) > 1 else "")
-            if "box" in c:
-                box = c["box"]
-                pose = np.eye(4)
-                pose[:3, :3] = np.asarray(box["axes"], float).T  # listed as the axes, each a column
-                pose[:3, 3] = box["center"]
-                size = np.asarray(box["size"], float)
-                out.append(Body(name, names.index(link), "box", tuple(size), pose, pose[:3, 3].copy(),
-                                0.5 * float(np.linalg.norm(size))))
-            else:
-                out.append(_capsule(name, names.index(link), c["a"], c["b"], float(c["radius"])))
+    try:
+        data = yaml.safe_load(path.read_text())
+        for link, caps in (data.get("links") or {}).items():
+            if link not in names:
+                raise InputError(f"unknown link {link!r}", file=str(path), stage="collision")
+            for k, c in enumerate(caps):
+                name = f"{link}" + (f" ({k + 1})" if len(caps) > 1 else "")
+                out.append(_body_of(name, names.index(link), c))
+    except InputError:
+        raise
+    except (OSError, yaml.YAMLError, AttributeError, TypeError, KeyError, ValueError) as exc:
+        raise InputError(f"cannot read the collision model ({type(exc).__name__}: {str(exc)[:100]}): 'links' "
+                         "maps base, link_1 … link_6 to lists of {box: {center, axes, size}} or {a, b, radius}, "
+                         "in metres", file=str(path), stage="collision") from None
     return out
+
+
+def _body_of(name: str, link: int, c: dict) -> Body:
+    """One body of a link as collision.yaml gives it; ValueError for numbers that are not
+    finite, sizes and radii not above zero, axes that are not a rotation."""
+    def finite(value, shape) -> np.ndarray:
+        arr = np.asarray(value, float)
+        if arr.shape != shape or not np.isfinite(arr).all():
+            raise ValueError(f"{name}: {value!r} is not {'×'.join(map(str, shape))} finite numbers")
+        return arr
+
+    if "box" in c:
+        box = c["box"]
+        pose = np.eye(4)
+        pose[:3, :3] = finite(box["axes"], (3, 3)).T  # listed as the axes, each a column
+        pose[:3, 3] = finite(box["center"], (3,))
+        size = finite(box["size"], (3,))
+        if not (size > 0).all() or not np.allclose(pose[:3, :3].T @ pose[:3, :3], np.eye(3), atol=1e-3):
+            raise ValueError(f"{name}: a box needs sizes above 0 and three unit axes at right angles")
+        return Body(name, link, "box", tuple(size), pose, pose[:3, 3].copy(), 0.5 * float(np.linalg.norm(size)))
+    radius = float(c["radius"])
+    if not (math.isfinite(radius) and radius > 0):
+        raise ValueError(f"{name}: the radius {radius!r} is not above 0")
+    return _capsule(name, link, finite(c["a"], (3,)), finite(c["b"], (3,)), radius)
 
 
 def tool_bodies(flange_to_scanner: np.ndarray, scanner) -> list[Body]:
