@@ -13,7 +13,7 @@ import pytest
 
 from postproc.model import Mesh
 
-from conftest import plane, write_stl
+from conftest import REPO, plane, write_stl
 
 
 def closed_box(size=0.1) -> Mesh:
@@ -294,3 +294,61 @@ def test_standard_output_on_a_full_disk_is_one_error_line_and_no_file(tmp_path, 
                                                     "output (No space left on device)")
     assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plate.stl"]
+
+
+@pytest.mark.parametrize("option", ["-o", "--report", "--html", "--trajectory"])
+def test_an_empty_file_name_is_refused(cli, tmp_path, option):
+    """Issue 28: `-o ""` wrote to stdout, `--report ""` wrote nothing, without a word."""
+    path = write_stl(plane(n=5, m=5), tmp_path / "p.stl")
+    run = cli(path, "--robot", "melfa", option, "")
+    assert run.code == 2 and run.out == "" and "is empty: give a file name" in run.err, run.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.stl"]
+
+
+def test_memory_that_runs_out_is_said(cli, tmp_path, monkeypatch):
+    """Issue 28: under a memory limit the run ended "scanpost: interrupted", exit 130."""
+    from postproc.cli import main_job
+
+    path = write_stl(plane(n=5, m=5), tmp_path / "p.stl")
+
+    def greedy(*args, **kwargs):
+        raise MemoryError("Unable to allocate 22.9 GiB for an array")
+
+    monkeypatch.setattr(main_job, "_run", greedy)
+    run = cli(path, "--robot", "melfa", "-o", tmp_path / "P.prg")
+    assert run.code == 2 and run.out == "", run.err
+    assert run.err.startswith("scanpost: error: memory ran out (Unable to allocate 22.9 GiB"), run.err
+    assert not (tmp_path / "P.prg").exists()
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="RLIMIT_AS as Linux keeps it")
+def test_a_memory_limit_too_small_to_start_is_said(tmp_path):
+    """Under `ulimit -v 400000` the BLAS library's start raised SIGINT: "interrupted", 130."""
+    import resource
+
+    path = write_stl(plane(n=5, m=5), tmp_path / "p.stl")
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (400_000 * 1024, resource.getrlimit(resource.RLIMIT_AS)[1]))
+
+    done = subprocess.run([sys.executable, "-m", "postproc", str(path), "--robot", "melfa", "-o",
+                           str(tmp_path / "P.prg")], capture_output=True, text=True, timeout=120,
+                          preexec_fn=limit)
+    assert done.returncode == 2 and done.stdout == "", done.stderr
+    assert "the memory limit (ulimit -v) is 391 MiB; scanpost needs at least 768 MiB" in done.stderr
+
+
+def test_a_robot_of_another_language_is_named_so(cli, tmp_path):
+    """Issue 28: "the model 'rm' is a unknown robot"."""
+    import shutil
+
+    path = write_stl(plane(n=5, m=5), tmp_path / "p.stl")
+    run = cli(path, "--robot", "melfa", "--robot-model", "kr16-2")
+    assert run.code == 2 and "but the model 'kr16-2' is a KRL robot" in run.err, run.err
+    folder = tmp_path / "mine"
+    shutil.copytree(REPO / "robots" / "rv-7frl", folder)
+    limits = folder / "limits.yaml"
+    limits.write_text("\n".join(ln for ln in limits.read_text().splitlines() if not ln.startswith("dialect")))
+    run = cli(path, "--robot", "melfa", "--robot-model", folder)
+    assert run.code == 2 and "is a robot of no controller language (its limits.yaml gives no dialect)" in run.err, \
+        run.err

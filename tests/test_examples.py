@@ -47,3 +47,14 @@ def test_curvature_parts_keep_their_lscm_errors(cli, tmp_path):
         errors[part] = json.loads(rep.read_text())["e_lscm"]
     assert errors["low_curvature"] == pytest.approx(0.0104, abs=0.0015)
     assert errors["high_curvature"] == pytest.approx(0.0314, abs=0.0015)
+
+
+def test_what_the_readme_commands_write_is_ignored_by_git():
+    """Issue 28: .gitignore listed /prog.prg while the README writes PROG.prg and report.html."""
+    import re
+
+    readme = (REPO / "README.md").read_text()
+    written = set(re.findall(r"(?:-o|--report|--html|--trajectory|>) ([\w.-]+\.(?:prg|json|html|csv))\b", readme))
+    assert {"PROG.prg", "report.json", "report.html"} <= written
+    ignored = set((REPO / ".gitignore").read_text().split())
+    assert {f"/{name}" for name in written} <= ignored, sorted(f"/{n}" for n in written)

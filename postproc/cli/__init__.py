@@ -37,6 +37,26 @@ def _top_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: the least address space (``ulimit -v``) a run is started in, bytes: below it the BLAS
+#: library's start fails (it raises SIGINT) or a sparse factorisation waits for memory for
+#: ever, and the shipped example itself does not fit
+MIN_ADDRESS_SPACE = 768 * 2**20
+
+
+def _address_space_too_small() -> str | None:
+    """The error line where the address-space limit is below :data:`MIN_ADDRESS_SPACE`."""
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    except (ImportError, OSError, ValueError):
+        return None
+    if soft == resource.RLIM_INFINITY or soft >= MIN_ADDRESS_SPACE:
+        return None
+    return (f"scanpost: error: the memory limit (ulimit -v) is {soft / 2**20:.0f} MiB; scanpost needs at "
+            f"least {MIN_ADDRESS_SPACE / 2**20:.0f} MiB (and more for big parts)")
+
+
 def _configure_logging(verbosity: int) -> None:
     log = logging.getLogger("scanpost")
     for h in list(log.handlers):
@@ -74,6 +94,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"scanpost: error: standard output is closed, and the output goes there{hint}", file=sys.stderr)
             return 2
         sys.stdout = open(os.devnull, "w")  # nothing of this command goes there  # noqa: SIM115
+    if (small := _address_space_too_small()) is not None:
+        print(small, file=sys.stderr)
+        return 2
+    empty = sorted(k for k, v in vars(args).items() if v == "")
+    if empty:
+        print(f"scanpost: error: --{empty[0].replace('_', '-')} is empty: give a file name (or leave the "
+              "option out)", file=sys.stderr)
+        return 2
     with _terminate_as_interrupt():
         try:
             return args.run(args)
@@ -82,6 +110,11 @@ def main(argv: list[str] | None = None) -> int:
             return 128 + getattr(exc, "signum", signal.SIGINT)
         except BrokenPipeError:  # the reader of stdout went away (`| head`): stop quietly, as on SIGPIPE
             return stdout_gone()
+        except MemoryError as exc:  # nothing is written: the outputs are all-or-nothing
+            print(f"scanpost: error: memory ran out ({str(exc)[:80] or 'MemoryError'}): the job does not fit in "
+                  "this machine's memory (or its ulimit -v); try a coarser mesh (--tessellation for CAD) "
+                  "or a part of fewer triangles", file=sys.stderr)
+            return 2
         except Exception as exc:
             if signals.pending() is not None:
                 # an interrupt a library swallowed (trimesh's imports) broke what came after it

@@ -195,7 +195,7 @@ def run(args: argparse.Namespace) -> int:
     wanted = module.__name__.rsplit(".", 1)[1]
     if robot.dialect != wanted:
         raise InputError(f"--robot {args.robot} reads {wanted.upper()} programs, but the model "
-                         f"{robot.name!r} is a {robot.dialect or 'unknown'} robot", stage="settings")
+                         f"{robot.name!r} is {robot.kind}", stage="settings")
     scanner = _scanner(args)
     settings = _settings(args, scanner)
     scene, wanted_mm = _scene(args, robot, scanner) if (args.part or args.cell) else (None, None)

@@ -192,7 +192,7 @@ def _check_robot(controller: str, model: str, delay_ms: float) -> None:
     wanted = {"melfa": "melfa", "kuka": "krl"}.get(controller)
     if wanted and robot.dialect != wanted:
         raise InputError(f"--robot {controller} writes {wanted.upper()} programs, but the model "
-                         f"{robot.name!r} is a {robot.dialect or 'unknown'} robot", stage="settings")
+                         f"{robot.name!r} is {robot.kind}", stage="settings")
     if controller in ("melfa", "kuka") and robot.opw is None:
         raise InputError(f"the {controller} configuration flags need a closed-form (OPW) robot "
                          f"model; {robot.name!r} is not one", stage="settings")

@@ -124,6 +124,12 @@ class Robot:
                              stage="robot")
         self.opw = self._derive_opw()
 
+    @property
+    def kind(self) -> str:
+        """``a MELFA robot``, ``a KRL robot``, … or what its limits.yaml leaves out."""
+        return (f"a {self.dialect.upper()} robot" if self.dialect else
+                "a robot of no controller language (its limits.yaml gives no dialect)")
+
     @staticmethod
     def _six(meta: dict, key: str, default: np.ndarray, file: Path) -> np.ndarray:
         value = meta.get(key)
