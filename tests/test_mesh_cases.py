@@ -207,3 +207,24 @@ def test_float32_corners_weld_as_float64_ones():
         assert len(v32) < len(pts)  # copies were welded
         lo, hi = bounds(pts)
         assert np.array_equal(lo, pts.min(axis=0)) and np.array_equal(hi, pts.max(axis=0))
+
+
+def test_a_warning_is_said_once_though_the_plan_is_solved_again(capsys, tmp_path):
+    """Issue 28: "371 separate pieces …" was printed twice: a plan solved again (the paper's
+    orientation, a re-plan after a collision) repeats its warnings word for word. Each run of
+    the command line says a warning once; the next run says it again."""
+    import logging
+
+    from postproc.cli import _configure_logging
+    from postproc.pipeline import PlanSettings, plan_mesh
+
+    a = plane(width=0.15, height=0.1, n=9, m=7)
+    two = Mesh(np.vstack([a.vertices, a.vertices + [0.2, 0.0, 0.0]]), np.vstack([a.faces, a.faces + len(a.vertices)]))
+    settings = PlanSettings(view=(0.0, 0.0, 1.0))
+    for run in range(2):
+        _configure_logging(0)
+        for _ in range(2):
+            plan_mesh(two, settings)
+        logging.getLogger("scanpost").info("not a warning")
+        err = capsys.readouterr().err
+        assert err.count("the surface has 2 separate pieces") == 1, (run, err)

@@ -57,6 +57,24 @@ def _address_space_too_small() -> str | None:
             f"least {MIN_ADDRESS_SPACE / 2**20:.0f} MiB (and more for big parts)")
 
 
+class _Once(logging.Filter):
+    """Lets a warning through once a run: a plan solved again (the paper's orientation, a
+    re-plan after a collision) repeats its warnings word for word."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.seen: set[str] = set()
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.levelno < logging.WARNING:
+            return True
+        text = record.getMessage()
+        if text in self.seen:
+            return False
+        self.seen.add(text)
+        return True
+
+
 def _configure_logging(verbosity: int) -> None:
     log = logging.getLogger("scanpost")
     for h in list(log.handlers):
@@ -64,6 +82,7 @@ def _configure_logging(verbosity: int) -> None:
             log.removeHandler(h)
     handler = logging.StreamHandler(sys.stderr)
     handler._scanpost = True  # type: ignore[attr-defined]
+    handler.addFilter(_Once())
     handler.setFormatter(logging.Formatter("scanpost: %(levelname)s: %(message)s"))
     log.addHandler(handler)
     log.setLevel(logging.ERROR if verbosity < 0 else logging.WARNING if verbosity == 0
