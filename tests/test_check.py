@@ -13,7 +13,7 @@ import pytest
 from postproc.emit.program import zyx_angles
 from postproc.errors import InputError
 
-from conftest import REPO
+from conftest import REPO, SHARED
 
 ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx"}
 MAIN = {"melfa": ".prg", "kuka": ".src"}
@@ -73,6 +73,20 @@ def test_generated_program_passes_with_the_main_commands_cycle_time(cli, plate):
     assert rep["cycle_time_s"] == pytest.approx(cycle, rel=0.02)
     assert rep["positions"] == main_report["program_positions"]
     assert "cycle" in r.err and "ok" in r.err
+
+
+@pytest.mark.skipif(not (SHARED / "parts" / "fandisk.obj").exists(), reason="../shared/parts is not here")
+def test_the_cycle_estimate_of_a_curved_part_is_the_main_commands(cli, tmp_path):
+    """Issue 28: check's estimate was 5 % off the main command's on a curved part (fandisk:
+    21.04 against 21.89 s), its passes timed without the jerk limit: now as the main command
+    times its runs (measured: 21.89 s)."""
+    path, rep = tmp_path / "FAN.prg", tmp_path / "fan.json"
+    run = cli(SHARED / "parts" / "fandisk.obj", "--units", "in", "--robot", "melfa", "-o", path, "--report", rep)
+    assert run.code == 0, run.err
+    cycle = json.loads(rep.read_text())["cycle_time_s"]
+    r, checked = check(cli, path, "melfa")
+    assert r.code == 0, r.err
+    assert checked["cycle_time_s"] == pytest.approx(cycle, rel=0.01)
 
 
 def _scan_position(path, robot) -> str:

@@ -321,8 +321,9 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
     report["program_files"] = list(texts) if output else ["<stdout>"]  # no file of that name
     if tp.toolpath.deviation_angle > cond.angle_tolerance or tp.toolpath.deviation_position > cond.position_tolerance:
         log.warning("the smoothed path deviates up to %.3f mm and %.2f° from the driven points "
-                    "(tolerances %.3f mm, %.2f°), mostly where passes meet the outline; -v names "
-                    "the passes", tp.toolpath.deviation_position * 1e3,
+                    "(tolerances %.3f mm, %.2f°), mostly where passes meet the outline and the view "
+                    "turns fast; the coverage, overlap and clearance figures are simulated along the "
+                    "smoothed path, so they include it (-v names the passes)", tp.toolpath.deviation_position * 1e3,
                     math.degrees(tp.toolpath.deviation_angle), args.position_tolerance,
                     args.angle_tolerance)
     files = {}

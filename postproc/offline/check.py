@@ -20,6 +20,7 @@ joint limits scaled by the program's override; plus the programmed waits.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 
@@ -418,6 +419,8 @@ def _cycle_time(robot, pieces: list, wait_end: float, notes: list[str]) -> float
     """Joint moves with ruckig, linear chains with TOPP-RA (see the module docstring). Where
     the timing of a chain (its path follows the programmed corners) cannot be held within the
     limits between its gridpoints, the estimate stands and ``notes`` says by how much."""
+    from ..errors import CheckError
+    from ..motion.profile import time_scan_run
     from ..motion.timing import _ruckig_move, time_run
 
     lim = robot.limits
@@ -432,6 +435,21 @@ def _cycle_time(robot, pieces: list, wait_end: float, notes: list[str]) -> float
         pts = np.vstack([first.start[None]] + [c.points for c in chain])
         speed = np.concatenate([[first.move.speed]] + [np.full(len(c.q), c.move.speed) for c in chain])
         k = first.move.override
+        # a pass as the main command writes it (one speed, at least a run-in, a scan move and a
+        # run-out): timed as the main command times its runs, jerk-limited along the cubic
+        # spline through the programmed points (the 1 mm steps of the lines would put the
+        # corners' curvature, which the controller's blending rounds off, into the jerk)
+        if len(chain) >= 3 and len({c.move.speed for c in chain}) == 1:
+            knots_q = np.vstack([first.q_from[None]] + [c.q[-1:] for c in chain])
+            knots_p = np.vstack([first.start[None]] + [c.points[-1:] for c in chain])
+            d = np.linalg.norm(np.diff(knots_p, axis=0), axis=1)
+            if (d > 1e-6).all():
+                with contextlib.suppress(CheckError):  # else: the fastest within the acceleration limits
+                    run, _ = time_scan_run(knots_q, np.r_[0.0, np.cumsum(d)], lim.velocity * k,
+                                           lim.acceleration * k, lim.jerk * k, float(first.move.speed),
+                                           (float(d[0]), float(d[-1])))
+                    chain.clear()
+                    return float(run.law.duration)
         chain.clear()
         dp = np.linalg.norm(np.diff(pts, axis=0), axis=1)
         dq = np.abs(np.diff(qs, axis=0)).max(axis=1)
