@@ -17,7 +17,7 @@ from postproc.errors import InputError
 from postproc.pipeline import PlanSettings, plan_mesh, plan_timed
 from postproc.robot.cell import Cell, pose
 
-from conftest import REPO, plane
+from conftest import REPO, plane, write_stl
 
 GOLDEN = REPO / "tests" / "golden"
 PARTS = REPO / "examples" / "parts"
@@ -415,3 +415,23 @@ def test_robodk_exact_stops_are_minus_one_and_home_a_joint_target():
     steps = [s for s in program.steps]
     assert [r == robodk.BLEND_MM for _, r, _ in seen] == [s.kind == "movel" and s.blend for s in steps]
     assert seen[0][2] and seen[-1][2] and sum(h for *_, h in seen) == 2  # home at both ends
+
+
+@pytest.mark.parametrize("robot, main, sub", [("melfa", "PLATE.prg", "PLATE01.prg"),
+                                             ("kuka", "plate.src", "plate_01.src")])
+def test_sub_programs_do_not_replace_another_program_of_their_name(cli, tmp_path, robot, main, sub):
+    """Issue 28: the sub-program 1 of PLATE is PLATE01, which may be another program in the
+    folder: it is refused (exit 2, the other program untouched); its own sub-programs from an
+    earlier run are replaced."""
+    plate = plane(width=0.12, height=0.08, n=13, m=9)
+    part = write_stl(plate, tmp_path / "plate.stl")
+    other = tmp_path / sub
+    assert cli(part, "--robot", robot, "-q", "-o", other).code == 0  # a program of its own
+    before = other.read_bytes()
+    run = cli(part, "--robot", robot, "-q", "--max-positions", "10", "-o", tmp_path / main)
+    assert run.code == 2 and f"would replace {sub}, which is another program" in run.err, run.err
+    assert other.read_bytes() == before and not (tmp_path / main).exists()
+    other.unlink()
+    for _ in range(2):  # written, then written again over its own sub-programs
+        run = cli(part, "--robot", robot, "-q", "--max-positions", "10", "-o", tmp_path / main)
+        assert run.code == 0 and other.exists(), run.err

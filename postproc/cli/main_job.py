@@ -332,6 +332,8 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
         for i, (name, text) in enumerate(texts.items()):
             if i == 0:  # the main program: exactly the file asked for
                 name = os.path.basename(output)
+            elif name.lower().endswith((".prg", ".src")):
+                _keep_others(os.path.join(folder, name), module, program.name)
             files[os.path.join(folder, name)] = text
     elif len(texts) > 1:
         raise InputError(f"the program needs {len(texts)} files ({', '.join(texts)}); give -o FILE "
@@ -356,6 +358,22 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
                 tp.trajectory, tp.robot_plan.robot, tp.robot_plan.joints.tool, args.rate))
     return {"plan": plan, "tp": tp, "cov": cov, "report": report, "files": files, "texts": texts,
             "output": output, "trajectory": trajectory}
+
+
+def _keep_others(path: str, module, main: str) -> None:
+    """Refuse to write a sub-program over a file of that name that is not a sub-program of the
+    same main program (another program PLATE01 beside the sub-programs of PLATE)."""
+    if not os.path.exists(path):
+        return
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096).decode("utf-8", errors="replace")
+    except OSError:
+        head = ""
+    if not module.is_part_of(head, main):
+        raise InputError(f"{main}'s sub-program would replace {os.path.basename(path)}, which is another "
+                         f"program (not a part of {main}); write to another folder or give another -o name",
+                         file=path, stage="settings")
 
 
 def _second_setup(args: argparse.Namespace, cell, model: str, one: dict) -> tuple[dict, dict]:

@@ -114,6 +114,17 @@ def program_name(name: str) -> str:
     return name
 
 
+def part_of(number: int, count: int, main: str) -> str:
+    """The comment that marks module ``number`` of ``count`` of the program ``main``."""
+    return f"module {number} of {count} of {main}"
+
+
+def is_part_of(text: str, main: str) -> bool:
+    """Whether a program text is a module of the program ``main`` (its mark in the first lines)."""
+    return re.search(r"^; module \d+ of \d+ of " + re.escape(main) + r"$", "\n".join(text.splitlines()[:6]),
+                     re.M | re.I) is not None
+
+
 def module_name(main: str, number: int, count: int) -> str:
     """Name of module ``number`` of ``count`` of the program ``main``: ``main_01`` …, with as
     many digits as ``count`` needs (at least two), shortened to fit 24 characters."""
@@ -216,8 +227,8 @@ def write(program: Program, robot, inline: bool = False) -> dict[str, str]:
         f"; payload: {one_line(program.payload.name)} on the flange (M kg, CM mm and deg, J kg*m2)\n"
         + load_text(program.payload))
 
-    def render_src(nm: str, body: list[str], setup: bool = True) -> str:
-        text = src.substitute(name=nm, header=header, tool=frame_text(program.tool), load=load,
+    def render_src(nm: str, body: list[str], setup: bool = True, head: str = header) -> str:
+        text = src.substitute(name=nm, header=head, tool=frame_text(program.tool), load=load,
                               override=f"{100 * program.override:.0f}", cdis="0.5",
                               port=s.output, body="\n".join(body))
         lines = [ln for ln in text.splitlines() if ln.strip()]
@@ -242,7 +253,8 @@ def write(program: Program, robot, inline: bool = False) -> dict[str, str]:
     for g, steps in enumerate(groups, 1):
         mod = module_name(name, g, len(groups))
         decl: list[str] = []
-        files[mod + ".src"] = render_src(mod, _body(steps, robot, decl, False), setup=False)
+        files[mod + ".src"] = render_src(mod, _body(steps, robot, decl, False), setup=False,
+                                         head=f"; {part_of(g, len(groups), name)}\n{header}")
         files[mod + ".dat"] = render_dat(mod, decl)
         calls.append(f"{mod}( )")
     main = ["; home", f"PTP {HOME}"] + calls + ["; home", f"PTP {HOME}"]

@@ -216,6 +216,12 @@ def write(program: Program, robot) -> dict[str, str]:
     return {program.name + SUFFIX: render(main, [], header), **files}
 
 
+def is_part_of(text: str, main: str) -> bool:
+    """Whether a program text is a sub-program of the program ``main`` (its first line)."""
+    first = (text.splitlines() or [""])[0]
+    return re.fullmatch(r"1 ' part \d+ of \d+ of " + re.escape(main), first.strip(), re.I) is not None
+
+
 def sub_program_name(main: str, number: int, count: int = 99) -> str:
     """Name of sub-program ``number`` of ``count`` of the program ``main``: its letters and
     digits in capitals, then the number with as many digits as ``count`` needs (at least
