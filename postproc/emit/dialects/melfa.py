@@ -172,10 +172,18 @@ def _body(steps: list[Step], robot, positions: list[str]) -> list[str]:
     return lines
 
 
+def program_name(name: str) -> str:
+    """A MELFA program name from ``name`` (a part's file name): its letters and digits in
+    capitals, at most :data:`NAME_LIMIT` (``plate_2`` → ``PLATE2``; ``P`` where none is left)."""
+    return (re.sub(r"[^A-Z0-9]", "", name.upper()) or "P")[:NAME_LIMIT]
+
+
 def write(program: Program, robot) -> dict[str, str]:
-    """The program as ``{name.prg: text}``, or a main program calling one sub-program per
-    group of passes with ``CallP`` when there are more than ``max_positions`` positions."""
+    """The program as ``{NAME.prg: text}`` (``NAME`` = :func:`program_name`), or a main program
+    calling one sub-program per group of passes with ``CallP`` when there are more than
+    ``max_positions`` positions."""
     s = program.settings
+    main_name = program_name(program.name)
     port = s.output
     home = f"JHome={_fmt(np.degrees(program.home))}"
     header = "\n".join(_comment(h) for h in program.header)
@@ -200,20 +208,20 @@ def write(program: Program, robot) -> dict[str, str]:
     if n_positions <= s.max_positions:
         positions: list[str] = []
         body = _body(program.steps, robot, positions)
-        return {program.name + SUFFIX: render(body, positions, header)}
+        return {main_name + SUFFIX: render(body, positions, header)}
     # split: groups of whole runs, each a sub-program; the main one does home and calls them
     groups = split_runs(program)
     files: dict[str, str] = {}
     calls = []
     for g, steps in enumerate(groups, 1):
-        name = sub_program_name(program.name, g, len(groups))
+        name = sub_program_name(main_name, g, len(groups))
         positions = []
         files[name + SUFFIX] = render(_body(steps, robot, positions), positions,
-                                      _comment(f"part {g} of {len(groups)} of {program.name}"),
+                                      _comment(f"part {g} of {len(groups)} of {main_name}"),
                                       with_setup=False)
         calls.append(f'CallP "{name}"')
     main = ["Mov JHome ' home"] + calls + ["Mov JHome ' home"]
-    return {program.name + SUFFIX: render(main, [], header), **files}
+    return {main_name + SUFFIX: render(main, [], header), **files}
 
 
 def is_part_of(text: str, main: str) -> bool:
