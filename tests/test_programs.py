@@ -167,6 +167,12 @@ def test_krl_program_rules_and_modules():
     parts = mod.write(build_program(tp, "plate.stl", ProgramSettings(max_positions=5)), tp.robot_plan.robot)
     assert len(parts) > 4
     np.testing.assert_allclose(mod.read(parts).poses, mod.read(files).poses)
+    # a module leaves the set-up out, and the comments of what it leaves out (issue 28)
+    for name, text in list(parts.items())[2:]:
+        if name.endswith(".src"):
+            assert re.search(r"^; module \d+ of \d+ of plate$", text, re.M), name
+            for gone in ("$LOAD", "$OV_PRO", "$TOOL =", "BAS(", "; payload"):
+                assert not any(ln.startswith(gone) for ln in text.splitlines()), (name, gone)
 
 
 def test_robodk_program_compiles_and_escapes_names():

@@ -232,9 +232,10 @@ def write(program: Program, robot, inline: bool = False) -> dict[str, str]:
                               override=f"{100 * program.override:.0f}", cdis="0.5",
                               port=s.output, body="\n".join(body))
         lines = [ln for ln in text.splitlines() if ln.strip()]
-        if not setup:
+        if not setup:  # a module: $TOOL, $BASE, $LOAD and the overrides are the caller's (global)
             keep = ("&", "DEF ", "END", ";", "PTP", "LIN", "$VEL", "TRIGGER")
-            lines = [ln for ln in lines if ln.startswith(keep)]
+            gone = ("; payload", "; $OV_PRO")  # the comments of statements a module leaves out
+            lines = [ln for ln in lines if ln.startswith(keep) and not ln.startswith(gone)]
         return "\n".join(lines) + "\n"
 
     def render_dat(nm: str, decl: list[str]) -> str:
