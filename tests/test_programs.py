@@ -441,3 +441,35 @@ def test_sub_programs_do_not_replace_another_program_of_their_name(cli, tmp_path
     for _ in range(2):  # written, then written again over its own sub-programs
         run = cli(part, "--robot", robot, "-q", "--max-positions", "10", "-o", tmp_path / main)
         assert run.code == 0 and other.exists(), run.err
+
+
+def test_a_trigger_lead_switches_before_the_point_in_every_dialect():
+    """Issue 28: a scanner's latency needs the output switched before the point. KRL delays
+    natively (TRIGGER DELAY=-50); MELFA and RoboDK switch at a position of its own, where the
+    timed trajectory is 50 ms before scanning starts (and ends)."""
+    from postproc.errors import InputError
+
+    for robot in ("melfa", "robodk", "kuka"):
+        tp = small_plan(robot)
+        native = robot == "kuka"
+        lead = ProgramSettings(delay_on=-0.05, delay_off=-0.05, native_delay=native)
+        plain = dialect(robot).read(dialect(robot).write(build_program(tp, "plate.stl"), tp.robot_plan.robot))
+        files = dialect(robot).write(build_program(tp, "plate.stl", lead), tp.robot_plan.robot)
+        back = dialect(robot).read(files)
+        passes = tp.robot_plan.plan.path.n_passes
+        if native:
+            text = next(iter(files.values()))
+            assert text.count("TRIGGER WHEN PATH=0 DELAY=-50 DO") == 2 * passes
+            assert len(back.poses) == len(plain.poses)
+            continue
+        assert len(back.poses) == len(plain.poses) + 2 * passes  # a position for each switching
+        scans = [m for m in tp.trajectory.moves if m.kind == "scan"]
+        for k, (index, port, on) in enumerate(back.outputs):
+            move = scans[k // 2]
+            t = move.scan_window[0 if on else 1] - 0.05
+            q = move.evaluate(np.array([t]))[0][0]
+            want = tp.robot_plan.robot.fk_fast(q[None])[0] @ tp.robot_plan.tool
+            # the output switches when the move to the target ``index`` starts: at the one before
+            np.testing.assert_allclose(back.poses[index - 1][:3, 3], want[:3, 3], atol=2e-6)
+    with pytest.raises(InputError, match="switches outside the run"):
+        build_program(tp, "plate.stl", ProgramSettings(delay_on=-1.0, delay_off=-1.0, native_delay=False))

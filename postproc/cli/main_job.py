@@ -51,7 +51,7 @@ MAIN_RANGES = {
     "position_tolerance": (0.001, 10.0, "mm"),
     "angle_tolerance": (0.01, 10.0, "°"),
     "output_port": (*OUTPUT_PORTS, ""),
-    "trigger_delay": (0.0, 1000.0, "ms"),
+    "trigger_delay": (-1000.0, 1000.0, "ms"),
     "max_positions": (10, 100000, ""),
     "program_tolerance": (0.001, 10.0, "mm"),
     "setups": (1, 2, ""),
@@ -80,7 +80,10 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--output-port", type=int, default=1, metavar="N",
                    help="controller output that switches the scanner on (default 1)")
     g.add_argument("--trigger-delay", type=_number, default=0.0, metavar="MS",
-                   help="delay of the scanner trigger (KRL TRIGGER DELAY; MELFA needs 0)")
+                   help="delay of the scanner output's switching, ms; negative: a lead, the output "
+                        "switched that long before scanning starts and ends (the scanner's latency). "
+                        "KRL: TRIGGER DELAY; MELFA and RoboDK: the switching moved along the path to a "
+                        "position of its own, by the scan speed × the delay (default 0)")
     g.add_argument("--setups", type=int, default=1, metavar="N",
                    help="1 (default) or 2: a second set-up with the part turned (over, or on a side: "
                         "the one under which the scanner reaches the most of what the first left), "
@@ -177,14 +180,14 @@ def run(args: argparse.Namespace) -> int:
                              f"the --scan-speed range {lo * 1e3:g}–{hi * 1e3:g} mm/s: give --scan-speed",
                              file=args.scanner, stage="settings")
     model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot
-    _check_robot(args.robot, model, args.trigger_delay)
+    _check_robot(args.robot, model)
     oriented = args.orientation == "visibility" and args.strategy != "zigzag"
     with _progress_bar(args.quiet > 0, len(STAGES) - (not oriented) - (not args.compare_orientations)
                        + bool(args.fmu) + bool(args.html)):
         return _run(args, settings, cell, model)
 
 
-def _check_robot(controller: str, model: str, delay_ms: float) -> None:
+def _check_robot(controller: str, model: str) -> None:
     """Before any work: the model suits the controller language and its program rules."""
     from ..robot.arm import load_robot
 
@@ -196,9 +199,6 @@ def _check_robot(controller: str, model: str, delay_ms: float) -> None:
     if controller in ("melfa", "kuka") and robot.opw is None:
         raise InputError(f"the {controller} configuration flags need a closed-form (OPW) robot "
                          f"model; {robot.name!r} is not one", stage="settings")
-    if controller == "melfa" and delay_ms:
-        raise InputError("MELFA: --trigger-delay must be 0 (Wth switches the output when the "
-                         "move starts)", stage="settings")
 
 
 STAGES = ("read", "select", "views", "flatten", "passes", "orient", "conditioning", "robot", "ik", "timing",
@@ -301,7 +301,8 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
                                    **collision_report(tp)}, coverage)
     if orientations is not None:
         report["orientations"] = orientations
-    psettings = ProgramSettings(output=args.output_port, delay_on=args.trigger_delay * 1e-3,
+    psettings = ProgramSettings(output=args.output_port, native_delay=args.robot == "kuka",
+                                delay_on=args.trigger_delay * 1e-3,
                                 delay_off=args.trigger_delay * 1e-3,
                                 tolerance=args.program_tolerance * 1e-3,
                                 max_positions=args.max_positions)

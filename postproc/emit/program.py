@@ -34,13 +34,18 @@ from ..model import runs_of
 
 @dataclass(frozen=True)
 class ProgramSettings:
-    """output: controller output of the scanner trigger. delay_on/off: trigger delays, s.
-    tolerance, angle_tolerance: thinning of the scan points, m and rad. max_positions: above
-    this many positions the program is split between whole runs."""
+    """output: controller output of the scanner trigger. delay_on/off: trigger delays, s —
+    negative: a lead, the output switched that long before the point where scanning starts or
+    ends (a scanner's latency). native_delay: the dialect delays a switching itself (KRL
+    TRIGGER DELAY); otherwise the switching is moved along the programmed line by the scan
+    speed × the delay, to a position of its own. tolerance, angle_tolerance: thinning of the
+    scan points, m and rad. max_positions: above this many positions the program is split
+    between whole runs."""
 
     output: int = 1
     delay_on: float = 0.0
     delay_off: float = 0.0
+    native_delay: bool = True
     tolerance: float = 0.01e-3
     angle_tolerance: float = math.radians(0.05)
     max_positions: int = 5000
@@ -200,6 +205,35 @@ def thin(poses: np.ndarray, tolerance: float, angle_tolerance: float) -> np.ndar
     return np.array(keep)
 
 
+def _switch_targets(line: list[Target], on_at: int, off_at: int, switches: list[Target],
+                    label: str) -> tuple[list[Target], int, int]:
+    """The programmed line (targets, in order) with the switching points ``switches`` (on, off:
+    where the timed trajectory is at the switching times) put in, each where it falls along
+    the line (the segment it is nearest): (the targets, the index of the switch-on point, of
+    the switch-off point)."""
+    from ..errors import InputError
+
+    out = list(line)
+    at = []
+    for target in switches:
+        pos = np.array([t.pose[:3, 3] for t in out])
+        p = target.pose[:3, 3]
+        a, d = pos[:-1], np.diff(pos, axis=0)
+        f = np.clip(np.einsum("ij,ij->i", p - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-30), 0.0, 1.0)
+        k = int(np.argmin(np.linalg.norm(a + f[:, None] * d - p, axis=1)))
+        if f[k] <= 1e-6 or f[k] >= 1 - 1e-6:  # on a target already
+            at.append(k if f[k] <= 1e-6 else k + 1)
+            continue
+        out.insert(k + 1, target)
+        at = [i + (i > k) for i in at]
+        at.append(k + 1)
+    on, off = at
+    if not 0 < on < off < len(out) - 1:
+        raise InputError(f"{label}: the trigger delay puts the switchings outside the run or in the wrong "
+                         "order: give a smaller --trigger-delay", stage="program")
+    return out, on, off
+
+
 def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSettings(),
                   name: str | None = None) -> Program:
     """The controller-neutral program of a :class:`~postproc.pipeline.TimedPlan`.
@@ -208,6 +242,8 @@ def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSetting
     DEF and the file to agree); by default the part's file name.
     """
     from .. import __version__
+    from ..errors import InputError
+
     rp = tp.robot_plan
     joints = rp.joints
     scanning = tp.toolpath.scanning
@@ -216,6 +252,7 @@ def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSetting
     vias, home = tp.trajectory.vias  # the linking targets the timing moved through
 
     steps: list[Step] = [Step("home", q=joints.home, comment="home")]
+    scan_moves = (m for m in tp.trajectory.moves if m.kind == "scan")  # one a run, in order
     for rows, rv in zip(runs, vias):
         run = (int(joints.pass_index[rows[0]]) + 1, int(joints.segment_index[rows[0]]) + 1)
         on = rows[scanning[rows]]
@@ -226,18 +263,34 @@ def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSetting
             steps.append(Step("movej", Target(v.pose, v.q), comment=f"{label}: {v.what}", run=run))
         steps.append(Step("movej", Target(tcp[rows[0]], q[rows[0]]),
                           comment=f"{label}: run-in start", run=run))
-        steps.append(Step("movel", Target(tcp[first_on], q[first_on]), speed=v_scan, blend=True,
-                          comment=f"{label}: scanning starts here", run=run))
         scan = np.arange(first_on, last_on + 1)
         kept = scan[thin(tcp[scan], settings.tolerance, settings.angle_tolerance)]
-        for i, idx in enumerate(kept[1:]):
-            start_of_scan = i == 0
-            steps.append(Step("movel", Target(tcp[idx], q[idx]), speed=v_scan, blend=True,
-                              output=(settings.output, True) if start_of_scan else None,
-                              delay=settings.delay_on if start_of_scan else 0.0, run=run))
-        steps.append(Step("movel", Target(tcp[rows[-1]], q[rows[-1]]), speed=v_scan, blend=False,
-                          output=(settings.output, False), delay=settings.delay_off,
-                          comment=f"{label}: scanning ends, run-out", run=run))
+        line = [Target(tcp[i], q[i]) for i in (rows[0], *kept, rows[-1])]  # the programmed line
+        on_at, off_at = 1, len(line) - 2  # the targets where scanning starts and ends
+        d_on, d_off = settings.delay_on, settings.delay_off
+        if not settings.native_delay and (d_on or d_off):  # switched where the robot is then
+            move = next(scan_moves)
+            t_on, t_off = move.scan_window
+            when = (t_on + d_on, t_off + d_off)
+            if not 0.0 < when[0] < when[1] < move.duration:
+                raise InputError(f"{label}: a trigger delay of {d_on * 1e3:g} / {d_off * 1e3:g} ms switches "
+                                 f"outside the run (its run-in takes {t_on * 1e3:.0f} ms, its run-out "
+                                 f"{(move.duration - t_off) * 1e3:.0f} ms): give a smaller --trigger-delay",
+                                 stage="program")
+            qs = [np.asarray(move.evaluate(np.array([t]))[0][0], float) for t in when]
+            switches = [Target(rp.robot.fk_fast(qq[None])[0] @ rp.tool, qq) for qq in qs]
+            line, on_at, off_at = _switch_targets(line, on_at, off_at, switches, label)
+            d_on = d_off = 0.0
+        elif d_on or d_off:
+            next(scan_moves)
+        for k, target in enumerate(line[1:], 1):
+            steps.append(Step("movel", target, speed=v_scan, blend=k < len(line) - 1,
+                              output=((settings.output, False) if k == off_at + 1 else
+                                      (settings.output, True) if k == on_at + 1 else None),
+                              delay=d_off if k == off_at + 1 else d_on if k == on_at + 1 else 0.0,
+                              comment=(f"{label}: scanning starts here" if k == 1 else
+                                       f"{label}: scanning ends, run-out" if k == len(line) - 1 else ""),
+                              run=run))
         for v in rv.after:
             steps.append(Step("movej", Target(v.pose, v.q), comment=f"{label}: {v.what}", run=run))
     for v in home[:-1]:  # across to home
