@@ -109,7 +109,9 @@ def test_an_interrupt_at_any_moment_is_one_line_and_no_output(tmp_path, sig, del
     if proc.returncode == 0:
         pytest.skip("the run finished before the signal")  # a very fast machine
     assert proc.returncode == code, err
-    assert out == "" and err.strip() == "scanpost: interrupted", err
+    lines = err.strip().splitlines()  # the run's warnings may come before it: no other error
+    assert out == "" and lines[-1] == "scanpost: interrupted", err
+    assert all(ln.startswith("scanpost: WARNING: ") for ln in lines[:-1]), err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
