@@ -294,6 +294,10 @@ def test_unreadable_programs_exit_2(cli, tmp_path, plate):
                       "the program calls missing_mod, but missing_mod.src is not beside it"),
         "bastool.src": ("DEF bastool( )\nBAS(#TOOL,1)\nPTP {A1 0,A2 -90,A3 90,A4 0,A5 90,A6 0}\nEND\n",
                         "tool and base numbers cannot be resolved"),
+        # issue 28: a KUKA inline form, as the teach pendant writes it
+        "inline.src": ("DEF inline( )\n;FOLD PTP P1 Vel=100 % PDAT1 Tool[1] Base[0];%{PE}\n$BWDSTART=FALSE\n"
+                       "PDAT_ACT=PPDAT1\nFDAT_ACT=FP1\nBAS(#PTP_PARAMS,100)\nPTP XP1\n;ENDFOLD\nEND\n",
+                       "inline.src:4: read: a KUKA inline form (PDAT_ACT, LDAT_ACT, FDAT_ACT and their BAS calls)"),
         "assign.src": ("DEF assign( )\nPTP {A1 0,A2 -90,A3 90,A4 0,A5 90,A6 0}\nXP1.X = XP1.X + 900\nEND\n",
                        "computed in the program cannot be checked"),
         "nospeed.src": ("DEF nospeed( )\nPTP {X 500,Y 0,Z 400,A 0,B 90,C 0}\nLIN {X 510,Y 0,Z 400,A 0,B 90,C 0}\nEND\n",

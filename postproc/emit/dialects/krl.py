@@ -549,6 +549,12 @@ def parse(files: dict[str, str]) -> ParsedProgram:
                         state["ptp"] = value / 100.0
                     else:
                         notes.append(f"{where}: {code[:40]} not used by the check")
+                elif re.match(r"^(PDAT_ACT|LDAT_ACT|FDAT_ACT)\s*=", up) or \
+                        compact.startswith(("BAS(#PTP_PARAMS", "BAS(#CP_PARAMS", "BAS(#PTP_DAT", "BAS(#CP_DAT")):
+                    raise bad("a KUKA inline form (PDAT_ACT, LDAT_ACT, FDAT_ACT and their BAS calls) moves "
+                              "with the tool and base numbers and the speed percentages of the .dat's "
+                              "FDAT/PDAT/LDAT, which this check cannot resolve: check a program written "
+                              "with $TOOL, $BASE and $VEL.CP (as scanpost writes it)")
                 elif compact.startswith(("BAS(#TOOL", "BAS(#BASE", "BAS(#FRAMES", "BAS(#POINT")):
                     raise bad("tool and base numbers cannot be resolved here: give $TOOL and $BASE "
                               "as literal frames")
