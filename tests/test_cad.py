@@ -391,6 +391,20 @@ def test_a_crash_of_the_reader_is_an_input_error():
     assert _in_child(lambda name, x: (name, x * 2), "part.step", 21) == ("part.step", 42)
 
 
+def test_a_read_that_hangs_is_stopped(monkeypatch):
+    """Issue 28: no timeout on a hung OpenCASCADE read; the child is stopped at the limit."""
+    import time
+
+    from postproc.geometry import cad
+
+    monkeypatch.setattr(cad, "CAD_TIME_LIMIT", 0.5)
+    start = time.monotonic()
+    with pytest.raises(InputError, match=r"part.step: read: gmsh \(OpenCASCADE\) did not finish reading the file "
+                                         r"in 0.5 s and was stopped"):
+        cad._in_child(lambda name: time.sleep(60), "part.step")
+    assert time.monotonic() - start < 10
+
+
 def test_tessellated_only_step_is_refused_before_it_is_read(tmp_path, cli):
     """AP242 tessellated geometry without a B-rep (OpenCASCADE crashes on some)."""
     f = tmp_path / "tess.stp"

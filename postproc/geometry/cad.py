@@ -141,6 +141,11 @@ def _read_and_tessellate(name: str, fmt: str, tol: float):
     return ignored, parts, seconds, list(_notes)
 
 
+#: the longest a CAD file's read and tessellation may take, s: a read that hangs (it happens
+#: in OpenCASCADE on some broken files) is stopped then
+CAD_TIME_LIMIT = 900.0
+
+
 def _in_child(work, name: str, *args):
     """``work(name, *args)`` in a forked child process where fork is available: OpenCASCADE
     can crash on a broken file (a segmentation fault), and the child's crash becomes an
@@ -157,9 +162,16 @@ def _in_child(work, name: str, *args):
     proc = ctx.Process(target=_child, args=(theirs, work, name, args))
     proc.start()
     theirs.close()
+    import time
+
+    deadline = time.monotonic() + CAD_TIME_LIMIT
     try:
         while not mine.poll(0.1) and proc.is_alive():
-            pass
+            if time.monotonic() > deadline:
+                where = "tessellate" if _stage.value else "read"
+                raise InputError(f"gmsh (OpenCASCADE) did not finish {'tessellating' if _stage.value else 'reading'} "
+                                 f"the file in {CAD_TIME_LIMIT:g} s and was stopped; the file may be broken: check "
+                                 "it in a CAD viewer, or export it again", file=name, stage=where)
         try:
             status, value = mine.recv()
         except EOFError:  # the child died without an answer
