@@ -352,3 +352,19 @@ def test_a_robot_of_another_language_is_named_so(cli, tmp_path):
     run = cli(path, "--robot", "melfa", "--robot-model", folder)
     assert run.code == 2 and "is a robot of no controller language (its limits.yaml gives no dialect)" in run.err, \
         run.err
+
+
+def test_a_unit_normalised_scan_is_scaled(cli, tmp_path):
+    """Issue 28: a scan normalised to 1.0 long cannot be read in any unit; --scale makes it a
+    part of 200 mm (the plan's area is that of the scaled plate), and absurd factors are refused."""
+    unit = plane(width=1.0, height=0.6, n=11, m=7)
+    path = write_stl(unit, tmp_path / "unit.stl", scale=1.0)  # coordinates 0..1
+    check_fails(cli, tmp_path, [path], "(or scale it with --scale FACTOR)")
+    report = tmp_path / "r.json"
+    run = cli("plan", path, "--scale", "200", "-o", tmp_path / "p.csv", "--report", report)
+    assert run.code == 0, run.err
+    assert json.loads(report.read_text())["scannable_area_mm2"] == pytest.approx(200 * 120, rel=1e-6)
+    for bad in ("0", "-3", "1e9"):
+        check_fails(cli, tmp_path, [path, "--scale", bad], "--scale must be 1e-06 to 1e+06")
+    run = cli("plan", path, "--scale", "nan", "-o", tmp_path / "p.csv")
+    assert run.code == 2 and "--scale: expected a finite number" in run.err

@@ -114,6 +114,9 @@ def add_part_file(g: argparse._ActionsContainer) -> None:
     """--units and --tessellation: how the part file is read."""
     g.add_argument("--units", choices=list(UNITS),
                    help="length unit of a mesh file (default: mm); a STEP or IGES file declares its own")
+    g.add_argument("--scale", type=_number, default=1.0, metavar="FACTOR",
+                   help="multiply the part file's coordinates by FACTOR, after --units (a unit-normalised "
+                        "scan 1.0 long: --scale 200 makes it 200 mm; default 1)")
     g.add_argument("--tessellation", type=_number, metavar="MM",
                    help=f"chordal tolerance of a STEP or IGES part's triangles ({TESSELLATION_RANGE[0] * 1e3:g} to "
                         f"{TESSELLATION_RANGE[1] * 1e3:g}; default {TESSELLATION * 1e3:g} mm)")
@@ -145,7 +148,7 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
     settings = PlanSettings(
         scanner=scanner, strategy=args.strategy,
         pass_interval=None if args.pass_interval is None else args.pass_interval * 1e-3,
-        view=args.view, max_angle=math.radians(args.max_angle), units=args.units,
+        view=args.view, max_angle=math.radians(args.max_angle), units=args.units, scale=args.scale,
         orientation=args.orientation, views=getattr(args, "views", "all"),
         bridge=None if args.bridge is None else args.bridge * 1e-3,
         tessellation=None if args.tessellation is None else args.tessellation * 1e-3,

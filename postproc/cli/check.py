@@ -153,7 +153,8 @@ def _scene(args: argparse.Namespace, robot, scanner):
         raise InputError("the cell places the part automatically; the collision check needs "
                          "[part] place = \"fixed\" with its pose (the main command's --save-cell "
                          "writes it)", file=args.cell, stage="cell")
-    mesh = load_mesh(args.part, args.units, None if args.tessellation is None else args.tessellation * 1e-3)
+    mesh = load_mesh(args.part, args.units, None if args.tessellation is None else args.tessellation * 1e-3,
+                     scale=args.scale)
     up = next((u for u in (cell.table_up, cell.up) if u is not None), np.array([0.0, 0.0, 1.0]))
 
     def scene(tool: np.ndarray):

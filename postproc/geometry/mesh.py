@@ -28,8 +28,12 @@ SUFFIXES = (".stl", ".obj", ".ply")  # and the CAD files of :mod:`.cad`
 SIZE_RANGE = (0.010, 20.0)
 
 
+#: --scale: the factor on a part file's coordinates, beside its units
+SCALE_RANGE = (1e-6, 1e6)
+
+
 def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: float | None = None,
-              timings: dict[str, float] | None = None) -> Mesh:
+              timings: dict[str, float] | None = None, scale: float = 1.0) -> Mesh:
     """Read a part file and return its triangle mesh in metres.
 
     Parameters
@@ -39,6 +43,8 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
     units: the length unit of a mesh file's coordinates, one of ``UNITS`` (default mm); a CAD
         file declares its own, and ``units`` is then ignored with a warning.
     tessellation: a CAD file's chordal tolerance, m (default ``cad.TESSELLATION``).
+    scale: a factor on the coordinates, beside the units (a unit-normalised scan, 1.0 long:
+    ``scale=200`` for a part 200 mm long), within ``SCALE_RANGE``.
     timings: a CAD file's read and tessellate seconds are added to it.
 
     Raises
@@ -50,10 +56,16 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
     from .cad import is_cad, load_cad
 
     name = os.fspath(path)
+    if not (math.isfinite(scale) and SCALE_RANGE[0] <= scale <= SCALE_RANGE[1]):
+        raise InputError(f"--scale must be {SCALE_RANGE[0]:g} to {SCALE_RANGE[1]:g}, not {scale:g}", stage="settings")
     if is_cad(name):
         if units is not None:
             log.warning("%s: read: --units %s is ignored: a CAD file declares its own units", name, units)
-        return load_cad(name, tessellation, timings)
+        mesh = load_cad(name, tessellation, timings)
+        if scale == 1.0:
+            return mesh
+        _check_size(mesh.vertices * scale, "m", name, scale)
+        return dataclasses.replace(mesh, vertices=mesh.vertices * scale)
     if tessellation is not None:
         log.warning("%s: read: --tessellation is ignored: it applies to STEP and IGES files", name)
     units = "mm" if units is None else units
@@ -106,10 +118,10 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
     vertices, faces = _merge_vertices(vertices, faces)
     used = used_vertices(faces, len(vertices))
     used = vertices if used.all() else vertices[used]
-    _check_size(used * UNITS[units], units, name)
+    _check_size(used * UNITS[units] * scale, units, name, scale)
     if single:
-        _check_float32(used, units, name)
-    vertices = vertices * UNITS[units]
+        _check_float32(used, units, name, scale)
+    vertices = vertices * (UNITS[units] * scale)
     return Mesh(vertices=vertices, faces=faces, source=name)
 
 
@@ -120,14 +132,14 @@ def _ply_float32(name: str) -> bool:
     return b"end_header" in head and any(f"property {t} x".encode() in head for t in ("float", "float32"))
 
 
-def _check_float32(vertices: np.ndarray, units: str, name: str) -> None:
+def _check_float32(vertices: np.ndarray, units: str, name: str, scale: float = 1.0) -> None:
     """Refuse a file whose 32-bit coordinates are coarser than the part's detail: far from
     the origin neighbouring float32 values are far apart (64 mm at 10⁹ mm)."""
     far = float(np.abs(vertices).max())
     lo, hi = bounds(vertices)
     extent = float(np.linalg.norm(hi - lo))
     gap = float(np.spacing(np.float32(far)))
-    if gap * UNITS[units] > min(1e-5, 1e-4 * extent * UNITS[units]):  # 0.01 mm, or 1e-4 of the part
+    if gap * UNITS[units] * scale > min(1e-5, 1e-4 * extent * UNITS[units] * scale):  # 0.01 mm, or 1e-4 of it
         raise InputError(
             f"the file stores 32-bit coordinates and the part lies {far:.4g} {units} from the "
             f"origin, where they are only {gap:.3g} {units} apart (the part measures {extent:.4g} "
@@ -192,19 +204,21 @@ def _merge_vertices(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray
     return vertices[first].astype(np.float64), inverse.reshape(-1)[faces]
 
 
-def _check_size(vertices: np.ndarray, units: str, name: str) -> None:
+def _check_size(vertices: np.ndarray, units: str, name: str, scale: float = 1.0) -> None:
     low, high = bounds(vertices)
     diag = float(np.linalg.norm(high - low))
     lo, hi = SIZE_RANGE
     if lo <= diag <= hi:
         return
-    in_file = diag / UNITS[units]
+    in_file = diag / (UNITS[units] * scale)
     guesses = [u for u, s in UNITS.items() if u != units and lo <= in_file * s <= hi]
     # the likeliest unit gives a part closest (in ratio) to a typical 0.3 m part
     guesses.sort(key=lambda u: abs(math.log(in_file * UNITS[u] / 0.3)))
     hint = f"; if the file is in {_UNIT_NAMES[guesses[0]]}, pass --units {guesses[0]}" if guesses else ""
+    hint += f"{' (or' if guesses else '; or'} scale it with --scale FACTOR{')' if guesses else ''}"
+    read = f"read in {units}" + (f" × {scale:g}" if scale != 1.0 else "")
     raise InputError(
-        f"the part measures {diag * 1e3:.4g} mm across when read in {units}, outside the "
+        f"the part measures {diag * 1e3:.4g} mm across when {read}, outside the "
         f"{lo * 1e3:g} mm to {hi:g} m that scanpost accepts{hint}", file=name, stage="read")
 
 

@@ -21,7 +21,7 @@ def plan_file(part: str | os.PathLike, settings: PlanSettings = PlanSettings()) 
     timings: dict[str, float] = {}
     read: dict[str, float] = {}
     with stage("read", read, os.fspath(part)):
-        mesh = load_mesh(part, settings.units, settings.tessellation, timings)
+        mesh = load_mesh(part, settings.units, settings.tessellation, timings, settings.scale)
     if "read" not in timings:  # a CAD file's reader times its read and tessellate stages itself
         timings["read"] = read["read"]
     return plan_mesh(mesh, settings, timings)

@@ -37,6 +37,7 @@ class PlanSettings:
     view: direction from the part towards the scanner, for selecting a face of a closed part.
     max_angle: radians, the selection cone around ``view``.
     units: length unit of a mesh file (None: mm; a STEP or IGES file declares its own).
+    scale: a factor on the part file's coordinates, beside the units (``SCALE_RANGE``).
     tessellation: chordal tolerance of a CAD file's tessellation, m (None: 0.1 mm).
     flatten_always: compute the LSCM flattening even for the zigzag (e.g. for ``--uv-mesh``).
     bridge: largest gap in a pass (m) that is scanned straight across (holes, notches) rather
@@ -72,6 +73,7 @@ class PlanSettings:
     view: tuple[float, float, float] | None = None
     max_angle: float = math.radians(60.0)
     units: str | None = None
+    scale: float = 1.0
     flatten_always: bool = False
     bridge: float | None = None
     up: tuple[float, float, float] | None = None
@@ -87,11 +89,14 @@ class PlanSettings:
 
     def validate(self) -> PlanSettings:
         from ..geometry.cad import TESSELLATION_RANGE
-        from ..geometry.mesh import UNITS
+        from ..geometry.mesh import SCALE_RANGE, UNITS
 
         validate_scanner(self.scanner)
         if self.units is not None and self.units not in UNITS:
             raise InputError(f"unknown units {self.units!r}; choose one of {', '.join(UNITS)}", stage="settings")
+        if not (math.isfinite(self.scale) and SCALE_RANGE[0] <= self.scale <= SCALE_RANGE[1]):
+            raise InputError(f"--scale must be {SCALE_RANGE[0]:g} to {SCALE_RANGE[1]:g}, not {self.scale:g}",
+                             stage="settings")
         lo, hi = TESSELLATION_RANGE
         if self.tessellation is not None and not (math.isfinite(self.tessellation) and lo <= self.tessellation <= hi):
             raise InputError(f"--tessellation must be {lo * 1e3:g} to {hi * 1e3:g} mm, not "
