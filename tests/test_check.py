@@ -684,3 +684,63 @@ def test_the_main_command_compares_orientations_only_when_asked(tmp_path_factory
     assert set(both["orientations"]) == {"visibility", "normal"}
     assert both["orientations"][both["orientation"]]["passes"] == both["passes"]
     assert other.read_bytes() == path.read_bytes()
+
+
+@pytest.fixture(scope="module", params=["melfa", "kuka"])
+def placed(request, tmp_path_factory):
+    """test_surface.stl's program with its report and its cell (--save-cell)."""
+    from postproc.cli import main
+
+    robot = request.param
+    folder = tmp_path_factory.mktemp(f"placed-{robot}")
+    path = folder / (STEM[robot] + MAIN[robot])
+    argv = [str(PART), "--robot", robot, "-o", str(path), "--report", str(folder / "plan.json"),
+            "--save-cell", str(folder / "cell.toml"), "-q"]
+    assert main(argv) == 0
+    return robot, path, folder
+
+
+def test_check_part_replays_the_coverage_the_report_gives(cli, placed):
+    """Issue 28: `check --part --cell` simulates the digitizing of the program as written; on the
+    program as generated it gives the report's coverage within 2 points (measured: equal to
+    0.01 point on the examples and the shared parts)."""
+    robot, path, folder = placed
+    plan = json.loads((folder / "plan.json").read_text())
+    r, rep = check(cli, path, robot, "--part", PART, "--cell", folder / "cell.toml",
+                   "--plan-report", folder / "plan.json", "--min-coverage", "95")
+    assert r.code == 0, r.err
+    assert rep["coverage"] == pytest.approx(plan["coverage"], abs=0.02)
+    assert rep["scan_passes"] == plan["passes"] and rep["plan_coverage"] == plan["coverage"]
+    assert "digitized as written" in r.err and rep["coverage_of"].startswith("the surface")
+
+
+def test_check_part_fails_a_pass_that_no_longer_scans(cli, placed, tmp_path):
+    """A hand edit that drops a pass's switch-on: the program digitizes less than the plan says
+    (more than 2 points), and less than --min-coverage; both name the plan's figure."""
+    robot, path, folder = placed
+    main = _copy(path, tmp_path)
+    lines = main.read_text().splitlines()
+    k = _nth(lines, r"M_Out\(1\)=1$|\$OUT\[1\]=TRUE$", 1)
+    if robot == "melfa":
+        lines[k] = lines[k].replace(" Wth M_Out(1)=1", "")
+    else:
+        del lines[k]
+    main.write_text("\n".join(lines) + "\n")
+    r, rep = check(cli, main, robot, "--part", PART, "--cell", folder / "cell.toml",
+                   "--plan-report", folder / "plan.json", "--min-coverage", "95")
+    assert r.code == 1, r.err
+    assert rep["coverage"] < json.loads((folder / "plan.json").read_text())["coverage"] - 0.2
+    assert "points below the 100.00 % of the plan" in r.err and "below --min-coverage 95 %" in r.err, r.err
+    assert "a pass that does not scan" in r.err  # the pass's blended moves, named
+
+
+def test_check_coverage_options_need_the_part(cli, placed, tmp_path):
+    robot, path, folder = placed
+    r = cli("check", path, "--robot", robot, "--plan-report", folder / "plan.json")
+    assert r.code == 2 and "needs --part PART and --cell CELL" in r.err, r.err
+    r = cli("check", path, "--robot", robot, "--part", PART, "--cell", folder / "cell.toml", "--min-coverage", "150")
+    assert r.code == 2 and "--min-coverage 150 is outside 0..100" in r.err, r.err
+    (tmp_path / "bad.json").write_text("{}")
+    r = cli("check", path, "--robot", robot, "--part", PART, "--cell", folder / "cell.toml",
+            "--plan-report", tmp_path / "bad.json")
+    assert r.code == 2 and "the report has no coverage" in r.err, r.err

@@ -43,7 +43,7 @@ def _number(text: str) -> float:
 
 def input_files(args: argparse.Namespace) -> list[str]:
     """The files a command reads (part, scanner, cell, a robot model folder's files)."""
-    files = [getattr(args, k, None) for k in ("part", "scanner", "cell", "program")]
+    files = [getattr(args, k, None) for k in ("part", "scanner", "cell", "program", "plan_report")]
     model = getattr(args, "robot_model", None)
     if model and os.path.isdir(model):
         files += [os.path.join(model, n) for n in sorted(os.listdir(model))]

@@ -37,12 +37,19 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scan-speed", type=_number, metavar="MM/S",
                    help="the fastest a move with the scanner on may run: the main command's "
                         "--scan-speed (default: the scanner's frame rate × line pitch)")
-    g = p.add_argument_group("collisions", "with --part and --cell (the part placed as the cell says, "
-                                           "e.g. the main command's --save-cell): the robot's links "
-                                           "and the scanner against the part, its table and the arm")
+    g = p.add_argument_group("collisions and coverage", "with --part and --cell (the part placed as the cell "
+                                                         "says, e.g. the main command's --save-cell): the robot's "
+                                                         "links and the scanner against the part, its table and "
+                                                         "the arm; and the digitizing the program achieves as "
+                                                         "written, simulated on the part")
     g.add_argument("--part", metavar="PART", help="the part: STL, OBJ or PLY mesh, or STEP or IGES")
     add_part_file(g)
     g.add_argument("--cell", metavar="FILE", help="work cell (TOML) with the part's place fixed")
+    g.add_argument("--plan-report", metavar="FILE.json",
+                   help="the main command's --report of this program: fail where the program, as written, "
+                        "digitizes more than 2 points less than it says")
+    g.add_argument("--min-coverage", type=_number, metavar="PCT",
+                   help="fail where the program digitizes less than PCT %% of the area")
     g.add_argument("--scanner", metavar="FILE", help="scanner description (TOML): its scan speed, "
                                                       "standoff and housing; default: the Kreon "
                                                       "Zephyr II")
@@ -137,7 +144,8 @@ def _scanner(args: argparse.Namespace):
 
 
 def _scene(args: argparse.Namespace, robot, scanner):
-    """(tool → collision scene, the clearance wanted in mm) from --part and --cell."""
+    """(tool → collision scene, the clearance wanted in mm, the part's mesh, the cell) from
+    --part and --cell."""
     import numpy as np
 
     from ..geometry.mesh import load_mesh
@@ -145,8 +153,8 @@ def _scene(args: argparse.Namespace, robot, scanner):
     from ..robot.collision import cell_scene
 
     if not (args.part and args.cell):
-        raise InputError("the collision check needs the part and where it is: give --part PART "
-                         "and --cell CELL (with [part] place = \"fixed\"; the main command's "
+        raise InputError("the collision check and the coverage need the part and where it is: give --part "
+                         "PART and --cell CELL (with [part] place = \"fixed\"; the main command's "
                          "--save-cell writes one)", stage="settings")
     cell = load_cell(args.cell)
     if cell.part is None:
@@ -159,7 +167,65 @@ def _scene(args: argparse.Namespace, robot, scanner):
 
     def scene(tool: np.ndarray):
         return cell_scene(robot, tool, mesh, up, cell.part_in_base(), scanner)
-    return scene, cell.motion.collision * 1e3
+    return scene, cell.motion.collision * 1e3, mesh, cell
+
+
+@dataclasses.dataclass(frozen=True)
+class _Replayed:
+    replay: object  # offline.replay.Replay, or None where nothing was solved
+    planned: float | None
+    findings: list
+
+
+def _planned(args: argparse.Namespace) -> float | None:
+    """The coverage of --plan-report (0..1), or None; --min-coverage's range checked too."""
+    import json
+
+    from ..fileio import check_readable
+
+    planned = None
+    if args.plan_report:
+        check_readable(args.plan_report, what="report")
+        try:
+            with open(args.plan_report, encoding="utf-8") as fh:
+                planned = json.load(fh).get("coverage")
+        except (OSError, ValueError, AttributeError) as exc:
+            raise InputError(f"cannot read the main command's report ({exc})", file=args.plan_report,
+                             stage="read") from None
+        if not isinstance(planned, (int, float)) or not 0 <= planned <= 1:
+            raise InputError("the report has no coverage (0 to 1): give the main command's --report",
+                             file=args.plan_report, stage="read")
+    if args.min_coverage is not None and not 0 <= args.min_coverage <= 100:
+        raise InputError(f"--min-coverage {args.min_coverage:g} is outside 0..100", stage="settings")
+    return planned
+
+
+def _replay(args: argparse.Namespace, result, program, robot, scanner, settings, mesh, cell,
+            planned: float | None) -> _Replayed:
+    """The coverage the program achieves as written, and the findings where it falls short of
+    the plan report's (more than 2 points) or of --min-coverage."""
+    import numpy as np
+
+    from ..offline.check import Finding
+    from ..offline.replay import replay_coverage
+
+    if settings.port is None:
+        return _Replayed(None, planned, [])
+    up = next((u for u in (cell.up, cell.table_up) if u is not None), np.array([0.0, 0.0, 1.0]))
+    try:
+        r = replay_coverage(result, program, robot, mesh, cell.part_in_base(), up, scanner, settings.port)
+    except InputError:
+        return _Replayed(None, planned, [])  # nothing scans: the scan checks have said so
+    found = []
+    main = program.files[0]
+    if planned is not None and r.coverage < planned - 0.02:
+        found.append(Finding("", f"{main}:1", f"as written it digitizes {100 * r.coverage:.2f} % of {r.coverage_of}, "
+                                              f"{100 * (planned - r.coverage):.1f} points below the "
+                                              f"{100 * planned:.2f} % of the plan ({args.plan_report})"))
+    if args.min_coverage is not None and r.coverage < args.min_coverage / 100:
+        found.append(Finding("", f"{main}:1", f"as written it digitizes {100 * r.coverage:.2f} % of {r.coverage_of}, "
+                                              f"below --min-coverage {args.min_coverage:g} %"))
+    return _Replayed(r, planned, found)
 
 
 def _order(program, finding) -> int:
@@ -199,7 +265,11 @@ def run(args: argparse.Namespace) -> int:
                          f"{robot.name!r} is {robot.kind}", stage="settings")
     scanner = _scanner(args)
     settings = _settings(args, scanner)
-    scene, wanted_mm = _scene(args, robot, scanner) if (args.part or args.cell) else (None, None)
+    if (args.plan_report or args.min_coverage is not None) and not (args.part or args.cell):
+        raise InputError("--plan-report and --min-coverage compare the coverage, which needs --part PART and "
+                         "--cell CELL", stage="settings")
+    planned = _planned(args)
+    scene, wanted_mm, mesh, cell = _scene(args, robot, scanner) if (args.part or args.cell) else (None,) * 4
     files = read_program(args.program, args.robot)
     check_targets({"--report": args.report},  # nor the .dat or a called program
                   [os.path.join(os.path.dirname(args.program), n) for n in files])
@@ -210,6 +280,8 @@ def run(args: argparse.Namespace) -> int:
         from ..offline.check import collision_findings
 
         found, closest = collision_findings(result, program, scene(program.tool), wanted_mm * 1e-3)
+        replay = _replay(args, result, program, robot, scanner, settings, mesh, cell, planned)
+        found += replay.findings
         result = dataclasses.replace(result, findings=sorted(
             result.findings + found, key=lambda f: _order(program, f)),
             cycle_time=None if found else result.cycle_time)
@@ -234,6 +306,11 @@ def run(args: argparse.Namespace) -> int:
         "scan_speed_mm_s": round(settings.scan_speed * 1e3, 6),
         "notes": result.notes,
     }
+    if scene is not None and replay.replay is not None:
+        r = replay.replay
+        report.update({"coverage": round(r.coverage, 6), "coverage_of": r.coverage_of,
+                       "coverage_area_mm2": round(r.area_mm2, 3), "scan_passes": r.passes,
+                       "scanned_mm": round(r.scanned_mm, 1), "plan_coverage": replay.planned})
     if closest is not None:
         report["min_clearance_mm"] = round(closest.distance * 1e3, 3)
         report["min_clearance_at"] = {"position": program.moves[closest.index].name,
@@ -261,5 +338,10 @@ def run(args: argparse.Namespace) -> int:
                        f"{report['min_clearance_at']['position']}; held to {wanted_mm:g} mm)"
                        if closest is not None else ""),
                       f"  cycle   {result.cycle_time:.2f} s estimated at the programmed speeds"]
+        if scene is not None and replay.replay is not None:
+            r = replay.replay
+            lines.append(f"  coverage {100 * r.coverage:.2f} % of {r.coverage_of} ({r.area_mm2:,.0f} mm²), "
+                         f"digitized as written: {r.passes} passes, {r.scanned_mm:,.0f} mm with the scanner on"
+                         + (f"; the plan says {100 * replay.planned:.2f} %" if replay.planned is not None else ""))
         print("\n".join(lines), file=sys.stderr)
     return 1 if result.findings else 0

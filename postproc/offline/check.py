@@ -80,6 +80,7 @@ class CheckResult:
     notes: list[str] = field(default_factory=list)
     samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
     sample_move: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    pieces: list = field(default_factory=list)  # the solved moves, in order (the replay's)
 
 
 @dataclass(frozen=True)
@@ -335,7 +336,7 @@ def check_program(program, robot, dialect, settings: CheckSettings = CheckSettin
     samples, sample_move = _samples(pieces, program.moves)
     return CheckResult(q=q_end, findings=findings, cycle_time=cycle, limit_margin=margin,
                        wrist=wrist_min, positions=n_pos, linear_length=length, notes=notes,
-                       samples=samples, sample_move=sample_move)
+                       samples=samples, sample_move=sample_move, pieces=pieces)
 
 
 def _program_findings(program, settings: CheckSettings) -> list[Finding]:
@@ -385,6 +386,8 @@ def _program_findings(program, settings: CheckSettings) -> list[Finding]:
     if moves and program.wait_end > settings.max_wait:
         add(moves[-1], f"the program waits {program.wait_end:.6g} s after its last move, longer than "
                        f"the {settings.max_wait:g} s checked for one wait")
+    if settings.port is not None and ever:  # never on: said once below, not for every pass
+        found += _dark_passes(moves, settings.port)
     if settings.port is not None and moves:
         if on:
             add(moves[-1], f"the scanner output {settings.port} is still on after the last move")
@@ -394,6 +397,38 @@ def _program_findings(program, settings: CheckSettings) -> list[Finding]:
                 f"the scanner output {settings.port} is never switched on: the program digitizes "
                 "nothing" + (f" (it switches on output {', '.join(map(str, others))}: give "
                              "--output-port)" if others else ""))
+    order = {(m.name, m.where): k for k, m in enumerate(moves)}
+    return sorted(found, key=lambda f: order.get((f.position, f.where),
+                                                 -1 if f.where.endswith(":1") else len(moves)))
+
+
+#: a chain of this many blended linear moves at one speed is a pass: scanned, not linking
+PASS_MOVES = 5
+
+
+def _dark_passes(moves, port: int) -> list[Finding]:
+    """A finding for each chain of at least :data:`PASS_MOVES` blended linear moves at one
+    speed along which the scanner output ``port`` stays off: a pass whose switch-on is gone."""
+    found: list[Finding] = []
+    on, chain = False, []
+
+    def close() -> None:
+        if len(chain) >= PASS_MOVES:
+            a, b = chain[0], chain[-1]
+            found.append(Finding(a.name, a.where, f"the {len(chain)} blended linear moves from it to {b.name} "
+                                                  f"({b.where}) run at {a.speed * 1e3:g} mm/s with the scanner "
+                                                  f"output {port} off: a pass that does not scan"))
+        chain.clear()
+
+    for mv in moves:
+        if mv.output is not None and mv.output[0] == port:
+            on = mv.output[1]
+        dark = mv.kind == "linear" and not on and mv.blend
+        if not dark or (chain and mv.speed != chain[-1].speed):
+            close()
+        if dark:
+            chain.append(mv)
+    close()
     return found
 
 
