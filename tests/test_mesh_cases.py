@@ -228,3 +228,18 @@ def test_a_warning_is_said_once_though_the_plan_is_solved_again(capsys, tmp_path
         logging.getLogger("scanpost").info("not a warning")
         err = capsys.readouterr().err
         assert err.count("the surface has 2 separate pieces") == 1, (run, err)
+
+
+def test_a_triangle_soup_is_planned_not_dropped_as_debris(cli, tmp_path):
+    """Issue 28: faces that share no edge are each a "small separate piece" (under 0.2 % of the
+    area): all were dropped, and segment failed on an empty part (a traceback). They are kept,
+    with a warning that says what the file is."""
+    rng = np.random.default_rng(1)
+    n = 600
+    corner = np.c_[rng.uniform(0.0, 0.2, (n, 2)), np.zeros(n)]
+    v = np.repeat(corner, 3, axis=0) + np.tile([[0, 0, 0], [0.003, 0, 0], [0, 0.003, 0]], (n, 1))
+    f = write_stl(Mesh(v, np.arange(3 * n).reshape(n, 3)), tmp_path / "soup.stl")
+    run = cli("plan", f, "--up", "0,0,1", "-o", tmp_path / "p.csv")
+    assert "Traceback" not in run.err and "RuntimeWarning" not in run.err, run.err
+    assert "the part is 600 separate pieces, none of 0.2 % of the area or more" in run.err, run.err
+    assert run.code == 0, run.err

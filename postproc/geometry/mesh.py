@@ -419,6 +419,11 @@ def prepare(mesh: Mesh) -> Part:
     faces, piece, solid, normals = _orient(vertices, faces, closed, topo, normals, areas)
     piece_area = np.bincount(piece, weights=areas)
     tiny = piece_area < TINY_PIECE * piece_area.sum()
+    if tiny.all():  # a triangle soup (faces that share no edge), not debris around a part
+        log.warning("%s: select: the part is %d separate pieces, none of %.1f %% of the area or more: its faces "
+                    "share few edges (a triangle soup? export it with its faces joined)", src, len(tiny),
+                    100 * TINY_PIECE)
+        tiny[:] = False
     if tiny.any():
         keep = ~tiny[piece]
         log.warning("%s: select: ignored %d small separate pieces (%d faces, %.4g mm² in all)",

@@ -315,15 +315,16 @@ def choose_rest(part: Part, mesh: Mesh) -> tuple[np.ndarray, str, list[dict]]:
     z = np.array([0.0, 0.0, 1.0])
     ups, probs = [z], [None]
     try:
-        mesh_tm = trimesh.Trimesh(part.vertices, part.faces, process=False)
-        hull = mesh_tm.convex_hull
-        # the centre of mass strictly inside the hull (trimesh draws it again until it is, for
-        # ever where it is not): the part's own where it is a closed solid, else the hull's
-        com = mesh_tm.center_mass if mesh_tm.is_watertight else hull.center_mass
-        if not _inside_hull(com, hull):
-            com = hull.center_mass
-        poses, prob = trimesh.poses.compute_stable_poses(mesh_tm, center_mass=com) \
-            if _inside_hull(com, hull) else ([], [])
+        with np.errstate(all="ignore"):  # a flat part's hull has no volume: trimesh divides by it
+            mesh_tm = trimesh.Trimesh(part.vertices, part.faces, process=False)
+            hull = mesh_tm.convex_hull
+            # the centre of mass strictly inside the hull (trimesh draws it again until it is, for
+            # ever where it is not): the part's own where it is a closed solid, else the hull's
+            com = mesh_tm.center_mass if mesh_tm.is_watertight else hull.center_mass
+            if not _inside_hull(com, hull):
+                com = hull.center_mass
+            poses, prob = trimesh.poses.compute_stable_poses(mesh_tm, center_mass=com) \
+                if _inside_hull(com, hull) else ([], [])
     except Exception:  # a degenerate hull (a flat sheet): as the file has it
         poses, prob = [], []
     near = math.cos(math.radians(5.0))
