@@ -146,6 +146,8 @@ def test_absurd_scanner_values_are_refused(cli, tmp_path, line, words):
 @pytest.mark.parametrize("argv, words", [
     (["--rate", "1e9"], ["--rate", "1 to 2000"]),
     (["--override", "0.001"], ["--override"]),
+    (["--override", "0.5"], ["--override"]),
+    (["--override", "50.5"], ["--override 50.5 is not a whole percentage"]),
     (["--output-port", "100000"], ["--output-port"]),
     (["--max-positions", "1000000000"], ["--max-positions"]),
     (["--trigger-delay", "1e7"], ["--trigger-delay"]),
@@ -311,10 +313,12 @@ def test_check_does_not_write_its_report_over_the_programs_dat(cli, tmp_path):
 
 
 
-@pytest.mark.parametrize("argv", [["--override", "0.01"], ["--scan-speed", "1000"], ["--scan-speed", "0.1"]])
+@pytest.mark.parametrize("argv", [["--override", "1"], ["--scan-speed", "1000"], ["--scan-speed", "0.1"]])
 def test_extreme_speeds_finish(cli, tmp_path, argv):
-    """Limits at 0.01 % (a cycle of hours), a scan at 1 m/s or at 0.1 mm/s: a program, in seconds
-    (--override 0.01 took over five minutes, --scan-speed 1000 found no placement)."""
+    """Limits at 1 % (the least the programs can set), a scan at 1 m/s or at 0.1 mm/s: a program,
+    in seconds (--override 0.01 took over five minutes, --scan-speed 1000 found no placement);
+    and `check` passes it (at 0.01 % the programs said JOvrd 0 and Accel 0,0, which the
+    controller refuses)."""
     import json
 
     part = write_stl(plane(width=0.12, height=0.08, n=13, m=9), tmp_path / "plate.stl")
@@ -323,6 +327,9 @@ def test_extreme_speeds_finish(cli, tmp_path, argv):
     r = json.loads((tmp_path / "r.json").read_text())
     assert r["cycle_time_s"] >= r["cycle_time_lower_bound_s"] > 0
     assert max(r["peak_velocity_fraction"]) <= 1.01 and max(r["peak_jerk_fraction"]) <= 1.05
+    speed = ["--scan-speed", argv[1]] if argv[0] == "--scan-speed" else []
+    checked = cli("check", tmp_path / "P.prg", "--robot", "melfa", *speed)
+    assert checked.code == 0, checked.err
 
 
 @pytest.mark.parametrize("argv, code", [(("plan", PART), 2), (("plan", PART, "-o", "p.csv"), 0), (("robots",), 2)])

@@ -46,7 +46,7 @@ TRAJECTORY_COLUMNS = (["t", "q1", "q2", "q3", "q4", "q5", "q6", "scan"]
 #: option -> (least, largest, unit): every number the main job takes, checked before any work
 MAIN_RANGES = {
     "scan_speed": (SCAN_SPEED_RANGE[0] * 1e3, SCAN_SPEED_RANGE[1] * 1e3, "mm/s"),
-    "override": (0.01, 100.0, "%"),
+    "override": (1.0, 100.0, "%"),
     "rate": (1.0, 2000.0, "Hz"),
     "position_tolerance": (0.001, 10.0, "mm"),
     "angle_tolerance": (0.01, 10.0, "°"),
@@ -69,7 +69,8 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--scan-speed", type=_number, metavar="MM_S",
                    help="TCP speed while scanning (default: frame rate × line pitch of the scanner)")
     g.add_argument("--override", type=_number, default=100.0, metavar="PCT",
-                   help="percentage of the joint velocity, acceleration and jerk limits to use (default 100)")
+                   help="percentage of the joint velocity, acceleration and jerk limits to use, a whole "
+                        "number 1 to 100, as the programs set it (default 100)")
     g.add_argument("--rate", type=_number, default=250.0, metavar="HZ",
                    help="sample rate of --trajectory and --fmu (default 250)")
     g.add_argument("--position-tolerance", type=_number, default=0.05, metavar="MM",
@@ -146,6 +147,9 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"a {args.robot} program is written as {suffix}: give a {suffix} file name",
                          file=args.output, stage="settings")
     check_ranges(args, MAIN_RANGES)
+    if args.override != round(args.override):  # the programs write it as a whole percentage
+        raise InputError(f"--override {args.override:g} is not a whole percentage: the programs set it as "
+                         "one (MELFA JOvrd and Accel, KRL BAS(#VEL_PTP)), 1 to 100", stage="settings")
     if args.setups == 2 and not args.output:
         raise InputError("--setups 2 writes a program per set-up: give -o FILE", stage="settings")
     if args.second_up is not None and args.setups != 2:
