@@ -229,8 +229,8 @@ class _Replay:
     """Forward kinematics of the robot's links, the scanner housing and the beam at joint values."""
 
     def __init__(self, tp) -> None:
+        from .robot.bodies import tool_bodies
         from .robot.cell import translation
-        from .robot.collision import tool_bodies
 
         rp = tp.robot_plan
         self.robot, self.tool = rp.robot, rp.tool

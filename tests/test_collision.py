@@ -11,7 +11,9 @@ import pytest
 
 from postproc.model import Mesh, Scanner, ScanPath
 from postproc.robot.arm import load_robot
-from postproc.robot.collision import Scene, check_samples, housing_clear, robot_bodies, tool_bodies
+from postproc.robot.bodies import robot_bodies, tool_bodies
+from postproc.robot.collision import Scene, check_samples
+from postproc.robot.housing import housing_clear
 
 from conftest import plane
 
@@ -391,7 +393,8 @@ class _StillRobot:
 def test_every_pair_near_a_sample_is_made_exact():
     """At one sample pair A's bound is the lowest (4.2 mm, exact 5.1 mm) but pair B is the one
     below the 5 mm clearance (bound 4.4 mm, exact 4.5 mm): the check reports B."""
-    from postproc.robot.collision import Body, Contact
+    from postproc.robot.bodies import Body
+    from postproc.robot.collision import Contact
 
     exact = {("a", "part"): 0.0051, ("b", "part"): 0.0045}
 
@@ -423,7 +426,8 @@ def test_a_near_miss_after_a_loose_bound_below_the_clearance_is_not_stepped_over
     samples, its bound 1 mm loose: the first bound (4.2 mm) is below the 5 mm clearance but
     its exact distance is not; the steps from there must follow the exact distance, so the
     samples nearer than 5 mm are found (they were stepped over)."""
-    from postproc.robot.collision import Body, Contact
+    from postproc.robot.bodies import Body
+    from postproc.robot.collision import Contact
 
     s = np.linspace(0.0, 1.0, 200)
     q = np.zeros((len(s), 6))

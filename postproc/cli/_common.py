@@ -9,8 +9,8 @@ import os
 
 from ..errors import InputError
 from ..geometry.cad import TESSELLATION, TESSELLATION_RANGE
-from ..geometry.mesh import UNITS
 from ..geometry.simplify import PLAN_FACES
+from ..geometry.units import UNITS
 from ..model import Scanner
 from ..pipeline import STRATEGIES, PlanSettings
 

@@ -388,7 +388,7 @@ def _tessellate(gmsh, name: str, tol: float):
     surfaces = sorted(t for _, t in gmsh.model.getEntities(2))
     boxes = np.array([gmsh.model.getBoundingBox(2, s) for s in surfaces]) * 1e-3
     diag = float(np.linalg.norm(boxes[:, 3:].max(axis=0) - boxes[:, :3].min(axis=0)))
-    from .mesh import SIZE_RANGE
+    from .units import SIZE_RANGE
 
     if not SIZE_RANGE[0] <= diag <= SIZE_RANGE[1]:
         raise InputError(f"the part measures {diag * 1e3:.4g} mm across (in the file's own units), outside "

@@ -18,18 +18,11 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import EdgeTopology, Mesh, Part, Surface, bounds, edge_topology, used_vertices
+from .units import _UNIT_NAMES, SCALE_RANGE, SIZE_RANGE, UNITS  # noqa: F401 - UNITS, SCALE_RANGE: the API's
 
 log = logging.getLogger("scanpost")
 
-UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254}
-_UNIT_NAMES = {"mm": "millimetres", "cm": "centimetres", "m": "metres", "in": "inches"}
 SUFFIXES = (".stl", ".obj", ".ply")  # and the CAD files of :mod:`.cad`
-#: A part whose bounding-box diagonal falls outside this range (m) is taken as a unit error.
-SIZE_RANGE = (0.010, 20.0)
-
-
-#: --scale: the factor on a part file's coordinates, beside its units
-SCALE_RANGE = (1e-6, 1e6)
 
 
 def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: float | None = None,

@@ -91,8 +91,9 @@ def _keepout(robot, tool: np.ndarray, plan: Plan, solid, up: np.ndarray, clearan
     exact check follows on the placements they let through."""
     import pinocchio as pin
 
+    from ..robot.bodies import robot_bodies, tool_bodies
     from ..robot.cell import translation
-    from ..robot.collision import TABLE_MARGIN, robot_bodies, tool_bodies
+    from ..robot.collision import TABLE_MARGIN
     from ..robot.placement import Keepout
 
     frames = robot.model.createData()
@@ -141,7 +142,7 @@ def _arm_corners(robot) -> tuple[np.ndarray, np.ndarray]:
     a robot without OPW parameters or bodies."""
     import pinocchio as pin
 
-    from ..robot.collision import robot_bodies
+    from ..robot.bodies import robot_bodies
 
     opw = robot.opw
     if opw is None:

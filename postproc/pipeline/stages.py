@@ -89,7 +89,7 @@ class PlanSettings:
 
     def validate(self) -> PlanSettings:
         from ..geometry.cad import TESSELLATION_RANGE
-        from ..geometry.mesh import SCALE_RANGE, UNITS
+        from ..geometry.units import SCALE_RANGE, UNITS
 
         validate_scanner(self.scanner)
         if self.units is not None and self.units not in UNITS:
@@ -235,9 +235,17 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     narrowed to give it (:func:`corrected_intervals`), where that digitizes as much. The
     fourth value is True where the plan returned is the paper's orientation's plan."""
     from ..geometry.flatten import flatten
-    from ..planning.passes import (adaptive, bridge_gaps, clear_housing, isovscan, keep_clear, overscan, tilt_towards,
-                                   zigzag)
-    from ..robot.collision import housing_clear, with_table
+    from ..planning.passes import (
+        adaptive,
+        bridge_gaps,
+        clear_housing,
+        isovscan,
+        keep_clear,
+        overscan,
+        tilt_towards,
+        zigzag,
+    )
+    from ..robot.housing import housing_clear, with_table
 
     src = mesh.source
     flat = None

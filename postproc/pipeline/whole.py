@@ -189,7 +189,7 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
     found = groups(smp.points, smp.normals, smp.weight, missed, sample_spacing(scannable), FILL_MIN_AREA)
     if not found:
         return []
-    from ..robot.collision import housing_clear, with_table
+    from ..robot.housing import housing_clear, with_table
 
     fov = fov_clear(mesh, s.scanner)
     housing = housing_clear(*with_table(mesh.vertices, mesh.faces, seg.up), s.scanner.body, s.scanner.standoff,

@@ -340,7 +340,7 @@ def orient(path: ScanPath, mesh: Mesh, scanner: Scanner, clear=None, housing=Non
     (the part, faces wound outwards). clear: (points, beam axes) → bool, where the scanner may
     be (:func:`~postproc.pipeline.stages.fov_clear`); housing: (points, beam axes, laser lines)
     → bool, where its housing keeps clear of the part
-    (:func:`~postproc.robot.collision.housing_clear`); a run goes through the tilts they refuse
+    (:func:`~postproc.robot.housing.housing_clear`); a run goes through the tilts they refuse
     only where it cannot go round them (the later checks then lean the scanner or leave the
     points out)."""
     scanner = dataclasses.replace(scanner, standoff=path.standoff, laser_width=path.laser_width)

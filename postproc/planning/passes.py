@@ -729,7 +729,7 @@ def densify(path: ScanPath, step: float) -> tuple[ScanPath, np.ndarray]:
 
 def clear_housing(path: ScanPath, housing, step: float = 2e-3) -> tuple[ScanPath, ScanPath | None]:
     """Keep the scanner's housing off the part (``housing``: points, beam axes, laser lines →
-    bool, as :func:`~postproc.robot.collision.housing_clear`), checked at most ``step`` (m)
+    bool, as :func:`~postproc.robot.housing.housing_clear`), checked at most ``step`` (m)
     apart along the runs: the scanner leans away where that clears it (:func:`lean_clear`),
     the rest is left out, the runs split there. Returns (the path, the points left out or
     None); the points added for the check stay only where they lean or end a run."""

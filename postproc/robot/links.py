@@ -71,7 +71,7 @@ def backoffs(path: ScanPath, up: np.ndarray, top: float, approach: float, cleara
     if mesh is not None:
         housing = None
         if body:
-            from .collision import housing_clear, with_table
+            from .housing import housing_clear, with_table
 
             housing = housing_clear(*with_table(mesh.vertices, mesh.faces, up), body, path.standoff,
                                     keep + mesh.deviation)
@@ -104,7 +104,7 @@ def _low_crossing(mesh, a: np.ndarray, b: np.ndarray, up: np.ndarray, clearance:
 
 
 def _clear_crossing(path: ScanPath, i: int, j: int, approach: float, housing, step: float = 0.01) -> bool:
-    """True where the housing stays clear (``housing``: :func:`~postproc.robot.collision.housing_clear`)
+    """True where the housing stays clear (``housing``: :func:`~postproc.robot.housing.housing_clear`)
     moving from the retract pose of point i to the approach pose of point j in a straight
     line, beam axis and laser line blended, at most ``step`` (m) apart."""
     a = path.position[i] - approach * path.beam_axis[i]
