@@ -261,7 +261,8 @@ def test_a_pass_left_without_points_is_skipped_by_the_ik():
 def test_load_robot_is_public_and_lazy():
     code = ("import sys, postproc; assert 'numpy' not in sys.modules; "
             "r = postproc.load_robot('kr6-r900-sixx'); assert r.name == 'kr6-r900-sixx'; "
-            "assert 'load_robot' in postproc.__all__ and 'rv-7frl' in postproc.list_robots()")
+            "assert 'load_robot' in postproc.__all__ and 'rv-7frl' in postproc.list_robots(); "
+            "assert set(postproc.__all__) <= set(dir(postproc))")  # the lazy API is listed
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
