@@ -37,8 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     from postproc.geometry.flatten import flatten
     from postproc.geometry.mesh import select_surface
     from postproc.model import Scanner
+    from postproc.planning.adaptive import adaptive
     from postproc.planning.metrics import pass_spacing
-    from postproc.planning.passes import adaptive, isovscan
+    from postproc.planning.passes import isovscan
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="41,81,161,321")

@@ -531,50 +531,12 @@ def warnings_of(report: dict) -> list[str]:
     return out
 
 
-_STYLE = """body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:0 auto;max-width:1200px;
-padding:12px 20px;color:#222}h1{font-size:20px;margin:8px 0}h2{font-size:16px;margin:18px 0 6px}
-table{border-collapse:collapse;font-size:13px}td{border-bottom:1px solid #ddd;padding:3px 12px 3px 0;
-vertical-align:top}td:first-child{color:#555;white-space:nowrap}.note{font-size:12px;color:#666}
-.warn{color:#a33}#error{color:#b00;font-weight:bold}.plot{width:100%}"""
+def _asset(name: str) -> str:
+    """The page's stylesheet or script, shipped in templates/ (``page.css``, ``page.js``)."""
+    from .resources import data_dir
 
-_LOADER = """(async () => {
-  const say = (text) => {
-    const error = document.getElementById("error");
-    error.textContent = (error.textContent ? error.textContent + " " : "") + text;
-  };
-  const fail = (e, what) => { say(`The ${what} could not be drawn: ${e}.`); console.error(e); };
-  // plotly.js reads back from 2D canvases: say so when they are made, or Chromium warns on the console
-  const getContext = HTMLCanvasElement.prototype.getContext;
-  HTMLCanvasElement.prototype.getContext = function (kind, options) {
-    return getContext.call(this, kind, kind === "2d" ? { willReadFrequently: true, ...options } : options);
-  };
-  try {
-    if (typeof DecompressionStream === "undefined")
-      throw new Error("this browser cannot unpack the page's plotting library (no DecompressionStream); "
-                      + "open the page in a current Chrome, Edge, Firefox or Safari");
-    const unpack = async (id) => {
-      const bytes = Uint8Array.from(atob(document.getElementById(id).textContent.trim()), (c) => c.charCodeAt(0));
-      return await new Response(new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"))).text();
-    };
-    const lib = document.createElement("script");
-    lib.text = await unpack("plotly-gz");
-    document.head.appendChild(lib);
-    const figures = JSON.parse(await unpack("figures-gz"));
-    const canvas = document.createElement("canvas");
-    const webgl = !!(canvas.getContext("webgl2") || canvas.getContext("webgl"));
-    for (const [id, fig] of Object.entries(figures)) {
-      if (id === "scene" && !webgl) {
-        say("This browser has no WebGL: the 3D view cannot be drawn; the rest of the page is.");
-        continue;
-      }
-      try {
-        await Plotly.newPlot(id, fig.data, fig.layout, fig.config);
-        if (fig.frames) await Plotly.addFrames(id, fig.frames);
-      } catch (e) { fail(e, `figure '${id}'`); }
-    }
-    document.body.dataset.ready = "1";
-  } catch (e) { fail(e, "figures"); }
-})();"""
+    return (data_dir("templates") / name).read_text().rstrip("\n")
+
 
 
 def scan_page(plan, cov, report: dict, path=None, scanning: np.ndarray | None = None, tp=None) -> str:
@@ -611,7 +573,7 @@ def scan_page(plan, cov, report: dict, path=None, scanning: np.ndarray | None = 
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width">
 <meta name="generator" content="scanpost (plotly.js from plotly {esc(version)})">
-<title>{esc(title)}</title><style>{_STYLE}</style></head>
+<title>{esc(title)}</title><style>{_asset("page.css")}</style></head>
 <body>
 <h1>{esc(title)}</h1>
 <p id="error"></p>
@@ -624,6 +586,6 @@ patches, the beam axis).{replay} Lengths in mm.</p>
 {robot_html}
 <script type="application/octet-stream" id="figures-gz">{data}</script>
 <script type="application/octet-stream" id="plotly-gz">{packed}</script>
-<script>{_LOADER}</script>
+<script>{_asset("page.js")}</script>
 </body></html>
 """

@@ -10,8 +10,9 @@ import pytest
 from postproc.geometry.flatten import flatten
 from postproc.geometry.mesh import select_surface
 from postproc.model import Mesh, Scanner
+from postproc.planning.lines import long_axis_frame
 from postproc.planning.metrics import pass_spacing, scan_length
-from postproc.planning.passes import isovscan, long_axis_frame, zigzag
+from postproc.planning.passes import isovscan, zigzag
 
 from conftest import cylinder, grid_faces, plane, sphere_cap
 

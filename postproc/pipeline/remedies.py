@@ -27,7 +27,7 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
                     timings: dict[str, float] | None = None, warn: bool = True):
     """Place the part and solve the IK, remedying a path that no placement reaches: first the
     beam axes are turned to lean at most 60°, then 45°, then 30°, from straight down
-    (:func:`~postproc.planning.passes.tilt_towards`) — from the first of these that keeps the
+    (:func:`~postproc.planning.clearance.tilt_towards`) — from the first of these that keeps the
     scanner's housing above the table all along the path (a steep flank's foot scanned from the
     side puts the housing under the table's top); then, for a whole-part plan, the passes that
     are still out of reach are left out (``Plan.dropped``, reported as unreachable).
@@ -36,7 +36,7 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     (default: the plan's own path). warn: log the passes left out as a warning (else at info
     level). Returns (plan as solved, to_path's second value, RobotPlan).
     """
-    from ..planning.passes import tilt_towards
+    from ..planning.clearance import tilt_towards
     from ..robot.placement import PlacementError
 
     to_path = to_path or (lambda p: (p.path, None))

@@ -135,8 +135,9 @@ def _cad_faces(plan: Plan, patch) -> list[int]:
 def _isovscan_beside(plan: Plan) -> dict:
     """Plain ISOvScan's pass spacing on the same surface (gaps bridged the same way), to show
     beside the adaptive one (plans of one flattened patch)."""
+    from ..planning.bridging import bridge_gaps
     from ..planning.metrics import pass_spacing
-    from ..planning.passes import bridge_gaps, isovscan
+    from ..planning.passes import isovscan
 
     if plan.flattening is None or len(plan.patches) > 1:
         return {"isovscan_pass_spacing_mean_mm": None, "isovscan_pass_spacing_cv": None}

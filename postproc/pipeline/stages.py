@@ -216,15 +216,15 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
                   ) -> tuple[Flattening | None, ScanPath, ScanPath | None, bool]:
     """Flatten one surface if the strategy needs it and plan its passes (gaps bridged).
     run_on: prolong the pass ends over the outline where the surface beside them reaches on
-    (:func:`~postproc.planning.passes.overscan`) with every strategy, not only the adaptive one:
+    (:func:`~postproc.planning.bridging.overscan`) with every strategy, not only the adaptive one:
     patches cut out of a whole part have notched outlines. Where the scanner's housing would
     come nearer the part than ``settings.clearance`` the scanner leans away
-    (:func:`~postproc.planning.passes.lean_clear`); the points no lean clears are left out,
+    (:func:`~postproc.planning.clearance.lean_clear`); the points no lean clears are left out,
     the runs split there, and returned third (None where there are none). up: a whole part's
     up as it rests on the table, which the housing keeps clear of too; None (one surface, the
     paper's case): the part only. view: (direction part → scanner (3,), cap rad): the beam
     axes are turned to lean at most the cap from the view (0: held along it) before anything
-    is judged (:func:`~postproc.planning.passes.tilt_towards`). With ``settings.orientation`` "visibility" (ISOvScan and
+    is judged (:func:`~postproc.planning.clearance.tilt_towards`). With ``settings.orientation`` "visibility" (ISOvScan and
     adaptive; the zigzag keeps its constant orientation) the paper's plan, the same passes
     turned to see their whole line (:func:`~postproc.planning.orientation.orient`) and both
     again with the passes across the flattened outline's long side are simulated: the one that
@@ -235,16 +235,10 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     narrowed to give it (:func:`corrected_intervals`), where that digitizes as much. The
     fourth value is True where the plan returned is the paper's orientation's plan."""
     from ..geometry.flatten import flatten
-    from ..planning.passes import (
-        adaptive,
-        bridge_gaps,
-        clear_housing,
-        isovscan,
-        keep_clear,
-        overscan,
-        tilt_towards,
-        zigzag,
-    )
+    from ..planning.adaptive import adaptive
+    from ..planning.bridging import bridge_gaps, overscan
+    from ..planning.clearance import clear_housing, keep_clear, tilt_towards
+    from ..planning.passes import isovscan, zigzag
     from ..robot.housing import housing_clear, with_table
 
     src = mesh.source

@@ -128,7 +128,7 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
     patch's view and beam cap (:func:`_view_of`). True if anything was planned."""
     from ..geometry.mesh import surface_of
     from ..geometry.segment import split_by_normals
-    from ..planning.passes import refine
+    from ..planning.lines import refine
 
     surf = surface_of(part, faces)
     # coarse CAD faces: finer, so that driven points (where the lines cross edges) are close
