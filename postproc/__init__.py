@@ -3,6 +3,8 @@
 The public API is imported lazily, so ``import postproc`` stays cheap::
 
     import postproc
+    job = postproc.run_job("part.stl", robot="melfa")  # the whole main job, nothing written
+    job.files, job.report["coverage"]                  # {"PART.prg": text}, the report's figures
     mesh = postproc.load_mesh("part.stl")              # mm by default, metres inside
     surface = postproc.select_surface(mesh)
     flat = postproc.flatten(surface)                   # LSCM, k, e_LSCM
@@ -13,7 +15,13 @@ The public API is imported lazily, so ``import postproc`` stays cheap::
 
 from __future__ import annotations
 
+import logging
+
 __version__ = "0.1.0"
+
+# a library's logger says nothing until the application configures logging (the command line
+# prints its warnings on stderr; a script sees them with logging.basicConfig())
+logging.getLogger("scanpost").addHandler(logging.NullHandler())
 
 _API = {
     "load_mesh": "geometry.mesh", "select_surface": "geometry.mesh",
@@ -28,6 +36,7 @@ _API = {
     "Mesh": "model", "Surface": "model", "Flattening": "model", "Scanner": "model",
     "ScanPath": "model",
     "ScanpostError": "errors", "InputError": "errors", "CheckError": "errors",
+    "run_job": "job", "Job": "job",
 }
 
 __all__ = sorted(_API) + ["__version__"]

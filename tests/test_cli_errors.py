@@ -314,7 +314,7 @@ def test_memory_that_runs_out_is_said(cli, tmp_path, monkeypatch):
     def greedy(*args, **kwargs):
         raise MemoryError("Unable to allocate 22.9 GiB for an array")
 
-    monkeypatch.setattr(main_job, "_run", greedy)
+    monkeypatch.setattr(main_job, "run_args", greedy)
     run = cli(path, "--robot", "melfa", "-o", tmp_path / "P.prg")
     assert run.code == 2 and run.out == "", run.err
     assert run.err.startswith("scanpost: error: memory ran out (Unable to allocate 22.9 GiB"), run.err

@@ -58,3 +58,23 @@ def test_what_the_readme_commands_write_is_ignored_by_git():
     assert {"PROG.prg", "report.json", "report.html"} <= written
     ignored = set((REPO / ".gitignore").read_text().split())
     assert {f"/{name}" for name in written} <= ignored, sorted(f"/{n}" for n in written)
+
+
+def test_run_job_is_the_main_command(cli, tmp_path):
+    """Issue 29: postproc.run_job runs the main job without the command line: its files hold
+    the program the command line writes, byte for byte, and its report the same coverage."""
+    import postproc
+    from postproc.errors import InputError
+
+    part = REPO / "examples" / "parts" / "test_surface.stl"
+    job = postproc.run_job(part, robot="melfa")
+    assert list(job.files) == ["TESTSURFACE.prg"] and job.printed == ("TESTSURFACE.prg",)
+    run = cli(part, "--robot", "melfa", "-q", "-o", tmp_path / "TESTSURFACE.prg", "--report", tmp_path / "r.json")
+    assert run.code == 0, run.err
+    assert job.files["TESTSURFACE.prg"] == (tmp_path / "TESTSURFACE.prg").read_text()
+    assert job.report["coverage"] == json.loads((tmp_path / "r.json").read_text())["coverage"]
+    assert "<html" in job.page()[:200] and not any(tmp_path.glob("*.html"))
+    with pytest.raises(TypeError, match="unknown options: bogus"):
+        postproc.run_job(part, bogus=1)
+    with pytest.raises(InputError, match="--override 50.5 is not a whole percentage"):
+        postproc.run_job(part, override=50.5)

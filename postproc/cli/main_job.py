@@ -134,6 +134,24 @@ def trajectory_csv(traj) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """The main job of the command line: checked, run, its files written and its summary
+    printed (stdout: the program where no -o is given)."""
+    from ..fileio import write_all
+
+    settings, cell, model = prepare(args)
+    oriented = args.orientation == "visibility" and args.strategy != "zigzag"
+    with _progress_bar(args.quiet > 0, len(STAGES) - (not oriented) - (not args.compare_orientations)
+                       + bool(args.fmu) + bool(args.html)):
+        job = run_args(args, settings, cell, model)
+    write_all({k: v for k, v in job.files.items() if k not in job.printed}, stdout=job.stdout)
+    if args.quiet == 0:
+        print(job.summary, file=sys.stderr)
+    return 0
+
+
+def prepare(args: argparse.Namespace):
+    """Every check of the options and the files before any work (InputError): the settings
+    of the plan, the cell (or None) and the robot model to use."""
     from ..fileio import check_targets
     from ..robot.cell import load_cell
 
@@ -185,10 +203,7 @@ def run(args: argparse.Namespace) -> int:
                              file=args.scanner, stage="settings")
     model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot
     _check_robot(args.robot, model)
-    oriented = args.orientation == "visibility" and args.strategy != "zigzag"
-    with _progress_bar(args.quiet > 0, len(STAGES) - (not oriented) - (not args.compare_orientations)
-                       + bool(args.fmu) + bool(args.html)):
-        return _run(args, settings, cell, model)
+    return settings, cell, model
 
 
 def _check_robot(controller: str, model: str) -> None:
@@ -234,9 +249,11 @@ def _progress_bar(quiet: bool, total: int = len(STAGES)):
         bar.close()
 
 
-def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
+def run_args(args: argparse.Namespace, settings, cell, model: str):
+    """The main job for options already checked (:func:`prepare`): a
+    :class:`~postproc.job.Job`, nothing written."""
     from ..export import report_json
-    from ..fileio import write_all
+    from ..job import Job
     from ..pipeline import plan_file, stage
 
     one = _one_setup(args, settings, cell, model, plan_file(args.part, settings), args.output)
@@ -253,11 +270,13 @@ def _run(args: argparse.Namespace, settings, cell, model: str) -> int:
         tp, cov = one["tp"], one["cov"]
         with stage("page", plan.timings, args.html):
             files[args.html] = scan_page(plan, cov, report, tp.toolpath.path, tp.toolpath.scanning, tp)
-    lines = summary(report, plan.timings)
-    write_all(files, stdout=None if args.output else next(iter(texts.values())))
-    if args.quiet == 0:
-        print(lines, file=sys.stderr)
-    return 0
+    printed = ()
+    if not args.output:  # the program goes to stdout; the job holds it under its own name
+        files = {**texts, **files}
+        printed = tuple(texts)
+    return Job(files=files, report=report, plan=plan, timed=one["tp"], coverage=one["cov"],
+               summary=summary(report, plan.timings), printed=printed,
+               stdout=None if args.output else next(iter(texts.values())))
 
 
 def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, output: str | None,

@@ -1,0 +1,83 @@
+"""The whole main job from Python: :func:`run_job` does what ``scanpost PART --robot R ...``
+does — plan, smoothing, inverse kinematics, timing, collision check, simulation, program,
+report — with the same checks, and returns the files instead of writing them."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Job:
+    """What the main job made.
+
+    files: output name → text (bytes for an FMU): the program's files (under ``-o``'s path, or
+    their own names where no ``output`` was given), and the report, the trajectory, the page,
+    the cell and the FMU where they were asked for (under the names given). report: the JSON
+    report as a dict (the ``--report`` file's content). plan: the
+    :class:`~postproc.pipeline.Plan` as solved; timed: the :class:`~postproc.pipeline.TimedPlan`
+    (the robot's joints, the timed trajectory); coverage: the simulator's
+    :class:`~postproc.scanner.simulate.Coverage`. summary: the text the command line prints on
+    stderr. printed: the files the command line prints instead of writing (no ``-o``);
+    stdout: that text.
+    """
+
+    files: dict
+    report: dict
+    plan: object
+    timed: object
+    coverage: object
+    summary: str
+    printed: tuple = ()
+    stdout: str | None = field(default=None, repr=False)
+
+    def page(self) -> str:
+        """The scan report page (HTML; the ``html`` option's file, or made now)."""
+        from .page import scan_page
+
+        made = [v for k, v in self.files.items() if k.lower().endswith((".html", ".htm"))]
+        if made:
+            return made[0]
+        path = self.timed.toolpath
+        return scan_page(self.plan, self.coverage, self.report, path.path, path.scanning, self.timed)
+
+
+def run_job(part: str | os.PathLike, *, robot: str = "melfa", **options) -> Job:
+    """Run the main job on ``part`` for ``robot`` (melfa, kuka or robodk) and return its
+    :class:`Job`; nothing is written.
+
+    options: the command line's options by their long names with ``_`` for ``-``
+    (``output="PROG.prg"``, ``report="report.json"``, ``html="report.html"``,
+    ``units="in"``, ``up=(0, 0, 1)``, ``robot_model="kr16-2"``, ``override=50``,
+    ``setups=2``, …); the values they take on the command line, as Python values. An
+    unknown option is a TypeError; a bad value the command line's InputError.
+    """
+    import argparse
+
+    from .cli.main_job import parser, prepare, run_args
+
+    cli = parser()
+    actions = {a.dest: a for a in cli._actions if a.option_strings and a.dest not in ("help", "robot")}
+    unknown = sorted(set(options) - set(actions))
+    if unknown:
+        raise TypeError(f"run_job() got unknown options: {', '.join(unknown)}")
+    argv = [os.fspath(part), "--robot", robot, "-q"]
+    for name, value in options.items():
+        action = actions[name]
+        flag = max(action.option_strings, key=len)
+        if isinstance(action, argparse._StoreTrueAction):
+            argv += [flag] if value else []
+        elif value is not None:
+            text = ",".join(f"{float(x):.17g}" for x in value) if isinstance(value, (tuple, list)) \
+                else os.fspath(value) if isinstance(value, os.PathLike) else str(value)
+            argv += [flag, text]
+    try:
+        args = cli.parse_args(argv)
+    except SystemExit:  # argparse said why on stderr
+        from .errors import InputError
+
+        raise InputError(f"run_job(): the options {options} are not what the command line takes "
+                         "(see the message above)", stage="settings") from None
+    settings, cell, model = prepare(args)
+    return run_args(args, settings, cell, model)
