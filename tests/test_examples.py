@@ -78,3 +78,17 @@ def test_run_job_is_the_main_command(cli, tmp_path):
         postproc.run_job(part, bogus=1)
     with pytest.raises(InputError, match="--override 50.5 is not a whole percentage"):
         postproc.run_job(part, override=50.5)
+
+
+def test_the_readme_is_short_and_its_links_resolve():
+    """Issue 29: a README under 300 lines that links the guide's pages under docs/; every
+    relative link of the README and of docs/ points at a file that is there."""
+    import re
+
+    readme = (REPO / "README.md").read_text()
+    assert readme.count("\n") <= 300
+    pages = set(re.findall(r"\]\((docs/[\w./-]+\.md)\)", readme))
+    assert len(pages) >= 5
+    for doc in [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]:
+        for link in re.findall(r"\]\(([^)#:]+)(?:#[^)]*)?\)", doc.read_text()):
+            assert (doc.parent / link).exists(), (doc.name, link)
