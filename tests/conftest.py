@@ -144,3 +144,17 @@ def cli(capsys):
         cap = capsys.readouterr()
         return Run(code, cap.out, cap.err)
     return run
+
+
+def small_plan(robot: str):
+    """A 120 × 80 mm plate at a fixed place, timed on ``robot``: a small, stable program for
+    each dialect (the golden programs, tests/make_golden.py)."""
+    import logging
+
+    from postproc.pipeline import PlanSettings, plan_mesh, plan_timed
+    from postproc.robot.cell import Cell, pose
+
+    logging.getLogger("scanpost").setLevel(logging.ERROR)
+    plan = plan_mesh(plane(width=0.12, height=0.08, n=13, m=9), PlanSettings())
+    cell = Cell(part=pose((0.45, -0.06, 0.2), (0, 0, 0)))
+    return plan_timed(plan, robot, cell)

@@ -1,4 +1,4 @@
-"""Write the golden programs of tests/test_programs.py into tests/golden/.
+"""Write the golden programs of tests/emit/test_programs.py into tests/golden/.
 
     python tests/make_golden.py
 """
@@ -7,12 +7,10 @@ from __future__ import annotations
 
 import sys
 
-from conftest import REPO
+from conftest import REPO, small_plan
 
 
 def golden_files(robot: str) -> dict[str, str]:
-    from test_programs import small_plan
-
     from postproc.emit.dialects import dialect
     from postproc.emit.program import build_program
 

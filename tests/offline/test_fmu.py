@@ -34,7 +34,7 @@ from postproc.robot.arm import load_robot
 from conftest import REPO
 
 PARTS = REPO / "examples" / "parts"
-PLANT = Path(__file__).parent / "data" / "servo_plant"
+PLANT = REPO / "tests" / "data" / "servo_plant"
 RATE = 250.0
 SCAN_SPEED = 0.030  # m/s, the default: the Zephyr's 30 Hz × 1 mm line pitch
 

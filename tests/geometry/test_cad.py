@@ -21,6 +21,8 @@ from postproc.geometry.mesh import load_mesh, prepare
 from postproc.geometry.segment import split_by_normals
 from postproc.model import edge_topology
 
+from conftest import REPO
+
 gmsh = pytest.importorskip("gmsh")
 
 BOX = (160.0, 100.0, 30.0)  # mm
@@ -422,7 +424,7 @@ def test_an_interrupt_while_tessellating_is_one_line_and_no_output(cad_dir, tmp_
     import time
 
     d, _ = cad_dir
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
     proc = subprocess.Popen([sys.executable, "-m", "postproc", "plan", str(d / "block.step"), "--tessellation",
                              "0.01", "-o", "p.csv"], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import logging
 import re
 from pathlib import Path
 
@@ -14,22 +13,12 @@ import pytest
 from postproc.emit.dialects import dialect
 from postproc.emit.program import ProgramSettings, build_program, zyx_angles, zyx_matrix
 from postproc.errors import InputError
-from postproc.pipeline import PlanSettings, plan_mesh, plan_timed
-from postproc.robot.cell import Cell, pose
 
-from conftest import REPO, plane, write_stl
+from conftest import REPO, plane, small_plan, write_stl
 
 GOLDEN = REPO / "tests" / "golden"
 PARTS = REPO / "examples" / "parts"
 ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "robodk": "kr6-r900-sixx"}
-
-
-def small_plan(robot: str):
-    """A 120 × 80 mm plate at a fixed place: a small, stable program for each dialect."""
-    logging.getLogger("scanpost").setLevel(logging.ERROR)
-    plan = plan_mesh(plane(width=0.12, height=0.08, n=13, m=9), PlanSettings())
-    cell = Cell(part=pose((0.45, -0.06, 0.2), (0, 0, 0)))
-    return plan_timed(plan, robot, cell)
 
 
 @pytest.fixture(scope="module", params=["melfa", "kuka", "robodk"])
