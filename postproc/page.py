@@ -322,7 +322,7 @@ def _scene_figure(plan, cov, path, scanning, tp, report: dict) -> tuple[dict, st
 def _clearance_traces(tp, replay: _Replay) -> list[dict]:
     """The pose where the collision check found its smallest clearance (a hidden layer) and
     the two bodies' nearest points there, joined, with their exact distance."""
-    from .pipeline.robot import collision_scene
+    from .pipeline.solve import collision_scene
 
     c, traj = tp.clearance.smallest, tp.trajectory
     q = traj.q[c.index]

@@ -10,7 +10,7 @@ the figures.
 from .plan import plan_file, plan_mesh
 from .remedies import TILT_CAPS, solve_oriented, solve_reachable
 from .report import orientation_report, plan_figure, plan_report, report_with_coverage, simulation_report
-from .robot import RobotPlan, collision_scene, plan_robot, robot_report
+from .solve import RobotPlan, collision_scene, plan_robot, robot_report
 from .stages import STRATEGIES, Plan, PlanSettings, progress, stage
 from .timed import TimedPlan, collision_report, executed_path, plan_timed, scan_speed_of, timing_report
 from .whole import plan_part

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import CheckError
 from ..model import ScanPath, used_vertices
-from .robot import plan_robot
+from .solve import plan_robot
 from .stages import Plan, mean_beam
 
 log = logging.getLogger("scanpost")

@@ -8,14 +8,20 @@ import dataclasses
 import logging
 import math
 import os
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import CheckError
 from ..model import Scanner, ScanPath
 from .remedies import paper_plan, solve_oriented, solve_reachable
-from .robot import RobotPlan, collision_scene, plan_robot
+from .solve import RobotPlan, collision_scene, plan_robot
 from .stages import Plan, mean_beam, stage
+
+if TYPE_CHECKING:  # for the annotations only: these modules import scipy, toppra, coal
+    from ..motion.conditioning import ToolPath
+    from ..motion.timing import TimingSettings, Trajectory
+    from ..robot.collision import Clearance
 
 log = logging.getLogger("scanpost")
 
@@ -26,10 +32,10 @@ class TimedPlan:
     checked for collisions (``clearance``)."""
 
     robot_plan: RobotPlan
-    toolpath: object   # postproc.motion.conditioning.ToolPath
-    trajectory: object  # postproc.motion.timing.Trajectory
-    timing: object     # postproc.motion.timing.TimingSettings
-    clearance: object = None  # postproc.robot.collision.Clearance of the trajectory
+    toolpath: ToolPath
+    trajectory: Trajectory
+    timing: TimingSettings
+    clearance: Clearance | None = None  # of the trajectory
 
 
 def executed_path(tp: TimedPlan) -> ScanPath:

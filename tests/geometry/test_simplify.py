@@ -68,7 +68,7 @@ def test_a_large_part_is_planned_on_its_copy_and_the_collision_check_allows_for_
     the face count read recorded), the collision scene subtracts the deviation from every
     distance to the part, and the plan has as many passes as at full resolution."""
     from postproc.pipeline import PlanSettings, plan_mesh
-    from postproc.pipeline.robot import collision_scene
+    from postproc.pipeline.solve import collision_scene
     from postproc.robot.arm import load_robot
     from postproc.robot.cell import default_mount, translation
 

@@ -345,7 +345,7 @@ def test_placement_takes_a_path_with_a_pass_number_missing():
     import dataclasses
 
     from postproc.pipeline import PlanSettings, plan_mesh
-    from postproc.pipeline.robot import plan_robot
+    from postproc.pipeline.solve import plan_robot
 
     plan = plan_mesh(plane(), PlanSettings())
     p = plan.path

@@ -77,7 +77,7 @@ def test_the_placement_proxy_holds_the_arm_bodies_corners(model):
     below where one is turned), in the base frame."""
     import pinocchio as pin
 
-    from postproc.pipeline.robot import _arm_corners, _body_corners
+    from postproc.pipeline.solve import _arm_corners, _body_corners
 
     robot = load_robot(model)
     opw = robot.opw

@@ -1,4 +1,4 @@
-"""The plan carried onto the robot: placement and IK, the collision scene, the report's
+"""The plan solved on the robot: placement and IK, the collision scene, the report's
 figures of the joint path (the remedies when no placement reaches a path: ``remedies``; the
 smoothing, timing and checks: ``timed``)."""
 
@@ -7,12 +7,17 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import InputError
 from ..model import JointPath, ScanPath, used_vertices
 from .stages import PLAN_MARGIN, Plan, mean_beam, stage
+
+if TYPE_CHECKING:  # for the annotations only: the robot's module imports Pinocchio
+    from ..robot.arm import Robot
+    from ..robot.cell import Cell
 
 log = logging.getLogger("scanpost")
 
@@ -26,8 +31,8 @@ class RobotPlan:
     """
 
     plan: Plan
-    robot: object  # postproc.robot.arm.Robot (kept loose to avoid importing Pinocchio here)
-    cell: object   # postproc.robot.cell.Cell
+    robot: Robot
+    cell: Cell | None
     tool: np.ndarray
     joints: JointPath
     placement: str
