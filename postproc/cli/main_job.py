@@ -160,7 +160,9 @@ def prepare(args: argparse.Namespace):
     if args.output and args.robot == "kuka":
         outputs["-o (its .dat)"] = os.path.splitext(args.output)[0] + ".dat"
     check_targets(outputs, input_files(args))
-    suffix = {"melfa": ".prg", "kuka": ".src", "robodk": ".py"}[args.robot]
+    from ..emit.dialects import dialect
+
+    suffix = dialect(args.robot).SUFFIX
     if args.output and os.path.splitext(args.output)[1].lower() != suffix:
         raise InputError(f"a {args.robot} program is written as {suffix}: give a {suffix} file name",
                          file=args.output, stage="settings")
@@ -188,7 +190,6 @@ def prepare(args: argparse.Namespace):
             raise InputError("give a .fmu file name", file=args.fmu, stage="settings")
         find_compiler()
     if args.output and args.robot in ("kuka", "melfa"):  # names the controller takes
-        from ..emit.dialects import dialect
         dialect(args.robot).check_program_name(os.path.splitext(os.path.basename(args.output))[0], args.output)
     cell = load_cell(args.cell) if args.cell else None
     settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),

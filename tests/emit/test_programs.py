@@ -462,3 +462,15 @@ def test_a_trigger_lead_switches_before_the_point_in_every_dialect():
             np.testing.assert_allclose(back.poses[index - 1][:3, 3], want[:3, 3], atol=2e-6)
     with pytest.raises(InputError, match="switches outside the run"):
         build_program(tp, "plate.stl", ProgramSettings(delay_on=-1.0, delay_off=-1.0, native_delay=False))
+
+
+def test_every_dialect_has_the_protocol():
+    """Issue 29: one protocol for a controller language (write, read, suffix); the ones check
+    reads have its reader, flags, name rules and sub-program marks too."""
+    from postproc.emit.dialects import CheckedDialect, Dialect
+
+    for name in ("melfa", "kuka", "robodk"):
+        assert isinstance(dialect(name), Dialect), name
+    assert isinstance(dialect("melfa"), CheckedDialect) and isinstance(dialect("kuka"), CheckedDialect)
+    assert not isinstance(dialect("robodk"), CheckedDialect)
+    assert [dialect(n).SUFFIX for n in ("melfa", "kuka", "robodk")] == [".prg", ".src", ".py"]

@@ -14,6 +14,7 @@ import importlib
 import math
 import re
 from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -23,7 +24,38 @@ from ...errors import InputError
 BY_ROBOT = {"melfa": "melfa", "kuka": "krl", "robodk": "robodk"}
 
 
-def dialect(name: str):
+@runtime_checkable
+class Dialect(Protocol):
+    """A controller language: a module of this package. SUFFIX: its main file's suffix.
+    write: the program's files (name → text, the main one first); read: what they hold."""
+
+    SUFFIX: str
+
+    def write(self, program, robot) -> dict[str, str]: ...
+
+    def read(self, files: dict[str, str]) -> ReadBack: ...
+
+
+@runtime_checkable
+class CheckedDialect(Dialect, Protocol):
+    """A dialect ``scanpost check`` reads: its reader (``parse``, the programs a program calls),
+    the configuration flags of joint vectors, its name rules and the marks of its sub-programs;
+    LINEAR_KEEPS_CONFIG: a linear move must arrive with its target's configuration flag."""
+
+    LINEAR_KEEPS_CONFIG: bool
+
+    def parse(self, files: dict[str, str]) -> ParsedProgram: ...
+
+    def references(self, text: str) -> list[str]: ...
+
+    def config_of(self, robot, q: np.ndarray) -> np.ndarray: ...
+
+    def check_program_name(self, name: str, file: str | None = None) -> None: ...
+
+    def is_part_of(self, text: str, main: str) -> bool: ...
+
+
+def dialect(name: str) -> Dialect:
     """The dialect module for a --robot choice (melfa, kuka, robodk) or a dialect name."""
     return importlib.import_module(f".{BY_ROBOT.get(name, name)}", __name__)
 

@@ -35,6 +35,8 @@ from . import one_line, template
 from .krl_names import check_program_name, is_part_of, module_name, part_of, program_name  # noqa: F401
 from .krl_read import parse, read, references  # noqa: F401 - the dialect's reader, as ``dialect("kuka")``
 
+#: the main file (its .dat beside it)
+SUFFIX = ".src"
 #: LIN ignores S and T: a linear move may arrive in another configuration than its target says
 LINEAR_KEEPS_CONFIG = False
 #: the program's home position, an E6AXIS in its .dat (not the controller's global XHOME)
