@@ -327,198 +327,248 @@ def parse(files: dict[str, str]) -> ParsedProgram:
     (``ParsedProgram.faults``: the check fails them).
     """
     names = list(files)
-    by_name = {k.upper(): k for k in names}
-    moves: list[Instruction] = []
-    notes: list[str] = []
-    faults: list[tuple[str, str]] = []
-    state = {"tool": np.eye(4), "ovrd": 1.0, "jovrd": 1.0, "spd": float("nan"), "cnt": False,
-             "wait": 0.0, "out": None, "tool_set": False}
-    stack: list[str] = []
-
-    def run(fname: str) -> None:
-        if fname in stack:
-            raise InputError(f"the program calls itself ({' → '.join(stack + [fname])})",
-                             file=fname, stage="read")
-        stack.append(fname)
-        code_lines: list[tuple[int, str, str]] = []
-        positions: dict[str, tuple[list[float], tuple[int, int] | None]] = {}
-        joints: dict[str, np.ndarray] = {}
-        defined: dict[str, int] = {}  # the variable list's names → their lines
-        last_step = 0
-        for no, raw in enumerate(lines_of(files[fname], fname), 1):
-            line = raw.strip()
-            if len(line) > MAX_LINE:
-                raise InputError(f"the line is {len(line)} characters long; the controller takes at most "
-                                 f"{MAX_LINE}: {line[:40]!r}...", file=f"{fname}:{no}", stage="read")
-            m = re.match(r"^(\d+)(?=\s|'|$)\s*(.*)$", line)
-            step = ""
-            if m:
-                step, line = m.group(1), m.group(2)
-                if not 1 <= int(step) <= MAX_STEP or int(step) <= last_step:
-                    raise InputError(f"step {int(step)} " + (f"after step {last_step}: the controller keeps "
-                                     "the steps in the order of their numbers" if int(step) <= last_step
-                                     else f"is outside 1..{MAX_STEP}"), file=f"{fname}:{no}", stage="read")
-                last_step = int(step)
-            line = line.split("'")[0].strip()
-            if not line or re.match(r"REM\b", line, re.I):
-                continue
-            if (c := foreign(line)) is not None:
-                raise InputError(f"a character MELFA-BASIC code cannot hold ({c!r}, U+{ord(c):04X}): "
-                                 f"{line[:60]!r}", file=f"{fname}:{no}", stage="read")
-            pm, jm = _POSITION.match(line), _JOINTS.match(line)
-            try:
-                if (pm or jm) and not step:
-                    name = (pm or jm).group(1).upper()
-                    if name in defined:
-                        raise Refused(f"{(pm or jm).group(1)} is defined twice (also at {fname}:{defined[name]})")
-                    defined[name] = no
-                if pm:
-                    v = numbers(pm.group(2))
-                    if not 6 <= len(v) <= 8:
-                        raise Refused("a position has six to eight numbers (X,Y,Z,A,B,C and L1,L2)")
-                    flags = None if pm.group(3) is None else _flags(pm.group(3))
-                    positions[pm.group(1).upper()] = (v, flags)
-                    continue
-                if jm:
-                    v = numbers(jm.group(2))
-                    if not 6 <= len(v) <= 8:
-                        raise Refused("a joint position has six to eight numbers (J1..J6 and J7,J8)")
-                    joints[jm.group(1).upper()] = np.radians(v[:6])
-                    continue
-            except Refused as exc:
-                raise InputError(f"cannot read the position ({exc}): {line[:60]!r}", file=f"{fname}:{no}",
-                                 stage="read") from None
-            code_lines.append((no, step, line))
-        ended = False
-        for no, step, line in code_lines:
-            where = f"{fname}:{no}" + (f" step {step}" if step else "")
-            up = line.upper()
-            word = (re.match(r"[A-Z][A-Z0-9_]*", up) or re.match("", up)).group()
-
-            def bad(what: str) -> InputError:
-                return InputError(f"{what}: {line[:60]!r}", file=f"{fname}:{no}", stage="read")
-
-            def args() -> str:
-                return line[len(word):]
-
-            try:
-                if word in ("END", "HLT") and up.strip() in ("END", "HLT"):
-                    ended = True
-                    break
-                if word == "TOOL":
-                    if moves:
-                        raise bad("a tool change after the first move is not supported")
-                    m = re.match(r"^TOOL\s*\(([^)]*)\)$", up)
-                    if not m:
-                        raise bad("the tool must be given as (X,Y,Z,A,B,C)")
-                    v = numbers(m.group(1))
-                    if len(v) != 6:
-                        raise Refused("the tool is six numbers (X,Y,Z,A,B,C)")
-                    state["tool"], state["tool_set"] = _pose_of(v), True
-                elif word == "OVRD":
-                    state["ovrd"] = in_range("Ovrd", scalar(args()), 1.0, 100.0, low_open=False) / 100.0
-                elif word == "JOVRD":
-                    state["jovrd"] = in_range("JOvrd", scalar(args()), 1.0, 100.0, low_open=False) / 100.0
-                elif word == "SPD":
-                    state["spd"] = in_range("Spd", scalar(args()), 0.0) * 1e-3
-                elif word == "CNT":
-                    v = numbers(args())
-                    if v[0] not in (0, 1) or len(v) > 3:
-                        raise Refused("Cnt is Cnt 0, or Cnt 1 with up to two proximity distances")
-                    for d in v[1:]:
-                        in_range("a Cnt proximity distance", d, 0.0, low_open=False)
-                    state["cnt"] = v[0] == 1
-                elif word == "DLY":
-                    state["wait"] += in_range("Dly", scalar(args()), 0.0, low_open=False)
-                elif word == "ACCEL":
-                    for k, part in enumerate(args().split(",") if args().strip() else []):
-                        if part.strip():
-                            in_range("Accel " + ("deceleration" if k else "acceleration"),
-                                     scalar(part), 0.0, 100.0)
-                    notes.append(f"{where}: Accel not used by the check")
-                elif word == "BASE":
-                    if any(float(x) for x in re.findall(NUMBER, up)):
-                        raise bad("a base other than the robot's own is not supported")
-                elif word == "CALLP":
-                    callee = by_name.get((line.split(None, 1)[1].strip().strip('"') + SUFFIX).upper())
-                    if callee is None:
-                        raise bad("the called program is not among the files read")
-                    before = len(moves)
-                    run(callee)
-                    if len(moves) == before:
-                        raise bad(f"the called program {callee} has no Mov or Mvs move (an empty "
-                                  "sub-program)")
-                elif _OUT.match(line):
-                    m = _OUT.match(line)
-                    state["out"] = (port(m.group(1)), m.group(2) == "1")
-                elif word in ("MOV", "MVS"):
-                    if not args().strip():
-                        raise bad(f"{line.split()[0]} without a position")
-                    m = _MOVE.match(line)
-                    if not m:
-                        raise bad("cannot read this move (scanpost check reads Mov/Mvs to a "
-                                  "position, with an optional approach distance and Wth M_Out)")
-                    target = m.group(2).upper()
-                    kind = "joint" if word == "MOV" else "linear"
-                    pose = q = flags = None
-                    if target in positions:
-                        v, flags = positions[target]
-                        pose = _pose_of(v)
-                        if m.group(3) is not None:  # approach distance along the tool's Z
-                            back = np.eye(4)
-                            back[2, 3] = scalar(m.group(3)) * 1e-3
-                            pose = pose @ back
-                    elif target in joints:
-                        if kind == "linear":
-                            raise bad("a linear move to a joint position")
-                        q = joints[target]
-                    else:
-                        raise bad(f"{target} is not defined")
-                    if kind == "linear" and not np.isfinite(state["spd"]):
-                        raise bad("no Spd is set before this linear move")
-                    output = state["out"]
-                    if m.group(4) is not None:
-                        output = (port(m.group(4)), m.group(5) == "1")
-                    moves.append(Instruction(kind, target, where, pose=pose, joints=q, flags=flags,
-                                             speed=state["spd"] * state["ovrd"] if kind == "linear" else float("nan"),
-                                             blend=bool(state["cnt"]), output=output,
-                                             override=state["ovrd"] * state["jovrd"],
-                                             wait=state["wait"]))
-                    state["out"], state["wait"] = None, 0.0
-                elif re.match(r"^[PJ]\w*(\.\w+)?\s*=", up):
-                    raise bad("positions and variables computed in the program cannot be checked")
-                elif word in _FLOW:
-                    raise bad("scanpost check reads straight-line programs of Mov and Mvs moves; "
-                              "this instruction is not supported")
-                elif re.match(r"^[A-Z]\w*[$%!#&]?(\([^)]*\))?(\.\w+)?\s*=", up) or word in WORDS \
-                        or re.fullmatch(r"\*[A-Z]\w*", up):
-                    notes.append(f"{where}: {line[:40]} not used by the check")
-                else:
-                    raise bad(f"{(line.split() or [''])[0][:20]!r} is not a MELFA-BASIC instruction")
-            except Refused as exc:
-                raise bad(str(exc)) from None
-            except (ValueError, IndexError):
-                raise bad("cannot read the value") from None
-        if not ended:
-            last = code_lines[-1][0] if code_lines else 1
-            faults.append((f"{fname}:{last}", "the program has no End after its last statement (the "
-                           "writer ends every program, and every sub-program, with End)"))
-        stack.pop()
-
     if not names:
         raise InputError("no program to read", stage="read")
-    run(names[0])
-    if not moves:
-        raise InputError("the program has no Mov or Mvs move", file=names[0], stage="read")
-    if not state["tool_set"]:
-        faults.insert(0, (f"{names[0]}:1", "the program sets no Tool: the controller would move the TCP "
-                          "of whatever tool it holds to the positions (give Tool (X,Y,Z,A,B,C) before "
-                          "the first move)"))
-    if state["out"] is not None:
-        notes.append(f"output {state['out'][0]} set to {int(state['out'][1])} after the last move: "
-                     "not part of any move")
-    return ParsedProgram(moves=moves, tool=state["tool"], files=names, wait_end=state["wait"],
-                         notes=notes, faults=faults)
+    reader = _Reader(files)
+    reader.run(names[0])
+    return reader.result()
+
+
+class _Reader:
+    """The state of a MELFA program as it is read, statement by statement (:func:`parse`): the
+    moves so far, the settings in force (tool, Ovrd, JOvrd, Spd, Cnt, the wait and the output
+    pending for the next move), and the programs being read (a CallP reads its callee)."""
+
+    def __init__(self, files: dict[str, str]) -> None:
+        self.files = files
+        self.by_name = {k.upper(): k for k in files}
+        self.moves: list[Instruction] = []
+        self.notes: list[str] = []
+        self.faults: list[tuple[str, str]] = []
+        self.tool, self.tool_set = np.eye(4), False
+        self.ovrd = self.jovrd = 1.0
+        self.spd = float("nan")
+        self.cnt = False
+        self.wait = 0.0
+        self.out: tuple[int, bool] | None = None
+        self.stack: list[str] = []
+
+    def result(self) -> ParsedProgram:
+        main = next(iter(self.files))
+        if not self.moves:
+            raise InputError("the program has no Mov or Mvs move", file=main, stage="read")
+        if not self.tool_set:
+            self.faults.insert(0, (f"{main}:1", "the program sets no Tool: the controller would move the TCP "
+                                   "of whatever tool it holds to the positions (give Tool (X,Y,Z,A,B,C) before "
+                                   "the first move)"))
+        if self.out is not None:
+            self.notes.append(f"output {self.out[0]} set to {int(self.out[1])} after the last move: "
+                              "not part of any move")
+        return ParsedProgram(moves=self.moves, tool=self.tool, files=list(self.files), wait_end=self.wait,
+                             notes=self.notes, faults=self.faults)
+
+    def run(self, fname: str) -> None:
+        """Read the program ``fname``: its variables, then its statements in order."""
+        if fname in self.stack:
+            raise InputError(f"the program calls itself ({' → '.join(self.stack + [fname])})",
+                             file=fname, stage="read")
+        self.stack.append(fname)
+        code, positions, joints = _lines(fname, self.files[fname])
+        ended = False
+        for no, step, line in code:
+            try:
+                ended = self.statement(fname, no, step, line, positions, joints)
+            except Refused as exc:
+                raise _bad(fname, no, line, str(exc)) from None
+            except (ValueError, IndexError):
+                raise _bad(fname, no, line, "cannot read the value") from None
+            if ended:
+                break
+        if not ended:
+            last = code[-1][0] if code else 1
+            self.faults.append((f"{fname}:{last}", "the program has no End after its last statement (the "
+                                "writer ends every program, and every sub-program, with End)"))
+        self.stack.pop()
+
+    def statement(self, fname: str, no: int, step: str, line: str, positions: dict, joints: dict) -> bool:
+        """Carry out one statement; True at End or Hlt. InputError for what the controller
+        refuses or the check cannot follow; Refused for a value out of its range."""
+        where = f"{fname}:{no}" + (f" step {step}" if step else "")
+        up = line.upper()
+        word = (re.match(r"[A-Z][A-Z0-9_]*", up) or re.match("", up)).group()
+        args = line[len(word):]
+        if word in ("END", "HLT") and up.strip() in ("END", "HLT"):
+            return True
+        handler = self._WORDS.get(word)
+        if handler is not None:
+            handler(self, fname, no, where, line, args)
+        elif word == "CALLP":
+            self.callp(fname, no, line)
+        elif _OUT.match(line):
+            m = _OUT.match(line)
+            self.out = (port(m.group(1)), m.group(2) == "1")
+        elif word in ("MOV", "MVS"):
+            self.move(fname, no, where, line, word, args, positions, joints)
+        elif re.match(r"^[PJ]\w*(\.\w+)?\s*=", up):
+            raise _bad(fname, no, line, "positions and variables computed in the program cannot be checked")
+        elif word in _FLOW:
+            raise _bad(fname, no, line, "scanpost check reads straight-line programs of Mov and Mvs moves; "
+                                        "this instruction is not supported")
+        elif re.match(r"^[A-Z]\w*[$%!#&]?(\([^)]*\))?(\.\w+)?\s*=", up) or word in WORDS \
+                or re.fullmatch(r"\*[A-Z]\w*", up):
+            self.notes.append(f"{where}: {line[:40]} not used by the check")
+        else:
+            raise _bad(fname, no, line, f"{(line.split() or [''])[0][:20]!r} is not a MELFA-BASIC instruction")
+        return False
+
+    # -- one method per statement that sets something ---------------------------------------
+    def tool_statement(self, fname: str, no: int, where: str, line: str, args: str) -> None:
+        if self.moves:
+            raise _bad(fname, no, line, "a tool change after the first move is not supported")
+        m = re.match(r"^TOOL\s*\(([^)]*)\)$", line.upper())
+        if not m:
+            raise _bad(fname, no, line, "the tool must be given as (X,Y,Z,A,B,C)")
+        v = numbers(m.group(1))
+        if len(v) != 6:
+            raise Refused("the tool is six numbers (X,Y,Z,A,B,C)")
+        self.tool, self.tool_set = _pose_of(v), True
+
+    def ovrd_statement(self, fname: str, no: int, where: str, line: str, args: str) -> None:
+        self.ovrd = in_range("Ovrd", scalar(args), 1.0, 100.0, low_open=False) / 100.0
+
+    def jovrd_statement(self, fname: str, no: int, where: str, line: str, args: str) -> None:
+        self.jovrd = in_range("JOvrd", scalar(args), 1.0, 100.0, low_open=False) / 100.0
+
+    def spd_statement(self, fname: str, no: int, where: str, line: str, args: str) -> None:
+        self.spd = in_range("Spd", scalar(args), 0.0) * 1e-3
+
+    def cnt_statement(self, fname: str, no: int, where: str, line: str, args: str) -> None:
+        v = numbers(args)
+        if v[0] not in (0, 1) or len(v) > 3:
+            raise Refused("Cnt is Cnt 0, or Cnt 1 with up to two proximity distances")
+        for d in v[1:]:
+            in_range("a Cnt proximity distance", d, 0.0, low_open=False)
+        self.cnt = v[0] == 1
+
+    def dly_statement(self, fname: str, no: int, where: str, line: str, args: str) -> None:
+        self.wait += in_range("Dly", scalar(args), 0.0, low_open=False)
+
+    def accel_statement(self, fname: str, no: int, where: str, line: str, args: str) -> None:
+        for k, part in enumerate(args.split(",") if args.strip() else []):
+            if part.strip():
+                in_range("Accel " + ("deceleration" if k else "acceleration"), scalar(part), 0.0, 100.0)
+        self.notes.append(f"{where}: Accel not used by the check")
+
+    def base_statement(self, fname: str, no: int, where: str, line: str, args: str) -> None:
+        if any(float(x) for x in re.findall(NUMBER, line.upper())):
+            raise _bad(fname, no, line, "a base other than the robot's own is not supported")
+
+    _WORDS = {"TOOL": tool_statement, "OVRD": ovrd_statement, "JOVRD": jovrd_statement, "SPD": spd_statement,
+              "CNT": cnt_statement, "DLY": dly_statement, "ACCEL": accel_statement, "BASE": base_statement}
+
+    # -- calls and moves ------------------------------------------------------------------------
+    def callp(self, fname: str, no: int, line: str) -> None:
+        callee = self.by_name.get((line.split(None, 1)[1].strip().strip('"') + SUFFIX).upper())
+        if callee is None:
+            raise _bad(fname, no, line, "the called program is not among the files read")
+        before = len(self.moves)
+        self.run(callee)
+        if len(self.moves) == before:
+            raise _bad(fname, no, line, f"the called program {callee} has no Mov or Mvs move (an empty "
+                                        "sub-program)")
+
+    def move(self, fname: str, no: int, where: str, line: str, word: str, args: str, positions: dict,
+             joints: dict) -> None:
+        if not args.strip():
+            raise _bad(fname, no, line, f"{line.split()[0]} without a position")
+        m = _MOVE.match(line)
+        if not m:
+            raise _bad(fname, no, line, "cannot read this move (scanpost check reads Mov/Mvs to a "
+                                        "position, with an optional approach distance and Wth M_Out)")
+        target = m.group(2).upper()
+        kind = "joint" if word == "MOV" else "linear"
+        pose = q = flags = None
+        if target in positions:
+            v, flags = positions[target]
+            pose = _pose_of(v)
+            if m.group(3) is not None:  # approach distance along the tool's Z
+                back = np.eye(4)
+                back[2, 3] = scalar(m.group(3)) * 1e-3
+                pose = pose @ back
+        elif target in joints:
+            if kind == "linear":
+                raise _bad(fname, no, line, "a linear move to a joint position")
+            q = joints[target]
+        else:
+            raise _bad(fname, no, line, f"{target} is not defined")
+        if kind == "linear" and not np.isfinite(self.spd):
+            raise _bad(fname, no, line, "no Spd is set before this linear move")
+        output = self.out if m.group(4) is None else (port(m.group(4)), m.group(5) == "1")
+        self.moves.append(Instruction(kind, target, where, pose=pose, joints=q, flags=flags,
+                                      speed=self.spd * self.ovrd if kind == "linear" else float("nan"),
+                                      blend=bool(self.cnt), output=output, override=self.ovrd * self.jovrd,
+                                      wait=self.wait))
+        self.out, self.wait = None, 0.0
+
+
+def _bad(fname: str, no: int, line: str, what: str) -> InputError:
+    return InputError(f"{what}: {line[:60]!r}", file=f"{fname}:{no}", stage="read")
+
+
+def _lines(fname: str, text: str) -> tuple[list[tuple[int, str, str]], dict, dict]:
+    """The code lines of a program text ((line number, step number or "", the statement), in
+    order) and its variables: positions ``{NAME: (values, flags or None)}`` and joint
+    positions ``{NAME: (6,) rad}``. InputError at a line the controller refuses (too long,
+    steps out of order, a character code cannot hold, a variable defined twice or unreadable)."""
+    code: list[tuple[int, str, str]] = []
+    positions: dict[str, tuple[list[float], tuple[int, int] | None]] = {}
+    joints: dict[str, np.ndarray] = {}
+    defined: dict[str, int] = {}  # the variable list's names → their lines
+    last_step = 0
+    for no, raw in enumerate(lines_of(text, fname), 1):
+        line = raw.strip()
+        if len(line) > MAX_LINE:
+            raise InputError(f"the line is {len(line)} characters long; the controller takes at most "
+                             f"{MAX_LINE}: {line[:40]!r}...", file=f"{fname}:{no}", stage="read")
+        m = re.match(r"^(\d+)(?=\s|'|$)\s*(.*)$", line)
+        step = ""
+        if m:
+            step, line = m.group(1), m.group(2)
+            if not 1 <= int(step) <= MAX_STEP or int(step) <= last_step:
+                raise InputError(f"step {int(step)} " + (f"after step {last_step}: the controller keeps "
+                                 "the steps in the order of their numbers" if int(step) <= last_step
+                                 else f"is outside 1..{MAX_STEP}"), file=f"{fname}:{no}", stage="read")
+            last_step = int(step)
+        line = line.split("'")[0].strip()
+        if not line or re.match(r"REM\b", line, re.I):
+            continue
+        if (c := foreign(line)) is not None:
+            raise InputError(f"a character MELFA-BASIC code cannot hold ({c!r}, U+{ord(c):04X}): "
+                             f"{line[:60]!r}", file=f"{fname}:{no}", stage="read")
+        pm, jm = _POSITION.match(line), _JOINTS.match(line)
+        try:
+            if (pm or jm) and not step:
+                name = (pm or jm).group(1).upper()
+                if name in defined:
+                    raise Refused(f"{(pm or jm).group(1)} is defined twice (also at {fname}:{defined[name]})")
+                defined[name] = no
+            if pm:
+                v = numbers(pm.group(2))
+                if not 6 <= len(v) <= 8:
+                    raise Refused("a position has six to eight numbers (X,Y,Z,A,B,C and L1,L2)")
+                positions[pm.group(1).upper()] = (v, None if pm.group(3) is None else _flags(pm.group(3)))
+                continue
+            if jm:
+                v = numbers(jm.group(2))
+                if not 6 <= len(v) <= 8:
+                    raise Refused("a joint position has six to eight numbers (J1..J6 and J7,J8)")
+                joints[jm.group(1).upper()] = np.radians(v[:6])
+                continue
+        except Refused as exc:
+            raise InputError(f"cannot read the position ({exc}): {line[:60]!r}", file=f"{fname}:{no}",
+                             stage="read") from None
+        code.append((no, step, line))
+    return code, positions, joints
 
 
 def read(files: dict[str, str]) -> ReadBack:
