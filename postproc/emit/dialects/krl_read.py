@@ -225,236 +225,302 @@ def parse(files: dict[str, str]) -> ParsedProgram:
     srcs = {k[:-4].upper(): k for k in files if k.lower().endswith(".src")}
     if not srcs:
         raise InputError("no .src file to read", stage="read")
-    main = next(iter(srcs))
-    moves: list[Instruction] = []
-    notes: list[str] = []
-    faults: list[tuple[str, str]] = []
-    state = {"tool": None, "base": np.eye(4), "ov": 1.0, "ptp": 1.0, "vel": float("nan"),
-             "out": None, "wait": 0.0, "last": {}, "last_kind": None, "trigger": None}
-    stack: list[str] = []
+    reader = _Reader(files, srcs, decls)
+    reader.run(reader.main)
+    return reader.result()
 
-    def run(module: str) -> None:
-        fname = srcs[module]
-        if module in stack:
-            raise InputError(f"the program calls itself ({' → '.join(stack + [module])})",
+
+class _Line:
+    """One code line as the reader sees it: where, the code, its upper case, its upper case
+    without blanks (``BAS (#VEL_PTP, 50)`` as ``BAS(#VEL_PTP,50)``) and its first word."""
+
+    def __init__(self, fname: str, no: int, code: str) -> None:
+        self.fname, self.no, self.code = fname, no, code
+        self.where = f"{fname}:{no}"
+        self.up = code.upper()
+        self.compact = re.sub(r"\s+", "", self.up)
+        self.word = (re.match(r"[A-Za-z_$][\w$]*", code) or re.match("", code)).group().upper()
+
+    def bad(self, what: str) -> InputError:
+        return InputError(f"{what}: {self.code[:60]!r}", file=self.where, stage="read")
+
+
+class _Reader:
+    """The state of a KRL program as it is read, statement by statement (:func:`parse`): the
+    moves so far, the settings in force ($TOOL, $BASE, $OV_PRO, BAS(#VEL_PTP), $VEL.CP), what
+    is pending for the next move (an output, a trigger, a wait), the last target of each kind
+    (KRL keeps the components a target leaves out) and the modules being read."""
+
+    def __init__(self, files: dict[str, str], srcs: dict[str, str], decls: dict[str, dict[str, tuple]]) -> None:
+        self.files, self.srcs, self.decls = files, srcs, decls
+        self.main = next(iter(srcs))
+        self.moves: list[Instruction] = []
+        self.notes: list[str] = []
+        self.faults: list[tuple[str, str]] = []
+        self.tool: np.ndarray | None = None
+        self.base = np.eye(4)
+        self.ov = self.ptp = 1.0
+        self.vel = float("nan")
+        self.out: tuple[int, bool] | None = None
+        self.wait = 0.0
+        self.last: dict[str, dict] = {}
+        self.last_kind: str | None = None
+        self.trigger: tuple[bool, tuple[int, bool]] | None = None
+        self.stack: list[str] = []
+
+    def result(self) -> ParsedProgram:
+        if not self.moves:
+            raise InputError("the program has no PTP or LIN move", file=self.srcs[self.main], stage="read")
+        if self.tool is None:
+            self.faults.insert(0, (f"{self.srcs[self.main]}:1", "the program sets no $TOOL: the controller would "
+                                   "move the TCP of whatever tool is active to the positions (give $TOOL = "
+                                   "{X ..,Y ..,Z ..,A ..,B ..,C ..} before the first move)"))
+        if self.out is not None:
+            self.notes.append(f"output {self.out[0]} set to {int(self.out[1])} after the last move: "
+                              "not part of any move")
+        return ParsedProgram(moves=self.moves, tool=np.eye(4) if self.tool is None else self.tool,
+                             files=list(self.files), wait_end=self.wait, notes=self.notes, faults=self.faults)
+
+    def run(self, module: str) -> None:
+        """Read the module ``module`` from its DEF to its END, calls included."""
+        fname = self.srcs[module]
+        if module in self.stack:
+            raise InputError(f"the program calls itself ({' → '.join(self.stack + [module])})",
                              file=fname, stage="read")
-        stack.append(module)
-        local = {**decls.get(main, {}), **decls.get(module, {})}
+        self.stack.append(module)
+        local = {**self.decls.get(self.main, {}), **self.decls.get(module, {})}
         defined = ended = False
         last = 0
-        for no, code in _code_lines(fname, files[fname]):
+        for no, code in _code_lines(fname, self.files[fname]):
             last = no
-            up = code.upper()
-            compact = re.sub(r"\s+", "", up)  # BAS (#VEL_PTP, 50) as BAS(#VEL_PTP,50)
-            where = f"{fname}:{no}"
-            word = (re.match(r"[A-Za-z_$][\w$]*", code) or re.match("", code)).group().upper()
-
-            def bad(what: str) -> InputError:
-                return InputError(f"{what}: {code[:60]!r}", file=where, stage="read")
-
+            ln = _Line(fname, no, code)
             if not defined:
                 m = re.fullmatch(r"(?:GLOBAL\s+)?DEF\s+(\w+)\s*\(.*\)", code, re.I)
                 if not m:
-                    raise bad(f"a KRL module starts with DEF {module.lower()}( )")
+                    raise ln.bad(f"a KRL module starts with DEF {module.lower()}( )")
                 if m.group(1).upper() != module:
-                    raise bad(f"DEF {m.group(1)} in {fname}: the program must have the name of its file")
-                check_program_name(m.group(1), file=where, stage="read")
+                    raise ln.bad(f"DEF {m.group(1)} in {fname}: the program must have the name of its file")
+                check_program_name(m.group(1), file=ln.where, stage="read")
                 defined = True
                 continue
-            if up == "END":
+            if ln.up == "END":
                 ended = True
                 break
             try:
-                decl = _DECL.match(code)
-                if decl:  # a declaration in the .src itself
-                    typ = decl.group(1).upper()
-                    local[decl.group(2).upper()] = (typ, None if decl.group(3) is None else
-                                                    _aggregate(decl.group(3), typ), fname, no)
-                    continue
-                if _DECL_START.match(code):
-                    raise bad("cannot read this declaration")
-                if up in ("INI", "ENDFOLD") or word in ("DEF", "DEFFCT") or compact.startswith("BAS(#INITMOV") \
-                        or up.startswith("DECL "):
-                    if word in ("DEF", "DEFFCT"):
-                        raise bad("a DEF inside the program (its END is missing?)")
-                    continue
-                if up.startswith(("$TOOL", "$BASE")):
-                    if moves:
-                        raise bad("a tool or base change after the first move is not supported")
-                    value = code.split("=", 1)[1].strip()
-                    if not value.startswith("{"):
-                        raise bad("the frame must be a literal {X ..,Y ..,Z ..,A ..,B ..,C ..}")
-                    state["tool" if up.startswith("$TOOL") else "base"] = _frame(_aggregate(value, "FRAME"))
-                elif rate := next((k for k in _RATES if compact.startswith(k) if k.startswith("BAS") or
-                                   re.match(re.escape(k) + r"\s*(\[\s*\d+\s*\])?\s*=", up)), None):
-                    low, high, low_open = _RATES[rate]
-                    if rate.startswith("BAS"):
-                        m = re.fullmatch(r"BAS\s*\(\s*#\w+\s*,\s*([^,()]*)\)", code, re.I)
-                        if not m:
-                            raise bad("cannot read this BAS call")
-                        shown, raw = rate + ")", m.group(1)
-                    else:
-                        shown, raw = code.split("=", 1)[0].strip(), code.split("=", 1)[1]
-                    value = in_range(shown, scalar(raw), low, high, low_open)
-                    if rate == "$VEL.CP":
-                        state["vel"] = value
-                    elif rate == "$OV_PRO":
-                        state["ov"] = value / 100.0
-                    elif rate == "BAS(#VEL_PTP":
-                        state["ptp"] = value / 100.0
-                    else:
-                        notes.append(f"{where}: {code[:40]} not used by the check")
-                elif re.match(r"^(PDAT_ACT|LDAT_ACT|FDAT_ACT)\s*=", up) or \
-                        compact.startswith(("BAS(#PTP_PARAMS", "BAS(#CP_PARAMS", "BAS(#PTP_DAT", "BAS(#CP_DAT")):
-                    raise bad("a KUKA inline form (PDAT_ACT, LDAT_ACT, FDAT_ACT and their BAS calls) moves "
-                              "with the tool and base numbers and the speed percentages of the .dat's "
-                              "FDAT/PDAT/LDAT, which this check cannot resolve: check a program written "
-                              "with $TOOL, $BASE and $VEL.CP (as scanpost writes it)")
-                elif compact.startswith(("BAS(#TOOL", "BAS(#BASE", "BAS(#FRAMES", "BAS(#POINT")):
-                    raise bad("tool and base numbers cannot be resolved here: give $TOOL and $BASE "
-                              "as literal frames")
-                elif word == "TRIGGER":
-                    m = re.fullmatch(r"TRIGGER\s+WHEN\s+(PATH|DISTANCE)\s*=\s*(" + NUMBER + r")\s+DELAY\s*=\s*("
-                                     + NUMBER + r")\s+DO\s+\$OUT\s*\[\s*(\d+)\s*\]\s*=\s*(TRUE|FALSE)"
-                                     r"(?:\s+PRIO\s*=\s*-?\d+)?", up)
-                    if not m or (m.group(1) == "PATH" and scalar(m.group(2)) != 0) or \
-                            (m.group(1) == "DISTANCE" and scalar(m.group(2)) not in (0, 1)):
-                        raise bad("scanpost check reads TRIGGER WHEN PATH=0 or DISTANCE=0|1 DELAY=d DO "
-                                  "$OUT[n]=TRUE|FALSE")
-                    delay = scalar(m.group(3))
-                    if abs(delay) > TRIGGER_DELAY_MS:
-                        faults.append((where, f"the TRIGGER DELAY={delay:g} ms shifts the switching "
-                                       f"{abs(delay) / 1e3:g} s from its point (scanpost writes and "
-                                       f"checks at most {TRIGGER_DELAY_MS:g} ms either way)"))
-                    at_end = m.group(1) == "PATH" or scalar(m.group(2)) == 1
-                    state["trigger"] = (at_end, (port(m.group(4)), m.group(5) == "TRUE"))
-                elif re.match(r"^\$OUT\s*\[", up):
-                    m = re.fullmatch(r"\$OUT\s*\[\s*(\d+)\s*\]\s*=\s*(TRUE|FALSE)", up)
-                    if not m:
-                        raise bad("cannot read the output")
-                    state["out"] = (port(m.group(1)), m.group(2) == "TRUE")
-                elif word == "WAIT":
-                    if re.match(r"WAIT\s+SEC\b", up):
-                        state["wait"] += in_range("WAIT SEC", scalar(code[code.upper().index("SEC") + 3:]),
-                                                  0.0, low_open=False)
-                    elif re.match(r"WAIT\s+FOR\s+\S", up):
-                        notes.append(f"{where}: {code[:40]}: waiting for a signal is not in the cycle time")
-                    else:
-                        raise bad("WAIT is WAIT SEC t or WAIT FOR a condition")
-                elif word in ("PTP", "LIN"):
-                    kind = "joint" if word == "PTP" else "linear"
-                    rest = code[len(word):].strip()
-                    blend = False
-                    m = re.search(r"(?:^|\s)(?:C_PTP\s+)?(C_DIS|C_VEL|C_ORI|C_PTP)$", rest, re.I)
-                    if m:
-                        blend = True
-                        rest = rest[:m.start()].strip()
-                    if not rest:
-                        raise bad(f"{word} without a target")
-                    if rest.startswith("{"):
-                        if not rest.endswith("}") or rest.count("{") != 1:
-                            raise bad("cannot read the target")
-                        name, values = f"line {no}", _aggregate(rest)
-                        typ = "E6AXIS" if any(k in _AXES for k in values) else "E6POS"
-                    else:
-                        if not re.fullmatch(r"[A-Za-z_]\w*", rest):
-                            raise bad("cannot read the target")
-                        key = rest.upper()
-                        if key not in local:
-                            raise bad(f"{rest} is not declared (in the .dat beside the .src)")
-                        typ, values, dfile, dno = local[key]
-                        if values is None:
-                            raise bad(f"{rest} is declared without a value ({dfile}:{dno})")
-                        name = rest
-                    pose = q = flags = None
-                    if typ.endswith("AXIS"):
-                        if kind == "linear":
-                            raise bad("a linear move to an axis position")
-                        # missing axes keep their values only after an axis target
-                        last_axes = state["last"].get("axis", {}) if state["last_kind"] == "axis" else {}
-                        values = {**last_axes, **values}
-                        if not all(f"A{j}" in values for j in range(1, 7)):
-                            raise bad("an axis position needs A1..A6 (after a Cartesian target all of them)")
-                        state["last_kind"] = "axis"
-                        state["last"]["axis"] = values
-                        q = np.radians([values[f"A{j}"] for j in range(1, 7)])
-                    else:
-                        # missing components keep their values only after a Cartesian target
-                        last_frame = state["last"].get("frame", {}) if state["last_kind"] == "frame" else {}
-                        given = values
-                        values = {**{k: v for k, v in last_frame.items() if k not in ("S", "T")}, **values}
-                        if not all(k in values for k in "XYZABC"):
-                            raise bad("a position needs X, Y, Z, A, B, C (after an axis target all of them)")
-                        state["last_kind"] = "frame"
-                        state["last"]["frame"] = values
-                        pose = state["base"] @ _frame(values)
-                        if "S" in given and "T" in given:
-                            flags = (int(given["S"]), int(given["T"]))
-                    if kind == "linear" and not np.isfinite(state["vel"]):
-                        raise bad("no $VEL.CP is set before this LIN")
-                    output = state["out"]
-                    trig = state["trigger"]
-                    if trig is not None and not trig[0]:  # DISTANCE=0: at the start of this move
-                        output, trig = trig[1], None
-                    moves.append(Instruction(kind, name, where, pose=pose, joints=q, flags=flags,
-                                             speed=state["vel"] * state["ov"] if kind == "linear" else float("nan"),
-                                             blend=blend, output=output, override=state["ov"] * state["ptp"],
-                                             wait=state["wait"]))
-                    state["out"], state["wait"] = None, 0.0
-                    # PATH=0 / DISTANCE=1: at the end of this move, the start of the next one
-                    state["trigger"] = None
-                    if trig is not None:
-                        state["out"] = trig[1]
-                elif re.fullmatch(r"\w+\s*\(\s*\)", code):
-                    callee = code.split("(")[0].strip().upper()
-                    if callee not in srcs:
-                        raise bad("the called module is not among the files read")
-                    before = len(moves)
-                    run(callee)
-                    if len(moves) == before:
-                        raise bad(f"the called module {srcs[callee]} has no PTP or LIN move (an empty "
-                                  "sub-program)")
-                elif re.fullmatch(r"[A-Za-z_]\w*\s*\(.*\)", code):
-                    notes.append(f"{where}: {code[:40]} not used by the check")
-                elif re.match(r"^\$[\w$]*(\[[^\]]*\])?(\.\w+)*\s*=", code):
-                    target, value = code.split("=", 1)
-                    if re.fullmatch(r"\$LOAD\s*(\.\s*\w+)?", target.strip(), re.I):
-                        _load(target, value)
-                    elif value.count("{") != value.count("}"):
-                        raise bad("the braces of the value do not pair")
-                    notes.append(f"{where}: {code[:40]} not used by the check")
-                elif re.match(r"^[A-Za-z_]\w*(\[[^\]]*\])?(\.\w+)*\s*=", code):
-                    raise bad("positions and variables computed in the program cannot be checked")
-                elif word in _UNSUPPORTED:
-                    raise bad("scanpost check reads straight-line programs of PTP and LIN moves; "
-                              "this instruction is not supported")
-                elif word in _STATEMENTS or re.fullmatch(r"[A-Za-z_]\w*\s*:", code):
-                    notes.append(f"{where}: {code[:40]} not used by the check")
-                else:
-                    raise bad(f"{word or code[:20]!r} is not a KRL instruction")
+                self.statement(ln, local)
             except Refused as exc:
-                raise bad(str(exc)) from None
+                raise ln.bad(str(exc)) from None
             except (ValueError, IndexError, KeyError):
-                raise bad("cannot read the value") from None
+                raise ln.bad("cannot read the value") from None
         if not defined:
             raise InputError("the module is empty (no DEF … END)", file=f"{fname}:{last}", stage="read")
         if not ended:
             raise InputError(f"DEF {module.lower()}( ) has no END (the file is cut short?)",
                              file=f"{fname}:{last}", stage="read")
-        stack.pop()
+        self.stack.pop()
 
-    run(main)
-    if not moves:
-        raise InputError("the program has no PTP or LIN move", file=srcs[main], stage="read")
-    if state["tool"] is None:
-        faults.insert(0, (f"{srcs[main]}:1", "the program sets no $TOOL: the controller would move the "
-                          "TCP of whatever tool is active to the positions (give $TOOL = {X ..,Y ..,Z ..,"
-                          "A ..,B ..,C ..} before the first move)"))
-    if state["out"] is not None:
-        notes.append(f"output {state['out'][0]} set to {int(state['out'][1])} after the last move: "
-                     "not part of any move")
-    return ParsedProgram(moves=moves, tool=np.eye(4) if state["tool"] is None else state["tool"],
-                         files=list(files), wait_end=state["wait"], notes=notes, faults=faults)
+    def statement(self, ln: _Line, local: dict) -> None:
+        """Carry out one statement (InputError for what the controller refuses or the check
+        cannot follow; Refused for a value out of its range)."""
+        code, up, compact, word = ln.code, ln.up, ln.compact, ln.word
+        decl = _DECL.match(code)
+        if decl:  # a declaration in the .src itself
+            typ = decl.group(1).upper()
+            local[decl.group(2).upper()] = (typ, None if decl.group(3) is None else
+                                            _aggregate(decl.group(3), typ), ln.fname, ln.no)
+            return
+        if _DECL_START.match(code):
+            raise ln.bad("cannot read this declaration")
+        if up in ("INI", "ENDFOLD") or word in ("DEF", "DEFFCT") or compact.startswith("BAS(#INITMOV") \
+                or up.startswith("DECL "):
+            if word in ("DEF", "DEFFCT"):
+                raise ln.bad("a DEF inside the program (its END is missing?)")
+            return
+        if up.startswith(("$TOOL", "$BASE")):
+            self.frame(ln)
+        elif rate := next((k for k in _RATES if compact.startswith(k) if k.startswith("BAS") or
+                           re.match(re.escape(k) + r"\s*(\[\s*\d+\s*\])?\s*=", up)), None):
+            self.rate(ln, rate)
+        elif re.match(r"^(PDAT_ACT|LDAT_ACT|FDAT_ACT)\s*=", up) or \
+                compact.startswith(("BAS(#PTP_PARAMS", "BAS(#CP_PARAMS", "BAS(#PTP_DAT", "BAS(#CP_DAT")):
+            raise ln.bad("a KUKA inline form (PDAT_ACT, LDAT_ACT, FDAT_ACT and their BAS calls) moves "
+                         "with the tool and base numbers and the speed percentages of the .dat's "
+                         "FDAT/PDAT/LDAT, which this check cannot resolve: check a program written "
+                         "with $TOOL, $BASE and $VEL.CP (as scanpost writes it)")
+        elif compact.startswith(("BAS(#TOOL", "BAS(#BASE", "BAS(#FRAMES", "BAS(#POINT")):
+            raise ln.bad("tool and base numbers cannot be resolved here: give $TOOL and $BASE "
+                         "as literal frames")
+        elif word == "TRIGGER":
+            self.trigger_statement(ln)
+        elif re.match(r"^\$OUT\s*\[", up):
+            m = re.fullmatch(r"\$OUT\s*\[\s*(\d+)\s*\]\s*=\s*(TRUE|FALSE)", up)
+            if not m:
+                raise ln.bad("cannot read the output")
+            self.out = (port(m.group(1)), m.group(2) == "TRUE")
+        elif word == "WAIT":
+            self.wait_statement(ln)
+        elif word in ("PTP", "LIN"):
+            self.motion(ln, local)
+        elif re.fullmatch(r"\w+\s*\(\s*\)", code):
+            self.call(ln)
+        elif re.fullmatch(r"[A-Za-z_]\w*\s*\(.*\)", code):
+            self.notes.append(f"{ln.where}: {code[:40]} not used by the check")
+        elif re.match(r"^\$[\w$]*(\[[^\]]*\])?(\.\w+)*\s*=", code):
+            target, value = code.split("=", 1)
+            if re.fullmatch(r"\$LOAD\s*(\.\s*\w+)?", target.strip(), re.I):
+                _load(target, value)
+            elif value.count("{") != value.count("}"):
+                raise ln.bad("the braces of the value do not pair")
+            self.notes.append(f"{ln.where}: {code[:40]} not used by the check")
+        elif re.match(r"^[A-Za-z_]\w*(\[[^\]]*\])?(\.\w+)*\s*=", code):
+            raise ln.bad("positions and variables computed in the program cannot be checked")
+        elif word in _UNSUPPORTED:
+            raise ln.bad("scanpost check reads straight-line programs of PTP and LIN moves; "
+                         "this instruction is not supported")
+        elif word in _STATEMENTS or re.fullmatch(r"[A-Za-z_]\w*\s*:", code):
+            self.notes.append(f"{ln.where}: {code[:40]} not used by the check")
+        else:
+            raise ln.bad(f"{word or code[:20]!r} is not a KRL instruction")
+
+    # -- one method per statement kind ------------------------------------------------------
+    def frame(self, ln: _Line) -> None:
+        """``$TOOL = {…}`` or ``$BASE = {…}``, before the first move."""
+        if self.moves:
+            raise ln.bad("a tool or base change after the first move is not supported")
+        value = ln.code.split("=", 1)[1].strip()
+        if not value.startswith("{"):
+            raise ln.bad("the frame must be a literal {X ..,Y ..,Z ..,A ..,B ..,C ..}")
+        frame = _frame(_aggregate(value, "FRAME"))
+        if ln.up.startswith("$TOOL"):
+            self.tool = frame
+        else:
+            self.base = frame
+
+    def rate(self, ln: _Line, rate: str) -> None:
+        """A speed, acceleration, override or approximation setting (:data:`_RATES`)."""
+        low, high, low_open = _RATES[rate]
+        if rate.startswith("BAS"):
+            m = re.fullmatch(r"BAS\s*\(\s*#\w+\s*,\s*([^,()]*)\)", ln.code, re.I)
+            if not m:
+                raise ln.bad("cannot read this BAS call")
+            shown, raw = rate + ")", m.group(1)
+        else:
+            shown, raw = ln.code.split("=", 1)[0].strip(), ln.code.split("=", 1)[1]
+        value = in_range(shown, scalar(raw), low, high, low_open)
+        if rate == "$VEL.CP":
+            self.vel = value
+        elif rate == "$OV_PRO":
+            self.ov = value / 100.0
+        elif rate == "BAS(#VEL_PTP":
+            self.ptp = value / 100.0
+        else:
+            self.notes.append(f"{ln.where}: {ln.code[:40]} not used by the check")
+
+    def trigger_statement(self, ln: _Line) -> None:
+        """``TRIGGER WHEN PATH=0|DISTANCE=0|1 DELAY=d DO $OUT[n]=…``: for the next move."""
+        m = re.fullmatch(r"TRIGGER\s+WHEN\s+(PATH|DISTANCE)\s*=\s*(" + NUMBER + r")\s+DELAY\s*=\s*("
+                         + NUMBER + r")\s+DO\s+\$OUT\s*\[\s*(\d+)\s*\]\s*=\s*(TRUE|FALSE)"
+                         r"(?:\s+PRIO\s*=\s*-?\d+)?", ln.up)
+        if not m or (m.group(1) == "PATH" and scalar(m.group(2)) != 0) or \
+                (m.group(1) == "DISTANCE" and scalar(m.group(2)) not in (0, 1)):
+            raise ln.bad("scanpost check reads TRIGGER WHEN PATH=0 or DISTANCE=0|1 DELAY=d DO "
+                         "$OUT[n]=TRUE|FALSE")
+        delay = scalar(m.group(3))
+        if abs(delay) > TRIGGER_DELAY_MS:
+            self.faults.append((ln.where, f"the TRIGGER DELAY={delay:g} ms shifts the switching "
+                                f"{abs(delay) / 1e3:g} s from its point (scanpost writes and "
+                                f"checks at most {TRIGGER_DELAY_MS:g} ms either way)"))
+        at_end = m.group(1) == "PATH" or scalar(m.group(2)) == 1
+        self.trigger = (at_end, (port(m.group(4)), m.group(5) == "TRUE"))
+
+    def wait_statement(self, ln: _Line) -> None:
+        if re.match(r"WAIT\s+SEC\b", ln.up):
+            self.wait += in_range("WAIT SEC", scalar(ln.code[ln.code.upper().index("SEC") + 3:]),
+                                  0.0, low_open=False)
+        elif re.match(r"WAIT\s+FOR\s+\S", ln.up):
+            self.notes.append(f"{ln.where}: {ln.code[:40]}: waiting for a signal is not in the cycle time")
+        else:
+            raise ln.bad("WAIT is WAIT SEC t or WAIT FOR a condition")
+
+    def call(self, ln: _Line) -> None:
+        callee = ln.code.split("(")[0].strip().upper()
+        if callee not in self.srcs:
+            raise ln.bad("the called module is not among the files read")
+        before = len(self.moves)
+        self.run(callee)
+        if len(self.moves) == before:
+            raise ln.bad(f"the called module {self.srcs[callee]} has no PTP or LIN move (an empty "
+                         "sub-program)")
+
+    def motion(self, ln: _Line, local: dict) -> None:
+        """``PTP`` or ``LIN`` to a declared or a literal target, with an approximation."""
+        word = ln.word
+        kind = "joint" if word == "PTP" else "linear"
+        rest = ln.code[len(word):].strip()
+        blend = False
+        m = re.search(r"(?:^|\s)(?:C_PTP\s+)?(C_DIS|C_VEL|C_ORI|C_PTP)$", rest, re.I)
+        if m:
+            blend = True
+            rest = rest[:m.start()].strip()
+        if not rest:
+            raise ln.bad(f"{word} without a target")
+        name, typ, values = self.target(ln, rest, local)
+        pose = q = flags = None
+        if typ.endswith("AXIS"):
+            if kind == "linear":
+                raise ln.bad("a linear move to an axis position")
+            # missing axes keep their values only after an axis target
+            last_axes = self.last.get("axis", {}) if self.last_kind == "axis" else {}
+            values = {**last_axes, **values}
+            if not all(f"A{j}" in values for j in range(1, 7)):
+                raise ln.bad("an axis position needs A1..A6 (after a Cartesian target all of them)")
+            self.last_kind = "axis"
+            self.last["axis"] = values
+            q = np.radians([values[f"A{j}"] for j in range(1, 7)])
+        else:
+            # missing components keep their values only after a Cartesian target
+            last_frame = self.last.get("frame", {}) if self.last_kind == "frame" else {}
+            given = values
+            values = {**{k: v for k, v in last_frame.items() if k not in ("S", "T")}, **values}
+            if not all(k in values for k in "XYZABC"):
+                raise ln.bad("a position needs X, Y, Z, A, B, C (after an axis target all of them)")
+            self.last_kind = "frame"
+            self.last["frame"] = values
+            pose = self.base @ _frame(values)
+            if "S" in given and "T" in given:
+                flags = (int(given["S"]), int(given["T"]))
+        if kind == "linear" and not np.isfinite(self.vel):
+            raise ln.bad("no $VEL.CP is set before this LIN")
+        output = self.out
+        trig = self.trigger
+        if trig is not None and not trig[0]:  # DISTANCE=0: at the start of this move
+            output, trig = trig[1], None
+        self.moves.append(Instruction(kind, name, ln.where, pose=pose, joints=q, flags=flags,
+                                      speed=self.vel * self.ov if kind == "linear" else float("nan"),
+                                      blend=blend, output=output, override=self.ov * self.ptp, wait=self.wait))
+        self.out, self.wait = None, 0.0
+        # PATH=0 / DISTANCE=1: at the end of this move, the start of the next one
+        self.trigger = None
+        if trig is not None:
+            self.out = trig[1]
+
+    @staticmethod
+    def target(ln: _Line, rest: str, local: dict) -> tuple[str, str, dict]:
+        """(name, type, components) of a motion's target: a literal aggregate or a declared name."""
+        if rest.startswith("{"):
+            if not rest.endswith("}") or rest.count("{") != 1:
+                raise ln.bad("cannot read the target")
+            values = _aggregate(rest)
+            return f"line {ln.no}", "E6AXIS" if any(k in _AXES for k in values) else "E6POS", values
+        if not re.fullmatch(r"[A-Za-z_]\w*", rest):
+            raise ln.bad("cannot read the target")
+        key = rest.upper()
+        if key not in local:
+            raise ln.bad(f"{rest} is not declared (in the .dat beside the .src)")
+        typ, values, dfile, dno = local[key]
+        if values is None:
+            raise ln.bad(f"{rest} is declared without a value ({dfile}:{dno})")
+        return rest, typ, values
 
 
 def read(files: dict[str, str]) -> ReadBack:
