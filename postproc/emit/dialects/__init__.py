@@ -206,6 +206,11 @@ def lines_of(text: str, fname: str) -> list[str]:
     return lines
 
 
+def left_over(out: tuple[int, bool] | None) -> list[str]:
+    """The reader's note on an output set after the last move (none where nothing is left)."""
+    return [] if out is None else [f"output {out[0]} set to {int(out[1])} after the last move: not part of any move"]
+
+
 def one_line(text: str, ascii_only: bool = True) -> str:
     """``text`` as one line of a comment: every character that is not printable (controls, line
     breaks of any kind: CR, VT, FF, NEL, U+2028 …) and, with ``ascii_only``, every one beyond

@@ -10,7 +10,19 @@ import numpy as np
 
 from ...errors import InputError
 from ..program import zyx_matrix
-from . import NUMBER, Instruction, ParsedProgram, ReadBack, Refused, foreign, in_range, lines_of, port, scalar
+from . import (
+    NUMBER,
+    Instruction,
+    ParsedProgram,
+    ReadBack,
+    Refused,
+    foreign,
+    in_range,
+    left_over,
+    lines_of,
+    port,
+    scalar,
+)
 from .krl_names import TYPES, check_program_name
 
 #: the TRIGGER DELAY, ms, that the check reads without a fault: the main command's
@@ -275,9 +287,7 @@ class _Reader:
             self.faults.insert(0, (f"{self.srcs[self.main]}:1", "the program sets no $TOOL: the controller would "
                                    "move the TCP of whatever tool is active to the positions (give $TOOL = "
                                    "{X ..,Y ..,Z ..,A ..,B ..,C ..} before the first move)"))
-        if self.out is not None:
-            self.notes.append(f"output {self.out[0]} set to {int(self.out[1])} after the last move: "
-                              "not part of any move")
+        self.notes += left_over(self.out)
         return ParsedProgram(moves=self.moves, tool=np.eye(4) if self.tool is None else self.tool,
                              files=list(self.files), wait_end=self.wait, notes=self.notes, faults=self.faults)
 

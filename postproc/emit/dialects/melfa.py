@@ -40,6 +40,7 @@ from . import (
     Refused,
     foreign,
     in_range,
+    left_over,
     lines_of,
     numbers,
     one_line,
@@ -361,9 +362,7 @@ class _Reader:
             self.faults.insert(0, (f"{main}:1", "the program sets no Tool: the controller would move the TCP "
                                    "of whatever tool it holds to the positions (give Tool (X,Y,Z,A,B,C) before "
                                    "the first move)"))
-        if self.out is not None:
-            self.notes.append(f"output {self.out[0]} set to {int(self.out[1])} after the last move: "
-                              "not part of any move")
+        self.notes += left_over(self.out)
         return ParsedProgram(moves=self.moves, tool=self.tool, files=list(self.files), wait_end=self.wait,
                              notes=self.notes, faults=self.faults)
 
