@@ -97,11 +97,13 @@ def _start(tmp_path, *argv):
 
 @pytest.mark.parametrize("sig, delay, code", [
     (signal.SIGINT, 0.15, 130), (signal.SIGINT, 0.4, 130), (signal.SIGINT, 0.9, 130),
-    (signal.SIGINT, 2.5, 130), (signal.SIGTERM, 0.3, 143), (signal.SIGTERM, 2.5, 143)])
+    (signal.SIGINT, 2.5, 130), (signal.SIGTERM, 0.3, 143), (signal.SIGTERM, 2.5, 143), (signal.SIGINT, 5.0, 130)])
 def test_an_interrupt_at_any_moment_is_one_line_and_no_output(tmp_path, sig, delay, code):
     """Start-up (the imports; trimesh swallows an interrupt while it imports networkx), the
-    planning or the timing: one line, 128 + the signal, nothing written."""
-    proc = _start(tmp_path, PART, "--robot", "kuka", "-o", "p.src", "--report", "r.json",
+    planning or the timing: one line, 128 + the signal, nothing written. The late signals go to
+    a longer job (the corrugated sheet, 9 s idle): test_surface's ends within 2.5 s on a fast day."""
+    part = PART if delay < 2.0 else REPO / "examples" / "parts" / "corrugated_sheet.stl"
+    proc = _start(tmp_path, part, "--robot", "kuka", "-o", "p.src", "--report", "r.json",
                   "--trajectory", "t.csv")
     time.sleep(delay)
     proc.send_signal(sig)
