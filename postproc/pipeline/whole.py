@@ -195,27 +195,27 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
     housing = housing_clear(*with_table(mesh.vertices, mesh.faces, seg.up), s.scanner.body, s.scanner.standoff,
                             s.clearance + s.margin + mesh.deviation)
 
-    def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:  # the fill's laser line: across
+    def clear(points: np.ndarray, beam: np.ndarray, laser: np.ndarray) -> np.ndarray:
         ok = fov(points, beam)
-        if len(points) > 1 and ok.any():
-            along = points[-1] - points[0]
-            laser = np.cross(beam, along / np.linalg.norm(along))
+        if ok.any():
             ok &= housing(points, beam, laser)
         return ok
-    cands = plan_fills(smp.points, found, s.scanner, s.interval, clear, s.strategy)
+    cands = plan_fills(smp.points, found, s.scanner, s.interval, clear, s.strategy, up=seg.up,
+                       normals=smp.normals, spacing=sample_spacing(scannable))
     if not cands:
         return []
     trial = simulate(mesh, scannable, concatenate([p for p, _ in cands], list(range(len(cands)))), s.scanner)
     pairs = trial.sample_pass_pairs
-    out = []
+    kept: dict[tuple[int, ...], tuple[float, ScanPath]] = {}  # the better pass of each group
     for k, (path, members) in enumerate(cands):
         ids = np.concatenate([found[m].ids for m in members])
         got = np.isin(ids, pairs[pairs[:, 0] == k, 1])
         gain = smp.weight[ids][got].sum()
         if gain >= FILL_GAIN * smp.weight[ids].sum() and gain >= FILL_WORTH * scannable.area:
-            faces = np.unique(part_face[ids])
-            out.append((surface_of(part, faces), None, path))
-    return out
+            if gain > kept.get(tuple(members), (0.0, None))[0]:
+                kept[tuple(members)] = gain, path
+    return [(surface_of(part, np.unique(part_face[np.concatenate([found[m].ids for m in members])])), None, path)
+            for members, (_, path) in kept.items()]
 
 
 def _plan_small(part, small_views: list, mesh: Mesh, s: PlanSettings, timings: dict[str, float],

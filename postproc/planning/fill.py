@@ -5,11 +5,16 @@ at the foot of a wall only from the side, where the walls hide them. The simulat
 plan finds those places (:mod:`postproc.scanner.simulate`); this stage groups the samples left
 undigitized (near each other, on one level) and plans a straight pass over each group — or
 over a row of them: a line through the centres of several groups on one level, so that one
-pass sweeps its laser plane straight down into each slot or hole of a row. Such a pass runs
+pass sweeps its laser plane straight down into each slot or hole of a row — and, for a single
+group, also a pass that follows it the long way, curved as it is (:func:`_spine`; the caller
+keeps the one of the two that digitizes more). A straight pass runs
 along the group's long side (its laser line across it) at the group's level with the beam
 along its mean normal, a little past its ends; it is kept where the part stays beyond the
 near end of the field of view, and only if the simulation shows that it digitizes a good part
-of what it was planned for.
+of what it was planned for. Where the scanner's housing, so held, would not be clear (the foot
+of a wall, where it would go below the table), the beam is leaned towards the table about the
+pass's line, by the least of ``LEANS`` that clears the most of it (the view staying within
+``LEANS[-1]`` of the normal).
 """
 
 from __future__ import annotations
@@ -27,6 +32,10 @@ _LINK = 2.5
 _LEVEL = 1.5e-3
 #: a row's pass reaches groups whose centres are this far beside its line, fraction of Lopt
 _BESIDE = 0.15
+#: the leans of a fill pass's view from its mean normal towards up, tried in turn, rad
+LEANS = tuple(math.radians(a) for a in (0.0, 10.0, 20.0, 30.0, 40.0, 50.0))
+#: a pass that follows a group takes its centre line and normals over this share of Lopt
+FOLLOW_REACH = 0.1
 
 
 @dataclass(frozen=True)
@@ -95,12 +104,104 @@ def _line(points: np.ndarray, normal: np.ndarray, direction: np.ndarray | None =
     return origin, direction, (float(s.min()), float(s.max())), float(np.ptp(u))
 
 
+def _leaned(pos: np.ndarray, normal: np.ndarray, d: np.ndarray, up: np.ndarray | None, clear):
+    """(views (n, 3), clear (n,) bool) of a fill pass at ``pos`` (n, 3) along ``d`` (n, 3), with
+    normals ``normal`` (n, 3) across it: the normals where they clear every point, else the lean
+    of ``LEANS`` towards ``up`` (about ``d``) that clears the most, the least lean among equals;
+    never leaned without ``up``."""
+    side = None
+    if up is not None:
+        side = up - (d @ up)[:, None] * d - (normal @ up)[:, None] * normal
+        length = np.linalg.norm(side, axis=1, keepdims=True)
+        side = np.where(length > 1e-6, side / np.maximum(length, 1e-12), 0.0)
+    best = None
+    for a in LEANS if side is not None else LEANS[:1]:
+        view = normal if a == 0 else math.cos(a) * normal + math.sin(a) * side
+        view = view / np.linalg.norm(view, axis=1, keepdims=True)
+        ok = clear(pos, -view, np.cross(view, d))
+        if best is None or ok.sum() > best[1].sum():
+            best = view, ok
+        if ok.all():
+            break
+    return best
+
+
+def _spine(points: np.ndarray, normals: np.ndarray, spacing: float, step: float, reach: float):
+    """A line that follows a group of samples ``points`` (m, 3) the long way, curved as the
+    group is (the foot of a round wall): (positions (k, 3) every ``step``, normals (k, 3) across
+    the line, directions (k, 3)), or None where the group is too short. The line is the longest
+    of the shortest ways through the samples (linked within ``_LINK`` spacings), each point
+    moved to the centroid of the samples within ``reach`` of it, smoothed over that length and
+    run on half of it past both ends; its normals are the samples' mean there."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import dijkstra
+    from scipy.spatial import cKDTree
+
+    if len(points) < 3:
+        return None
+    tree = cKDTree(points)
+    pairs = tree.query_pairs(_LINK * spacing, output_type="ndarray")
+    if len(pairs) == 0:
+        return None
+    length = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
+    graph = sp.coo_matrix((length, (pairs[:, 0], pairs[:, 1])), shape=(len(points),) * 2).tocsr()
+    far = dijkstra(graph, directed=False, indices=0)
+    a = int(np.argmax(np.where(np.isfinite(far), far, -1.0)))
+    far, before = dijkstra(graph, directed=False, indices=a, return_predecessors=True)
+    b = int(np.argmax(np.where(np.isfinite(far), far, -1.0)))
+    way = [b]
+    while way[-1] != a:
+        way.append(int(before[way[-1]]))
+    line = points[way]
+    for _ in range(2):  # into the middle of the group (the way runs from corner to corner)
+        line = np.array([points[i].mean(axis=0) if i else p for p, i in zip(line, tree.query_ball_point(line, reach))])
+    arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))]
+    if arc[-1] < 3 * step:
+        return None
+    s = np.arange(0.0, arc[-1] + 1e-12, step)
+    pos = np.stack([np.interp(s, arc, line[:, j]) for j in range(3)], 1)
+    half = max(1, int(round(reach / step)))
+    half = min(half, len(pos) - 1)
+    kernel = np.ones(2 * half + 1)
+    pad = np.vstack([2 * pos[0] - pos[half:0:-1], pos, 2 * pos[-1] - pos[-2:-half - 2:-1]])  # straight on
+    pos = np.stack([np.convolve(pad[:, j], kernel, "valid") / len(kernel) for j in range(3)], 1)
+    ends = int(round(0.5 * reach / step))  # run on past the ends, which the centroids pull in
+    pos = np.vstack([pos[0] + np.outer(np.arange(ends, 0, -1), pos[0] - pos[1]), pos,
+                     pos[-1] + np.outer(np.arange(1, ends + 1), pos[-1] - pos[-2])])
+    d = np.gradient(pos, axis=0)
+    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+    nrm = np.array([normals[i].mean(axis=0) for i in tree.query_ball_point(pos, reach)])
+    nrm -= np.einsum("ij,ij->i", nrm, d)[:, None] * d
+    nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
+    return pos, nrm, d
+
+
+def _fill_path(pos: np.ndarray, view: np.ndarray, d: np.ndarray, ok: np.ndarray, scanner: Scanner,
+               i3d: float, strategy: str) -> ScanPath | None:
+    """The one-pass path of a fill pass's clear runs (at least 3 points each), None if none."""
+    runs = np.split(np.flatnonzero(ok), np.flatnonzero(np.diff(np.flatnonzero(ok)) != 1) + 1)
+    runs = [r for r in runs if len(r) >= 3]
+    if not runs:
+        return None
+    rows = np.concatenate(runs)
+    seg = np.concatenate([np.full(len(r), i) for i, r in enumerate(runs)])
+    laser = np.cross(view[rows], d[rows])
+    return ScanPath(position=pos[rows], laser_dir=laser / np.linalg.norm(laser, axis=1, keepdims=True),
+                    beam_axis=-view[rows], pass_index=np.zeros(len(rows), dtype=np.int64),
+                    segment_index=seg.astype(np.int64), strategy=strategy, pass_interval=i3d,
+                    laser_width=scanner.laser_width, standoff=scanner.standoff, on_part=np.ones(len(rows), dtype=bool))
+
+
 def plan_fills(points: np.ndarray, found: list[Group], scanner: Scanner, i3d: float,
-               clear, strategy: str, step: float = 1e-3) -> list[tuple[ScanPath, list[int]]]:
+               clear, strategy: str, step: float = 1e-3, up: np.ndarray | None = None,
+               normals: np.ndarray | None = None, spacing: float | None = None) -> list[tuple[ScanPath, list[int]]]:
     """A straight pass for each row of groups (a line through the centres of groups on one
     level with normals alike) or single group: (the pass as a one-pass path, the groups it is
-    for). ``clear``: (points, beam axes) → bool, where the scanner may be. strategy: the name
-    the paths carry (the plan's)."""
+    for). ``clear``: (points, beam axes, laser lines) → bool, where the scanner may be.
+    strategy: the name the paths carry (the plan's). up: the set-up's up (3,), towards which a
+    pass's view leans where its housing is not clear (None: never leaned). normals, spacing:
+    the samples' normals (S, 3) and spacing (m); with them a single group also gets a pass that
+    follows it (:func:`_spine`), listed after its straight one: the caller keeps the better."""
     lopt = scanner.laser_width
     left = list(range(len(found)))
     out = []
@@ -126,24 +227,22 @@ def plan_fills(points: np.ndarray, found: list[Group], scanner: Scanner, i3d: fl
         normal /= np.linalg.norm(normal)
         origin, d, (lo, hi), width = _line(pts, normal, direction)
         left = [k for k in left if k not in best]
-        if width > 0.8 * lopt and len(best) == 1:
-            continue  # too wide for one pass: a patch's business
-        level = float(np.median(pts @ normal))
-        s = np.arange(lo - 2 * step, hi + 2 * step + 1e-12, step)
-        if len(s) < 3:
-            continue
-        pos = origin + level * normal + np.outer(s, d)
-        beam = np.tile(-normal, (len(s), 1))
-        ok = clear(pos, beam)
-        runs = np.split(np.flatnonzero(ok), np.flatnonzero(np.diff(np.flatnonzero(ok)) != 1) + 1)
-        runs = [r for r in runs if len(r) >= 3]
-        if not runs:
-            continue
-        rows = np.concatenate(runs)
-        seg = np.concatenate([np.full(len(r), i) for i, r in enumerate(runs)])
-        path = ScanPath(position=pos[rows], laser_dir=np.tile(np.cross(normal, d), (len(rows), 1)),
-                        beam_axis=beam[rows], pass_index=np.zeros(len(rows), dtype=np.int64),
-                        segment_index=seg.astype(np.int64), strategy=strategy, pass_interval=i3d,
-                        laser_width=lopt, standoff=scanner.standoff, on_part=np.ones(len(rows), dtype=bool))
-        out.append((path, best))
+        if len(best) == 1 and normals is not None and spacing is not None:
+            follow = _spine(pts, normals[found[best[0]].ids], spacing, step, FOLLOW_REACH * lopt)
+        else:
+            follow = None
+        lines = []
+        if not (width > 0.8 * lopt and len(best) == 1):  # too wide for one straight pass
+            level = float(np.median(pts @ normal))
+            s = np.arange(lo - 2 * step, hi + 2 * step + 1e-12, step)
+            if len(s) >= 3:
+                lines.append((origin + level * normal + np.outer(s, d), np.tile(normal, (len(s), 1)),
+                              np.tile(d, (len(s), 1))))
+        if follow is not None:
+            lines.append(follow)
+        for pos, nrm, dirs in lines:
+            view, ok = _leaned(pos, nrm, dirs, up, clear)
+            path = _fill_path(pos, view, dirs, ok, scanner, i3d, strategy)
+            if path is not None:
+                out.append((path, best))
     return out
