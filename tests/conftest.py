@@ -156,5 +156,6 @@ def small_plan(robot: str):
 
     logging.getLogger("scanpost").setLevel(logging.ERROR)
     plan = plan_mesh(plane(width=0.12, height=0.08, n=13, m=9), PlanSettings())
-    cell = Cell(part=pose((0.45, -0.06, 0.2), (0, 0, 0)))
+    at = (0.3, -0.06, 0.1) if robot == "abb" else (0.45, -0.06, 0.2)  # the IRB 120 reaches 0.58 m
+    cell = Cell(part=pose(at, (0, 0, 0)))
     return plan_timed(plan, robot, cell)

@@ -1,4 +1,4 @@
-"""``scanpost check PROGRAM --robot melfa|kuka``: is a (hand-edited) program still feasible?"""
+"""``scanpost check PROGRAM --robot melfa|kuka|abb``: is a (hand-edited) program still feasible?"""
 
 from __future__ import annotations
 
@@ -12,22 +12,22 @@ from ..errors import InputError
 from ._common import _number, add_part_file, add_verbosity, input_files
 
 #: --robot choice -> program suffix
-PROGRAMS = {"melfa": ".prg", "kuka": ".src"}
+PROGRAMS = {"melfa": ".prg", "kuka": ".src", "abb": ".mod"}
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("check", help="check a MELFA or KRL program: reach, flags, limits, cycle time",
-                       description="Read a MELFA .prg or KRL .src/.dat program (as scanpost writes it, "
+    p = sub.add_parser("check", help="check a MELFA, KRL or RAPID program: reach, flags, limits, cycle time",
+                       description="Read a MELFA .prg, KRL .src/.dat or RAPID .mod program (as scanpost writes it, "
                                    "or edited by hand), solve every position with its configuration "
                                    "flags, check reach, joint limits, the wrist singularity and "
                                    "continuity along the linear moves, and estimate the cycle time "
                                    "at the programmed speeds. Exit 0: every check holds; 1: one "
                                    "failed (each is named on stderr); 2: the file cannot be read.")
-    p.add_argument("program", metavar="PROGRAM", help="MELFA .prg or KRL .src (the .dat and the "
+    p.add_argument("program", metavar="PROGRAM", help="MELFA .prg, KRL .src or RAPID .mod (the .dat and the "
                                                       "called programs are read from beside it)")
     p.add_argument("--robot", choices=list(PROGRAMS), required=True, help="controller language")
     p.add_argument("--robot-model", metavar="MODEL",
-                   help="robot model (default: rv-7frl for melfa, kr6-r900-sixx for kuka); "
+                   help="robot model (default: rv-7frl for melfa, kr6-r900-sixx for kuka, irb120 for abb); "
                         "'scanpost robots' lists them")
     p.add_argument("--report", metavar="FILE.json", help="the findings and figures as JSON")
     p.add_argument("--output-port", type=int, default=1, metavar="N",
@@ -64,7 +64,7 @@ def read_program(path: str, robot: str) -> dict[str, str]:
 
     suffix = PROGRAMS[robot]
     if os.path.splitext(path)[1].lower() != suffix:
-        raise InputError(f"a {robot} program is a {suffix} file", file=path, stage="read")
+        raise InputError(f"--robot {robot} reads {suffix} programs: give a {suffix} file", file=path, stage="read")
     folder = os.path.dirname(path)
     try:
         available = sorted(os.listdir(folder or "."))

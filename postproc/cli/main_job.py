@@ -1,4 +1,4 @@
-"""The main job, ``scanpost PART --robot melfa|kuka|robodk``: part in, robot program out.
+"""The main job, ``scanpost PART --robot melfa|kuka|abb|robodk``: part in, robot program out.
 
 plan → conditioning → IK → timing → program. The program goes to stdout, or with ``-o`` to
 files written all at once (temporary files, then renames). ``--trajectory`` and ``--report``
@@ -60,7 +60,7 @@ MAIN_RANGES = {
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="scanpost", usage="scanpost PART --robot {melfa,kuka,robodk} [options]",
+        prog="scanpost", usage="scanpost PART --robot {melfa,kuka,abb,robodk} [options]",
         description="Plan the scan path of PART, smooth it, solve it on the robot, time it and "
                     "write the robot program (stdout, or -o FILE).")
     add_planning(p)
@@ -83,7 +83,7 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--trigger-delay", type=_number, default=0.0, metavar="MS",
                    help="delay of the scanner output's switching, ms; negative: a lead, the output "
                         "switched that long before scanning starts and ends (the scanner's latency). "
-                        "KRL: TRIGGER DELAY; MELFA and RoboDK: the switching moved along the path to a "
+                        "KRL: TRIGGER DELAY; RAPID: TriggEquip; MELFA and RoboDK: the switching moved along the path to a "
                         "position of its own, by the scan speed × the delay (default 0)")
     g.add_argument("--setups", type=int, default=1, metavar="N",
                    help="1 (default) or 2: a second set-up with the part turned (over, or on a side: "
@@ -98,7 +98,7 @@ def parser() -> argparse.ArgumentParser:
     g = p.add_argument_group("output")
     g.add_argument("-o", "--output", metavar="FILE",
                    help="program file: .prg (melfa), .src (kuka; writes the .dat beside it), "
-                        ".py (robodk); default: stdout")
+                        ".mod (abb), .py (robodk); default: stdout")
     g.add_argument("--trajectory", metavar="FILE.csv",
                    help="timed trajectory: " + ",".join(TRAJECTORY_COLUMNS[:8]) + ",... "
                         "(s, rad, 0/1; then velocities, accelerations, jerks, TCP speed in m/s)")
@@ -164,7 +164,7 @@ def prepare(args: argparse.Namespace):
 
     suffix = dialect(args.robot).SUFFIX
     if args.output and os.path.splitext(args.output)[1].lower() != suffix:
-        raise InputError(f"a {args.robot} program is written as {suffix}: give a {suffix} file name",
+        raise InputError(f"--robot {args.robot} writes {suffix} programs: give a {suffix} file name",
                          file=args.output, stage="settings")
     check_ranges(args, MAIN_RANGES)
     if args.override != round(args.override):  # the programs write it as a whole percentage
@@ -189,7 +189,7 @@ def prepare(args: argparse.Namespace):
         if os.path.splitext(args.fmu)[1].lower() != ".fmu":
             raise InputError("give a .fmu file name", file=args.fmu, stage="settings")
         find_compiler()
-    if args.output and args.robot in ("kuka", "melfa"):  # names the controller takes
+    if args.output and args.robot in ("kuka", "melfa", "abb"):  # names the controller takes
         dialect(args.robot).check_program_name(os.path.splitext(os.path.basename(args.output))[0], args.output)
     cell = load_cell(args.cell) if args.cell else None
     settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
@@ -212,11 +212,11 @@ def _check_robot(controller: str, model: str) -> None:
     from ..robot.arm import load_robot
 
     robot = load_robot(model)
-    wanted = {"melfa": "melfa", "kuka": "krl"}.get(controller)
+    wanted = {"melfa": "melfa", "kuka": "krl", "abb": "rapid"}.get(controller)
     if wanted and robot.dialect != wanted:
         raise InputError(f"--robot {controller} writes {wanted.upper()} programs, but the model "
                          f"{robot.name!r} is {robot.kind}", stage="settings")
-    if controller in ("melfa", "kuka") and robot.opw is None:
+    if controller in ("melfa", "kuka", "abb") and robot.opw is None:
         raise InputError(f"the {controller} configuration flags need a closed-form (OPW) robot "
                          f"model; {robot.name!r} is not one", stage="settings")
 
@@ -325,7 +325,7 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
                                    **collision_report(tp)}, coverage)
     if orientations is not None:
         report["orientations"] = orientations
-    psettings = ProgramSettings(output=args.output_port, native_delay=args.robot == "kuka",
+    psettings = ProgramSettings(output=args.output_port, native_delay=args.robot in ("kuka", "abb"),
                                 delay_on=args.trigger_delay * 1e-3,
                                 delay_off=args.trigger_delay * 1e-3,
                                 tolerance=args.program_tolerance * 1e-3,

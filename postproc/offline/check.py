@@ -387,7 +387,7 @@ def _program_findings(program, settings: CheckSettings) -> list[Finding]:
         add(moves[-1], f"the program waits {program.wait_end:.6g} s after its last move, longer than "
                        f"the {settings.max_wait:g} s checked for one wait")
     if settings.port is not None and ever:  # never on: said once below, not for every pass
-        found += _dark_passes(moves, settings.port)
+        found += _dark_passes(moves, settings.port) + _spikes(moves, settings.port)
     if settings.port is not None and moves:
         if on:
             add(moves[-1], f"the scanner output {settings.port} is still on after the last move")
@@ -404,6 +404,35 @@ def _program_findings(program, settings: CheckSettings) -> list[Finding]:
 
 #: a chain of this many blended linear moves at one speed is a pass: scanned, not linking
 PASS_MOVES = 5
+#: a scanning path that turns back by more than this at a target has that target off the pass, rad
+SPIKE = math.radians(120.0)
+
+
+def _spikes(moves, port: int) -> list[Finding]:
+    """A finding for each target of a linear move with the scanner ``port`` on, between two
+    others, where the path turns back by more than :data:`SPIKE`: a scan path runs on along its
+    pass, so such a target is off it (moved by hand)."""
+    found: list[Finding] = []
+    on, last = False, []  # the scanning moves just before
+    for mv in moves:
+        if mv.output is not None and mv.output[0] == port:
+            on = mv.output[1]
+        if not (on and mv.kind == "linear" and mv.pose is not None):
+            last = []
+            continue
+        if len(last) == 2:
+            a, b = last
+            u, v = b.pose[:3, 3] - a.pose[:3, 3], mv.pose[:3, 3] - b.pose[:3, 3]
+            nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
+            if nu > 1e-6 and nv > 1e-6:
+                turn = math.acos(float(np.clip(u @ v / (nu * nv), -1.0, 1.0)))
+                if turn > SPIKE:
+                    found.append(Finding(b.name, b.where, f"the scanning path turns back by {_deg(turn)} at it "
+                                                          f"({nu * 1e3:.1f} mm from the target before, "
+                                                          f"{nv * 1e3:.1f} mm to the one after): a scan target "
+                                                          "moved off its pass?"))
+        last = (last + [mv])[-2:]
+    return found
 
 
 def _dark_passes(moves, port: int) -> list[Finding]:

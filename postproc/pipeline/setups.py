@@ -105,7 +105,7 @@ def merged_report(surface: Surface, samples, digitized: list[np.ndarray]) -> dic
 
 def setup_name(robot: str, base: str, k: int) -> str:
     """The program name of set-up ``k`` (1-based; the first keeps ``base``) by the dialect's
-    rules: MELFA capitals and digits (``BASES2``), KRL and RoboDK ``base_s2``."""
+    rules: MELFA capitals and digits (``BASES2``), KRL, RAPID and RoboDK ``base_s2``."""
     if k == 1:
         return base
     if robot == "melfa":
@@ -114,6 +114,10 @@ def setup_name(robot: str, base: str, k: int) -> str:
         return base[:NAME_LIMIT - 2] + f"S{k}"
     if robot == "kuka":
         from ..emit.dialects.krl import NAME_LIMIT
+
+        return base[:NAME_LIMIT - 3] + f"_s{k}"
+    if robot == "abb":
+        from ..emit.dialects.rapid import NAME_LIMIT
 
         return base[:NAME_LIMIT - 3] + f"_s{k}"
     return f"{base}_s{k}"

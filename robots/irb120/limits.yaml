@@ -3,8 +3,8 @@
 model: irb120
 title: ABB IRB 120-3/0.58
 vendor: ABB
-dialect: robodk
-euler: "RoboDK xyzrpw: R = Rz(w) * Ry(p) * Rx(r)"
+dialect: rapid
+euler: "RAPID: orientation as a unit quaternion [q1 scalar, q2, q3, q4]"
 home_deg: [0, 0, 0, 0, 90, 0]
 # rad/s^2, joints 1..6. Source: abb_irb120_moveit_config joint_limits.yaml of the same repository (MoveIt defaults: far below the controller's real accelerations)
 acceleration: [0.87266, 0.87266, 0.87266, 1.11701, 1.11701, 1.46608]

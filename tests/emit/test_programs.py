@@ -1,4 +1,4 @@
-"""Robot programs: MELFA-BASIC, KUKA KRL, RoboDK — round trips, conventions, golden files."""
+"""Robot programs: MELFA-BASIC, KUKA KRL, ABB RAPID, RoboDK — round trips, conventions, golden files."""
 
 from __future__ import annotations
 
@@ -18,10 +18,10 @@ from conftest import REPO, plane, small_plan, write_stl
 
 GOLDEN = REPO / "tests" / "golden"
 PARTS = REPO / "examples" / "parts"
-ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "robodk": "kr6-r900-sixx"}
+ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "abb": "irb120", "robodk": "kr6-r900-sixx"}
 
 
-@pytest.fixture(scope="module", params=["melfa", "kuka", "robodk"])
+@pytest.fixture(scope="module", params=["melfa", "kuka", "abb", "robodk"])
 def generated(request):
     robot = request.param
     tp = small_plan(robot)
@@ -81,7 +81,13 @@ def test_configuration_flags_follow_the_branch(generated):
     back = dialect(robot).read(files)
     module = dialect(robot)
     rob = tp.robot_plan.robot
-    fn = module.flags if robot == "melfa" else module.status_turn
+    if robot == "melfa":
+        fn = module.flags
+    elif robot == "kuka":
+        fn = module.status_turn
+    else:
+        def fn(r, q):
+            return tuple(module.config_of(r, q[None])[0])
     expected = np.array([fn(rob, t.q) for t in program.targets])
     np.testing.assert_array_equal(back.flags, expected)
 
@@ -99,6 +105,55 @@ def test_euler_conventions_against_robodk_robomath():
         # KUKA (A, B, C) = (yaw, pitch, roll)
         a, b, c = robomath.Pose_2_KUKA(m)[3:]
         np.testing.assert_allclose([c, b, a], zyx_angles(rot), atol=1e-9)
+
+
+def test_rapid_quaternions_and_confdata_against_robodk_robomath():
+    """RAPID's [q1 scalar, q2, q3, q4] against robodk.robomath's pose_2_quaternion, and the
+    confdata quarter turns of a few joint vectors."""
+    robomath = pytest.importorskip("robodk.robomath")
+    from postproc.emit.dialects import rapid
+    from postproc.emit.dialects.rapid_read import rotation
+    from postproc.robot.arm import load_robot
+
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        rot = zyx_matrix(*rng.uniform(-179, 179, 3))
+        q = rapid.quaternion(rot)
+        ref = np.array(robomath.pose_2_quaternion(robomath.Mat(np.r_[np.c_[rot, [0, 0, 0]], [[0, 0, 0, 1]]].tolist())))
+        np.testing.assert_allclose(q, ref if ref[0] >= 0 else -ref, atol=1e-9)
+        np.testing.assert_allclose(rotation(q), rot, atol=1e-9)
+    robot = load_robot("irb120")
+    q = np.radians([100.0, 10.0, 20.0, -30.0, 40.0, 200.0])
+    cf1, cf4, cf6, cfx = rapid.confdata(robot, q)
+    assert (cf1, cf4, cf6) == (1, -1, 2)  # quarter turns: 100° → 1, −30° → −1, 200° → 2
+    assert cfx & 1 == 0  # axis 5 positive
+    assert rapid.confdata(robot, q * [1, 1, 1, 1, -1, 1])[3] & 1 == 1
+
+
+def test_rapid_program_rules():
+    tp = small_plan("abb")
+    program = build_program(tp, "plate 2.stl")
+    files = dialect("abb").write(program, tp.robot_plan.robot)
+    (name, text), = files.items()
+    assert name == "plate_2.mod"
+    lines = text.splitlines()
+    assert lines[0] == "MODULE plate_2" and lines[-1] == "ENDMODULE"
+    assert "  PROC main()" in lines and lines[-2] == "  ENDPROC"
+    targets = [ln for ln in lines if "CONST robtarget" in ln]
+    assert len(targets) == len(program.targets)
+    number = r"-?\d+\.\d+"
+    for ln in targets:
+        assert re.fullmatch(rf"  CONST robtarget p\d+ := \[\[{number},{number},{number}\],\[{number},{number},"
+                            rf"{number},{number}\],\[-?\d+,-?\d+,-?\d+,[0-7]\],\[9E9,9E9,9E9,9E9,9E9,9E9\]\];", ln), ln
+    code = [ln for ln in lines if not ln.strip().startswith("!")]
+    body = code[code.index("  PROC main()") + 1:-2]
+    assert all(ln.endswith(";") for ln in body)
+    assert sum("TriggIO tScanOn, 0\\DOp:=do1, 1;" in ln for ln in body) == tp.robot_plan.plan.path.n_passes
+    assert body[-1] == "    SetDO do1, 0;" and "    ConfL \\Off;" in body
+    assert re.search(r"^  PERS tooldata tScan := \[TRUE,\[\[", text, re.M)
+    assert dialect("abb").program_name("MODULE") == "MODULE_"  # no reserved word
+    with pytest.raises(InputError, match="reserved word"):
+        dialect("abb").check_program_name("ENDPROC")
 
 
 def test_melfa_program_rules(tmp_path):
@@ -177,7 +232,7 @@ def test_robodk_program_compiles_and_escapes_names():
 _NUMBER = re.compile(r"-?\d+\.\d+")
 
 
-@pytest.mark.parametrize("robot", ["melfa", "kuka", "robodk"])
+@pytest.mark.parametrize("robot", ["melfa", "kuka", "abb", "robodk"])
 def test_golden_programs(robot):
     """The small plate's programs: the text byte for byte but for the decimals, which may
     differ by 0.05 (mm, °, s: the spline fit and the timing move that little between
@@ -345,8 +400,9 @@ def test_scanner_payload_keys_are_read_and_validated(tmp_path):
 
 
 def test_every_program_sets_the_scanners_payload(generated):
-    """KRL $LOAD before the first move, MELFA LoadSet (with the values for HNDDAT1), a RoboDK
-    comment: the scanner's mass and centre of gravity carried onto the flange through the mount."""
+    """KRL $LOAD before the first move, MELFA LoadSet (with the values for HNDDAT1), the RAPID
+    tool's load, a RoboDK comment: the scanner's mass and centre of gravity carried onto the
+    flange through the mount."""
     import dataclasses
 
     from postproc.emit.program import scanner_payload
@@ -363,8 +419,20 @@ def test_every_program_sets_the_scanners_payload(generated):
     np.testing.assert_allclose(program.payload.cog, (flange_scanner @ [0, 0, -0.045, 1])[:3], atol=1e-12)
     out = dialect(robot).write(dataclasses.replace(program, payload=load), tp.robot_plan.robot)
     text = next(iter(out.values()))
-    first_move = re.search(r"^(\d+ Mov|PTP|    for op)", text, re.M).start()
-    if robot == "kuka":
+    first_move = re.search(r"^(\d+ Mov|PTP|    for op|    MoveAbsJ)", text, re.M).start()
+    if robot == "abb":  # the tooldata's load: kg, centre of gravity mm, its axes and moments
+        from postproc.emit.dialects.rapid_read import rotation
+
+        m = re.search(r"^  PERS tooldata tScan := \[TRUE,\[\[[^]]*\],\[[^]]*\]\],\[([\d.]+),\[([-\d.]+),([-\d.]+),"
+                      r"([-\d.]+)\],\[([-\d.]+),([-\d.]+),([-\d.]+),([-\d.]+)\],([\d.]+),([\d.]+),([\d.]+)\]\];",
+                      text, re.M)
+        assert m and m.start() < first_move
+        v = [float(x) for x in m.groups()]
+        assert v[0] == 1.25 and v[8:] == [0.001, 0.002, 0.003]
+        np.testing.assert_allclose(v[1:4], cog * 1e3, atol=0.006)
+        np.testing.assert_allclose(rotation(v[4:8]), program.tool[:3, :3], atol=1e-5)
+        dialect(robot).parse(out)
+    elif robot == "kuka":
         m = re.search(r"^\$LOAD = \{M ([\d.]+),CM \{X ([-\d.]+),Y ([-\d.]+),Z ([-\d.]+),A ([-\d.]+),B ([-\d.]+),"
                       r"C ([-\d.]+)\},J \{X ([\d.]+),Y ([\d.]+),Z ([\d.]+)\}\}$", text, re.M)
         assert m and m.start() < first_move
@@ -474,3 +542,24 @@ def test_every_dialect_has_the_protocol():
     assert isinstance(dialect("melfa"), CheckedDialect) and isinstance(dialect("kuka"), CheckedDialect)
     assert not isinstance(dialect("robodk"), CheckedDialect)
     assert [dialect(n).SUFFIX for n in ("melfa", "kuka", "robodk")] == [".prg", ".src", ".py"]
+
+
+@pytest.mark.parametrize("robot", ["melfa", "kuka", "abb"])
+def test_every_target_lies_on_the_timed_trajectory(robot, tmp_path):
+    """Issue 30: each Cartesian target of the program, as read back, is within 0.5 mm of the
+    timed trajectory's TCP (Pinocchio FK of its joints at 250 Hz, the segments between samples)."""
+    import postproc
+    from postproc.robot.arm import load_robot
+
+    ext = {"melfa": ".prg", "kuka": ".src", "abb": ".mod"}[robot]
+    out = tmp_path / (("PLATE" if robot == "melfa" else "plate") + ext)
+    job = postproc.run_job(PARTS / "test_surface.stl", robot=robot, output=str(out))
+    files = {Path(k).name: v for k, v in job.files.items() if Path(k).suffix in (ext, ".dat")}
+    back = dialect(robot).read({out.name: files.pop(out.name), **files})
+    tcp = (load_robot(ROBOTS[robot]).fk(job.timed.trajectory.q) @ back.tool)[:, :3, 3]
+    a, d = tcp[:-1], np.diff(tcp, axis=0)
+    far = 0.0
+    for p in back.poses[:, :3, 3]:
+        f = np.clip(np.einsum("ij,ij->i", p - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-30), 0, 1)
+        far = max(far, float(np.linalg.norm(a + f[:, None] * d - p, axis=1).min()))
+    assert far < 0.5e-3, far * 1e3

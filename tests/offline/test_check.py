@@ -15,10 +15,14 @@ from postproc.errors import InputError
 
 from conftest import REPO, SHARED
 
-ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx"}
-MAIN = {"melfa": ".prg", "kuka": ".src"}
+ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "abb": "irb120"}
+MAIN = {"melfa": ".prg", "kuka": ".src", "abb": ".mod"}
 #: the program's name: MELFA names are capitals and digits
-STEM = {"melfa": "PLATE", "kuka": "plate"}
+STEM = {"melfa": "PLATE", "kuka": "plate", "abb": "plate"}
+#: check's cycle estimate against the main command's: within 2 % on the MELFA and KUKA arms; on
+#: the IRB 120, whose acceleration limits (MoveIt's defaults) are a tenth of the others', its
+#: runs timed along the programmed points come out slower: 56.56 s against 53.02 s (+6.7 %)
+CYCLE = {"melfa": 0.02, "kuka": 0.02, "abb": 0.08}
 
 
 PART = REPO / "examples" / "parts" / "test_surface.stl"
@@ -41,7 +45,7 @@ def written(tmp_path_factory, robot: str, *extra: str):
     return _WRITTEN[key]
 
 
-@pytest.fixture(scope="module", params=["melfa", "kuka"])
+@pytest.fixture(scope="module", params=["melfa", "kuka", "abb"])
 def plate(request, tmp_path_factory):
     """test_surface.stl's program written by the main command, and the cycle time it reported."""
     path, report = written(tmp_path_factory, request.param)
@@ -70,7 +74,7 @@ def test_generated_program_passes_with_the_main_commands_cycle_time(cli, plate):
     r, rep = check(cli, path, robot)
     assert r.code == 0, r.err
     assert rep["ok"] and rep["findings"] == [] and rep["robot_model"] == ROBOTS[robot]
-    assert rep["cycle_time_s"] == pytest.approx(cycle, rel=0.02)
+    assert rep["cycle_time_s"] == pytest.approx(cycle, rel=CYCLE[robot])
     assert rep["positions"] == main_report["program_positions"]
     assert "cycle" in r.err and "ok" in r.err
 
@@ -92,21 +96,48 @@ def test_the_cycle_estimate_of_a_curved_part_is_the_main_commands(cli, tmp_path)
 def _scan_position(path, robot) -> str:
     """Name of a position in the middle of the first pass's scan moves."""
     text = path.read_text()
-    moves = re.findall(r"^\d+ Mvs (P\d+)" if robot == "melfa" else r"^LIN (XP\d+)", text, re.M)
+    pattern = {"melfa": r"^\d+ Mvs (P\d+)", "kuka": r"^LIN (XP\d+)", "abb": r"^\s+(?:MoveL|TriggL) (p\d+),"}[robot]
+    moves = re.findall(pattern, text, re.M)
     return moves[len(moves) // 4]
+
+
+def _moved(text: str, robot: str, name: str, axis: int, by: float) -> str:
+    """The program text with the position ``name`` moved ``by`` mm along base axis ``axis``."""
+    pattern = {"melfa": rf"^({name}=\()([-\d.]+),([-\d.]+),([-\d.]+)",
+               "kuka": rf"(DECL E6POS {name}=\{{)X ([-\d.]+),Y ([-\d.]+),Z ([-\d.]+)",
+               "abb": rf"(CONST robtarget {name} := \[\[)([-\d.]+),([-\d.]+),([-\d.]+)"}[robot]
+
+    def move(m):
+        xyz = [float(v) for v in m.groups()[1:]]
+        xyz[axis] += by
+        if robot == "kuka":
+            return f"{m.group(1)}X {xyz[0]:.4f},Y {xyz[1]:.4f},Z {xyz[2]:.4f}"
+        return m.group(1) + ",".join(f"{v:.3f}" for v in xyz)
+    new, n = re.subn(pattern, move, text, flags=re.M)
+    assert n == 1
+    return new
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_scan_target_moved_50_mm_fails_naming_it(cli, plate, axis):
+    """Issue 30: one scan target moved 50 mm (along x, y or z of the base) makes the scanning
+    path turn back at it: the check fails there, whichever the dialect."""
+    robot, path, _, _ = plate
+    name = _scan_position(path, robot)
+    bad = _variant(path, f"moved{axis}", lambda t: _moved(t, robot, name, axis, 50.0))
+    r, rep = check(cli, bad, robot)
+    assert r.code == 1, r.err
+    assert any(f["position"] == name and "turns back" in f["problem"] for f in rep["findings"]), r.err
 
 
 def test_a_point_moved_out_of_reach_is_named(cli, plate):
     robot, path, _, _ = plate
     name = _scan_position(path, robot)
-    if robot == "melfa":
-        bad = _variant(path, "far", lambda t: re.sub(rf"^{name}=\(([-\d.]+),", f"{name}=(2500.000,", t, flags=re.M))
-    else:
-        bad = _variant(path, "far", lambda t: re.sub(rf"(DECL E6POS {name}=\{{X )[-\d.]+", r"\g<1>2500.0000", t))
+    bad = _variant(path, "far", lambda t: _moved(t, robot, name, 0, 2500.0))
     r, rep = check(cli, bad, robot)
     assert r.code == 1
     assert re.search(rf"FAILED  {name} \(far{MAIN[robot]}:\d+[^)]*\): .*reach", r.err), r.err
-    assert [f["position"] for f in rep["findings"]] == [name]
+    assert {f["position"] for f in rep["findings"]} == {name}  # out of reach, and off its pass
     assert rep["cycle_time_s"] is None
 
 
@@ -126,7 +157,7 @@ def test_hand_edits_are_read_speed_removed_and_added_lines(cli, plate):
             "P999=(" + ",".join(f"{v:.3f}" for v in mid) + ")"]
         (path.parent / "ADDED.prg").write_text("\n".join(added) + "\n")
         names = ["FAST.prg", "REMOVED.prg", "ADDED.prg"]
-    else:
+    elif robot == "kuka":
         text = path.read_text()
         fast = text.replace("DEF plate(", "DEF fast(").replace("$VEL.CP = 0.03000", "$vel.cp=0.06")
         assert fast != text
@@ -139,6 +170,14 @@ def test_hand_edits_are_read_speed_removed_and_added_lines(cli, plate):
         (path.parent / "removed.src").write_text("\n".join(lines) + "\n")
         (path.parent / "removed.dat").write_text(dat.replace("DEFDAT plate", "DEFDAT removed"))
         names = ["fast.src", "removed.src"]
+    if robot == "abb":
+        text = path.read_text()
+        edit(path, "fast.mod", lambda t: t.replace("CONST speeddata vScan := [30.00,", "const speeddata vscan:=[60,"))
+        lines = text.splitlines()
+        moves = [i for i, ln in enumerate(lines) if re.match(r"^\s+MoveL p\d+, vScan, z0, tScan;$", ln)]
+        del lines[moves[3]]
+        (path.parent / "removed.mod").write_text("\n".join(lines) + "\n")
+        names = ["fast.mod", "removed.mod"]
     # the fast one scans at 60 mm/s: the check holds it to the scan speed it was written for
     too_fast = check(cli, path.parent / names[0], robot)[0]
     assert too_fast.code == 1 and "above the scan speed 30 mm/s" in too_fast.err, too_fast.err
@@ -155,8 +194,8 @@ def test_hand_edits_are_read_speed_removed_and_added_lines(cli, plate):
 def _variant(path, name: str, change) -> object:
     """A copy of the program (a KRL .src with its .dat, renamed) with ``change`` applied to
     the file that holds the positions; its path."""
-    if path.suffix == ".prg":
-        return edit(path, name + ".prg", change)
+    if path.suffix in (".prg", ".mod"):
+        return edit(path, name + path.suffix, change)
     (path.parent / (name + ".src")).write_text(path.read_text().replace(f"DEF {path.stem}(", f"DEF {name}("))
     dat = path.with_suffix(".dat").read_text().replace(f"DEFDAT {path.stem}", f"DEFDAT {name}")
     assert change(dat) != dat
@@ -179,6 +218,17 @@ def test_wrong_flags_fail_naming_the_position(cli, plate):
         after = re.search(rf"Mov {run_in}\n(?:.*\n)*?\d+ Mvs (P\d+)", text).group(1)
         assert rep["findings"][0]["position"] == after
         assert "arrives with the configuration 6, the position says 7" in rep["findings"][0]["problem"]
+    elif robot == "abb":
+        # the wrist flipped in cfx (axis 5's sign) but not in cf4, cf6: no solution has both
+        run_in = re.findall(r"^\s+MoveJ (p\d+),", text, re.M)[1]
+        target = rf"^(  CONST robtarget {run_in} := .*,\[-?\d+,-?\d+,-?\d+),0\]"
+        flipped = _variant(path, "flip", lambda t: re.sub(target, r"\1,1]", t, flags=re.M))
+        r, rep = check(cli, flipped, robot)
+        assert r.code == 1, r.err
+        assert rep["findings"][0]["position"] == run_in
+        assert re.search(r"(in the configuration 1 it is reachable .* only with the turn flag \d+|"
+                         r"with the flags \(1, \d+\) joint \d would be at .*, beyond its limits)",
+                         rep["findings"][0]["problem"]), rep["findings"][0]["problem"]
     else:
         # the wrist flipped in S but not in T: no solution has both
         run_in = re.findall(r"^PTP (XP\d+)", text, re.M)[1]
@@ -194,6 +244,9 @@ def test_joint_limits_fail_and_undefined_positions_are_refused_naming_them(cli, 
     if robot == "melfa":
         over = _variant(path, "over", lambda t: re.sub(r"^JHome=\(0\.000,", "JHome=(250.000,", t, flags=re.M))
         home = "JHOME"
+    elif robot == "abb":
+        over = _variant(path, "over", lambda t: t.replace("jScanHome := [[0.0000,", "jScanHome := [[250.0000,"))
+        home = "jScanHome"
     else:
         over = _variant(path, "over", lambda t: t.replace("XSCANHOME={A1 0.0000,", "XSCANHOME={A1 250.0000,"))
         home = "XSCANHOME"
@@ -201,8 +254,10 @@ def test_joint_limits_fail_and_undefined_positions_are_refused_naming_them(cli, 
     assert r.code == 1
     assert rep["findings"][0]["position"] == home
     assert "joint 1 at 250.0° is beyond its limits" in rep["findings"][0]["problem"]
-    first = re.search(r"^\d+ Mov (P\d+)" if robot == "melfa" else r"^PTP (XP\d+)", path.read_text(), re.M).group(1)
-    undefined = _variant(path, "undef", lambda t: re.sub(rf"^(DECL E6POS )?{first}=.*\n", "", t, flags=re.M))
+    first = re.search({"melfa": r"^\d+ Mov (P\d+)", "kuka": r"^PTP (XP\d+)", "abb": r"^\s+MoveJ (p\d+),"}[robot],
+                      path.read_text(), re.M).group(1)
+    undefined = _variant(path, "undef", lambda t: re.sub(rf"^(DECL E6POS |  CONST robtarget )?{first}( :)?=.*\n", "",
+                                                         t, flags=re.M))
     r = cli("check", undefined, "--robot", robot)
     assert r.code == 2 and re.search(rf"undef{MAIN[robot]}:\d+: read: {first} is not (defined|declared)", r.err), r.err
 
@@ -252,8 +307,8 @@ def test_split_programs_read_with_their_sub_programs(cli, plate, tmp_path):
     assert r.code == 0, r.err
     r, rep = check(cli, main_file, robot)
     assert r.code == 0, r.err
-    assert len(rep["files"]) >= (3 if robot == "melfa" else 6)
-    assert rep["cycle_time_s"] == pytest.approx(cycle, rel=0.02)
+    assert len(rep["files"]) >= {"melfa": 3, "kuka": 6, "abb": 1}[robot]  # RAPID: one module, never split
+    assert rep["cycle_time_s"] == pytest.approx(cycle, rel=CYCLE[robot])
 
 
 def test_unreadable_programs_exit_2(cli, tmp_path, plate):
@@ -280,7 +335,7 @@ def test_unreadable_programs_exit_2(cli, tmp_path, plate):
     r = cli("check", tmp_path / "prog.src", "--robot", "kuka")
     assert r.code == 2 and "straight-line programs" in r.err
     r = cli("check", tmp_path / "prog.src", "--robot", "melfa")
-    assert r.code == 2 and "a melfa program is a .prg file" in r.err
+    assert r.code == 2 and "--robot melfa reads .prg programs" in r.err
     r = cli("check", tmp_path / "missing.prg", "--robot", "melfa")
     assert r.code == 2 and "missing.prg: read: no such file" in r.err
     if hasattr(os, "mkfifo"):  # a FIFO would block the read for ever (issue 28)
@@ -316,8 +371,9 @@ def test_unreadable_programs_exit_2(cli, tmp_path, plate):
         (tmp_path / name).write_text(text)
         r = cli("check", tmp_path / name, "--robot", "melfa")
         assert r.code == 2 and why in r.err, (name, r.err)
-    r = cli("check", path, "--robot", robot, "--robot-model", "irb120")
-    assert r.code == 2 and "irb120" in r.err
+    other = "rv-7frl" if robot == "abb" else "irb120"  # a model of another controller
+    r = cli("check", path, "--robot", robot, "--robot-model", other)
+    assert r.code == 2 and other in r.err
 
 
 def test_krl_reader_takes_literals_partial_aggregates_and_case():
@@ -367,7 +423,7 @@ def _copy(path, folder):
     import shutil
 
     for f in path.parent.iterdir():
-        if f.suffix.lower() in (".prg", ".src", ".dat"):
+        if f.suffix.lower() in (".prg", ".src", ".dat", ".mod"):
             shutil.copy(f, folder / f.name)
     return folder / path.name
 
@@ -627,24 +683,25 @@ def test_old_programs_with_xhome_are_still_read(cli, tmp_path_factory, tmp_path)
 
 
 def test_readers_refuse_fuzzed_programs_only_with_input_errors(tmp_path_factory):
-    """300 random byte flips, truncations and line edits of written programs: each is read or
+    """450 random byte flips, truncations and line edits of written programs: each is read or
     refused with an InputError naming file:line — never another exception — and a few of the
     ones read are checked without error."""
     import random
 
-    from postproc.emit.dialects import krl, melfa
+    from postproc.emit.dialects import krl, melfa, rapid
     from postproc.offline.check import check_program
     from postproc.robot.arm import load_robot
 
     rng = random.Random(13)
     sources = {}
-    for robot in ("melfa", "kuka"):
+    modules = {"melfa": melfa, "kuka": krl, "abb": rapid}
+    for robot in modules:
         path = written(tmp_path_factory, robot)[0]
         own = [path] + ([path.with_suffix(".dat")] if robot == "kuka" else [])
         sources[robot] = {f.name: f.read_bytes() for f in own}
     read, refused = [], 0
-    for _ in range(300):
-        robot = rng.choice(["melfa", "kuka"])
+    for _ in range(450):
+        robot = rng.choice(sorted(modules))
         files = dict(sources[robot])
         victim = rng.choice(sorted(files))
         data = bytearray(files[victim])
@@ -663,16 +720,16 @@ def test_readers_refuse_fuzzed_programs_only_with_input_errors(tmp_path_factory)
         main = STEM[robot] + MAIN[robot]
         texts = {main: texts.pop(main), **texts}
         try:
-            parsed = (melfa if robot == "melfa" else krl).parse(texts)
+            parsed = modules[robot].parse(texts)
         except InputError as exc:
             refused += 1
-            assert re.search(r"^\S+\.(prg|src|dat)(:\d+)?: read: ", str(exc)), str(exc)
+            assert re.search(r"^\S+\.(prg|src|dat|mod)(:\d+)?: read: ", str(exc)), str(exc)
             continue
         read.append((robot, parsed))
-    assert refused > 150 and len(read) > 20
+    assert refused > 225 and len(read) > 30
     robots = {r: load_robot(ROBOTS[r]) for r in ROBOTS}
     for robot, parsed in read[:6]:
-        check_program(parsed, robots[robot], melfa if robot == "melfa" else krl)
+        check_program(parsed, robots[robot], modules[robot])
 
 
 def test_the_main_command_compares_orientations_only_when_asked(tmp_path_factory):
@@ -686,7 +743,7 @@ def test_the_main_command_compares_orientations_only_when_asked(tmp_path_factory
     assert other.read_bytes() == path.read_bytes()
 
 
-@pytest.fixture(scope="module", params=["melfa", "kuka"])
+@pytest.fixture(scope="module", params=["melfa", "kuka", "abb"])
 def placed(request, tmp_path_factory):
     """test_surface.stl's program with its report and its cell (--save-cell)."""
     from postproc.cli import main
@@ -720,9 +777,11 @@ def test_check_part_fails_a_pass_that_no_longer_scans(cli, placed, tmp_path):
     robot, path, folder = placed
     main = _copy(path, tmp_path)
     lines = main.read_text().splitlines()
-    k = _nth(lines, r"M_Out\(1\)=1$|\$OUT\[1\]=TRUE$", 1)
+    k = _nth(lines, r"M_Out\(1\)=1$|\$OUT\[1\]=TRUE$|TriggL p\d+, vScan, tScanOn,", 1)
     if robot == "melfa":
         lines[k] = lines[k].replace(" Wth M_Out(1)=1", "")
+    elif robot == "abb":
+        lines[k] = re.sub(r"TriggL (p\d+), vScan, tScanOn,", r"MoveL \1, vScan,", lines[k])
     else:
         del lines[k]
     main.write_text("\n".join(lines) + "\n")
