@@ -44,7 +44,7 @@ class Job:
 
 
 def run_job(part: str | os.PathLike, *, robot: str = "melfa", **options) -> Job:
-    """Run the main job on ``part`` for ``robot`` (melfa, kuka, abb or robodk) and return its
+    """Run the main job on ``part`` for ``robot`` (melfa, kuka, abb, fanuc or robodk) and return its
     :class:`Job`; nothing is written.
 
     options: the command line's options by their long names with ``_`` for ``-``

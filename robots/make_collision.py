@@ -4,7 +4,11 @@ write ``robots/<model>/collision.yaml``.
 Run by hand from the repository root, with ../shared present (the meshes are not copied into
 the project; only the capsules fitted to them are):
 
-    python robots/make_collision.py
+    python robots/make_collision.py [MODEL=FOLDER ...]
+
+a FOLDER (laid out as ../shared/robot-reference's: SOURCE.txt, the URDF, collision/) given for a
+model whose reference is not in ../shared — the FANUC LR Mate 200iD's, from ROS-Industrial's
+fanuc repository (see tests/make_reference_fk.py); models without a folder are left as they are.
 
 For each link, the mesh (``../shared/robot-reference/<robot>/collision/``, in the reference
 URDF's link frame) is carried into our URDF's link frame — both models at zero joints, where
@@ -44,7 +48,12 @@ MODELS = {
         ("base_link.stl", "base_link", "base")] + [(f"link_{i}.stl", f"link_{i}", f"link_{i}") for i in range(1, 7)]),
     "irb120": ("abb_irb120", "irb120_3_58.expanded.urdf", [
         ("base_link.stl", "base_link", "base")] + [(f"link_{i}.stl", f"link_{i}", f"link_{i}") for i in range(1, 7)]),
+    "lrmate200id": ("fanuc_lrmate200id", "lrmate200id.urdf", [
+        ("base_link.stl", "base_link", "base")] + [(f"link_{i}.stl", f"link_{i}", f"link_{i}") for i in range(1, 7)]),
 }
+#: the reference frame our base is, where it is not the reference URDF's root (the FANUC
+#: World frame: ROS-Industrial's "base", 330 mm above base_link)
+BASES = {"lrmate200id": "base"}
 #: the RV-4FR's base mesh could not be fetched: an estimate (a vertical capsule over the
 #: footprint of its shoulder's mesh, up to where the shoulder's mesh starts, z = 0.193 m)
 ESTIMATES = {"rv-4fr": {"base": [{"a": [0.0, 0.0, 0.09], "b": [0.0, 0.0, 0.1], "radius": 0.12,
@@ -120,28 +129,34 @@ def entry(e: dict) -> str:
     return f"{{a: {vec(e['a'])}, b: {vec(e['b'])}, radius: {float(e['radius']):.4f}}}"
 
 
-def link_frames(urdf: Path, names: list[str]) -> dict[str, np.ndarray]:
-    """World poses (4, 4) of the named frames at zero joints (Pinocchio)."""
+def link_frames(urdf: Path, names: list[str], base: str | None = None) -> dict[str, np.ndarray]:
+    """Poses (4, 4) of the named frames at zero joints (Pinocchio), in the frame ``base`` (the
+    root where None)."""
     import pinocchio as pin
 
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
     pin.framesForwardKinematics(model, data, pin.neutral(model))
-    return {n: data.oMf[model.getFrameId(n)].homogeneous for n in names}
+    origin = np.eye(4) if base is None else np.linalg.inv(data.oMf[model.getFrameId(base)].homogeneous)
+    return {n: origin @ data.oMf[model.getFrameId(n)].homogeneous for n in names}
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     import trimesh
 
+    given = dict(a.split("=", 1) for a in (sys.argv[1:] if argv is None else argv))
     for model, (folder, urdf, meshes) in MODELS.items():
-        src = SHARED / folder
+        src = Path(given[model]) if model in given else SHARED / folder
+        if not (src / urdf).exists():
+            continue
         source = (src / "SOURCE.txt").read_text()
         repo = next(line.split(":", 1)[1].strip() for line in source.splitlines() if line.startswith("Repository:"))
-        ref = link_frames(src / urdf, [m[1] for m in meshes])
+        ref = link_frames(src / urdf, [m[1] for m in meshes], BASES.get(model))
         ours = link_frames(REPO / "robots" / model / "robot.urdf", [m[2] for m in meshes])
+        where = "tests/make_reference_fk.py" if model in given else f"../shared/robot-reference/{folder}/SOURCE.txt"
         lines = [f"# Collision capsules of the {model}, in the link frames of robots/{model}/robot.urdf (m).",
                  f"# Fitted by robots/make_collision.py to the collision meshes of {repo}",
-                 f"# (see ../shared/robot-reference/{folder}/SOURCE.txt for the commit and licence): each link's",
+                 f"# (see {where} for the commit and licence): each link's",
                  "# mesh covered by one capsule, two where they are much smaller, or an oriented box (axes:",
                  "# its three unit axes, as columns) where that is smaller still; every vertex inside.",
                  "links:"]

@@ -156,6 +156,7 @@ def small_plan(robot: str):
 
     logging.getLogger("scanpost").setLevel(logging.ERROR)
     plan = plan_mesh(plane(width=0.12, height=0.08, n=13, m=9), PlanSettings())
-    at = (0.3, -0.06, 0.1) if robot == "abb" else (0.45, -0.06, 0.2)  # the IRB 120 reaches 0.58 m
+    # the IRB 120 reaches 0.58 m; the LR Mate's base frame is at the height of its J2
+    at = {"abb": (0.3, -0.06, 0.1), "fanuc": (0.4, -0.06, -0.2)}.get(robot, (0.45, -0.06, 0.2))
     cell = Cell(part=pose(at, (0, 0, 0)))
     return plan_timed(plan, robot, cell)

@@ -164,7 +164,7 @@ def add_robot(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("robot and cell")
     g.add_argument("--robot", choices=sorted(ALIASES), required=True,
                    help="controller: melfa (default model rv-7frl), kuka or robodk (kr6-r900-sixx), abb "
-                        "(irb120)")
+                        "(irb120), fanuc (lrmate200id)")
     g.add_argument("--robot-model", metavar="M",
                    help="robot model (see 'scanpost robots'), or a folder with robot.urdf and limits.yaml")
     g.add_argument("--cell", metavar="FILE",

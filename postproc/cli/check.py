@@ -1,4 +1,4 @@
-"""``scanpost check PROGRAM --robot melfa|kuka|abb``: is a (hand-edited) program still feasible?"""
+"""``scanpost check PROGRAM --robot melfa|kuka|abb|fanuc``: is a (hand-edited) program still feasible?"""
 
 from __future__ import annotations
 
@@ -12,23 +12,23 @@ from ..errors import InputError
 from ._common import _number, add_part_file, add_verbosity, input_files
 
 #: --robot choice -> program suffix
-PROGRAMS = {"melfa": ".prg", "kuka": ".src", "abb": ".mod"}
+PROGRAMS = {"melfa": ".prg", "kuka": ".src", "abb": ".mod", "fanuc": ".ls"}
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("check", help="check a MELFA, KRL or RAPID program: reach, flags, limits, cycle time",
-                       description="Read a MELFA .prg, KRL .src/.dat or RAPID .mod program (as scanpost writes it, "
-                                   "or edited by hand), solve every position with its configuration "
+    p = sub.add_parser("check", help="check a MELFA, KRL, RAPID or TP program: reach, flags, limits, cycle time",
+                       description="Read a MELFA .prg, KRL .src/.dat, RAPID .mod or FANUC TP .ls program (as "
+                                   "scanpost writes it, or edited by hand), solve every position with its configuration "
                                    "flags, check reach, joint limits, the wrist singularity and "
                                    "continuity along the linear moves, and estimate the cycle time "
                                    "at the programmed speeds. Exit 0: every check holds; 1: one "
                                    "failed (each is named on stderr); 2: the file cannot be read.")
-    p.add_argument("program", metavar="PROGRAM", help="MELFA .prg, KRL .src or RAPID .mod (the .dat and the "
+    p.add_argument("program", metavar="PROGRAM", help="MELFA .prg, KRL .src, RAPID .mod or TP .ls (the .dat and the "
                                                       "called programs are read from beside it)")
     p.add_argument("--robot", choices=list(PROGRAMS), required=True, help="controller language")
     p.add_argument("--robot-model", metavar="MODEL",
-                   help="robot model (default: rv-7frl for melfa, kr6-r900-sixx for kuka, irb120 for abb); "
-                        "'scanpost robots' lists them")
+                   help="robot model (default: rv-7frl for melfa, kr6-r900-sixx for kuka, irb120 for abb, "
+                        "lrmate200id for fanuc); 'scanpost robots' lists them")
     p.add_argument("--report", metavar="FILE.json", help="the findings and figures as JSON")
     p.add_argument("--output-port", type=int, default=1, metavar="N",
                    help="the output that switches the scanner, as the main command's (default 1): "

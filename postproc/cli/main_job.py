@@ -1,4 +1,4 @@
-"""The main job, ``scanpost PART --robot melfa|kuka|abb|robodk``: part in, robot program out.
+"""The main job, ``scanpost PART --robot melfa|kuka|abb|fanuc|robodk``: part in, robot program out.
 
 plan → conditioning → IK → timing → program. The program goes to stdout, or with ``-o`` to
 files written all at once (temporary files, then renames). ``--trajectory`` and ``--report``
@@ -60,7 +60,7 @@ MAIN_RANGES = {
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="scanpost", usage="scanpost PART --robot {melfa,kuka,abb,robodk} [options]",
+        prog="scanpost", usage="scanpost PART --robot {melfa,kuka,abb,fanuc,robodk} [options]",
         description="Plan the scan path of PART, smooth it, solve it on the robot, time it and "
                     "write the robot program (stdout, or -o FILE).")
     add_planning(p)
@@ -98,7 +98,7 @@ def parser() -> argparse.ArgumentParser:
     g = p.add_argument_group("output")
     g.add_argument("-o", "--output", metavar="FILE",
                    help="program file: .prg (melfa), .src (kuka; writes the .dat beside it), "
-                        ".mod (abb), .py (robodk); default: stdout")
+                        ".mod (abb), .ls (fanuc), .py (robodk); default: stdout")
     g.add_argument("--trajectory", metavar="FILE.csv",
                    help="timed trajectory: " + ",".join(TRAJECTORY_COLUMNS[:8]) + ",... "
                         "(s, rad, 0/1; then velocities, accelerations, jerks, TCP speed in m/s)")
@@ -189,7 +189,7 @@ def prepare(args: argparse.Namespace):
         if os.path.splitext(args.fmu)[1].lower() != ".fmu":
             raise InputError("give a .fmu file name", file=args.fmu, stage="settings")
         find_compiler()
-    if args.output and args.robot in ("kuka", "melfa", "abb"):  # names the controller takes
+    if args.output and args.robot in ("kuka", "melfa", "abb", "fanuc"):  # names the controller takes
         dialect(args.robot).check_program_name(os.path.splitext(os.path.basename(args.output))[0], args.output)
     cell = load_cell(args.cell) if args.cell else None
     settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
@@ -212,11 +212,11 @@ def _check_robot(controller: str, model: str) -> None:
     from ..robot.arm import load_robot
 
     robot = load_robot(model)
-    wanted = {"melfa": "melfa", "kuka": "krl", "abb": "rapid"}.get(controller)
+    wanted = {"melfa": "melfa", "kuka": "krl", "abb": "rapid", "fanuc": "tp"}.get(controller)
     if wanted and robot.dialect != wanted:
         raise InputError(f"--robot {controller} writes {wanted.upper()} programs, but the model "
                          f"{robot.name!r} is {robot.kind}", stage="settings")
-    if controller in ("melfa", "kuka", "abb") and robot.opw is None:
+    if controller in ("melfa", "kuka", "abb", "fanuc") and robot.opw is None:
         raise InputError(f"the {controller} configuration flags need a closed-form (OPW) robot "
                          f"model; {robot.name!r} is not one", stage="settings")
 
@@ -357,7 +357,7 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
         for i, (name, text) in enumerate(texts.items()):
             if i == 0:  # the main program: exactly the file asked for
                 name = os.path.basename(output)
-            elif name.lower().endswith((".prg", ".src")):
+            elif name.lower().endswith((".prg", ".src", ".ls")):
                 _keep_others(os.path.join(folder, name), module, program.name)
             files[os.path.join(folder, name)] = text
     elif len(texts) > 1:

@@ -105,7 +105,7 @@ def merged_report(surface: Surface, samples, digitized: list[np.ndarray]) -> dic
 
 def setup_name(robot: str, base: str, k: int) -> str:
     """The program name of set-up ``k`` (1-based; the first keeps ``base``) by the dialect's
-    rules: MELFA capitals and digits (``BASES2``), KRL, RAPID and RoboDK ``base_s2``."""
+    rules: MELFA capitals and digits (``BASES2``), TP ``BASE_S2``, KRL, RAPID and RoboDK ``base_s2``."""
     if k == 1:
         return base
     if robot == "melfa":
@@ -120,6 +120,10 @@ def setup_name(robot: str, base: str, k: int) -> str:
         from ..emit.dialects.rapid import NAME_LIMIT
 
         return base[:NAME_LIMIT - 3] + f"_s{k}"
+    if robot == "fanuc":
+        from ..emit.dialects.tp import NAME_LIMIT
+
+        return base[:NAME_LIMIT - 3] + f"_S{k}"
     return f"{base}_s{k}"
 
 

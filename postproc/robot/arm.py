@@ -24,7 +24,8 @@ from ..errors import InputError
 from .opw import N_BRANCHES, NotOPW, OPWParams
 
 #: the controller names of the CLI and their default model
-ALIASES = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "abb": "irb120", "robodk": "kr6-r900-sixx"}
+ALIASES = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "abb": "irb120", "fanuc": "lrmate200id",
+           "robodk": "kr6-r900-sixx"}
 
 
 def robots_dir() -> Path:

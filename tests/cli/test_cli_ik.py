@@ -67,15 +67,17 @@ def test_unknown_model_and_bad_cell_exit_2(cli, tmp_path):
     cell.write_text("[part]\nplace = 'somewhere'\n")
     run = cli("ik", f, "--robot", "melfa", "--cell", cell)
     assert run.code == 2 and "cell.toml" in run.err and run.out == ""
-    run = cli("ik", f, "--robot", "fanuc")
+    run = cli("ik", f, "--robot", "yaskawa")
     assert run.code == 2 and "--robot" in run.err
 
 
 def test_robots_listing(cli):
     run = cli("robots")
     assert run.code == 0
-    for model in ("rv-7frl", "rv-4fr", "kr6-r900-sixx", "kr16-2", "irb120"):
+    models = {"rv-7frl", "rv-4fr", "kr6-r900-sixx", "kr16-2", "irb120", "lrmate200id"}
+    for model in models:
         assert model in run.out
     assert "reach 907.7 mm" in run.out and "default for --robot melfa" in run.out
+    assert "reach 716.8 mm" in run.out and "default for --robot fanuc" in run.out
     rows = json.loads(cli("robots", "--json").out)
-    assert {r["model"] for r in rows} == {"rv-7frl", "rv-4fr", "kr6-r900-sixx", "kr16-2", "irb120"}
+    assert {r["model"] for r in rows} == models

@@ -1,4 +1,4 @@
-"""Robot programs: MELFA-BASIC, KUKA KRL, ABB RAPID, RoboDK — round trips, conventions, golden files."""
+"""Robot programs: MELFA-BASIC, KUKA KRL, ABB RAPID, FANUC TP, RoboDK — round trips, conventions, golden files."""
 
 from __future__ import annotations
 
@@ -18,10 +18,11 @@ from conftest import REPO, plane, small_plan, write_stl
 
 GOLDEN = REPO / "tests" / "golden"
 PARTS = REPO / "examples" / "parts"
-ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "abb": "irb120", "robodk": "kr6-r900-sixx"}
+ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "abb": "irb120", "fanuc": "lrmate200id",
+          "robodk": "kr6-r900-sixx"}
 
 
-@pytest.fixture(scope="module", params=["melfa", "kuka", "abb", "robodk"])
+@pytest.fixture(scope="module", params=["melfa", "kuka", "abb", "fanuc", "robodk"])
 def generated(request):
     robot = request.param
     tp = small_plan(robot)
@@ -64,7 +65,13 @@ def test_no_text_from_input_adds_a_statement(generated):
     out = dialect(robot).write(bad, tp.robot_plan.robot)
     for name, text in out.items():
         lines = text.splitlines()
-        assert len(lines) == len(files[name].splitlines()) + files[name].count(program.header[-1]), name
+        if robot == "fanuc":  # long texts wrap into more remarks of 32 characters: the rest is the same
+            def code(t):
+                body = [re.sub(r"^\s*\d+:", "", ln) for ln in t.splitlines() if not re.match(r"LINE_COUNT", ln)]
+                return [ln for ln in body if not ln.startswith("  !")]
+            assert code(text) == code(files[name]), name
+        else:
+            assert len(lines) == len(files[name].splitlines()) + files[name].count(program.header[-1]), name
         assert not any(re.match(r"(\d+ )?(DEF evil|END\x0c|import os)", ln) for ln in lines), name
         assert "\x07" not in text and "\u2028" not in text
         if robot != "robodk":
@@ -156,6 +163,36 @@ def test_rapid_program_rules():
         dialect("abb").check_program_name("ENDPROC")
 
 
+def test_tp_program_rules():
+    """The sections in order, LINE_COUNT the /MN lines, numbered 1…n, every position used and
+    defined once with UF 0, UT 1 and a CONFIG, remarks of at most 32 characters, the outputs on
+    the path; a long program split into CALLed sub-programs reads back the same."""
+    tp = small_plan("fanuc")
+    program = build_program(tp, "plate 2.stl")
+    (name, text), = dialect("fanuc").write(program, tp.robot_plan.robot).items()
+    assert name == "PLATE_2.ls"
+    lines = text.splitlines()
+    heads = [ln.split()[0] for ln in lines if ln.startswith("/")]
+    assert heads == ["/PROG", "/ATTR", "/MN", "/POS", "/END"] and lines[0] == "/PROG  PLATE_2"
+    mn = lines[lines.index("/MN") + 1:lines.index("/POS")]
+    assert [int(ln.split(":")[0]) for ln in mn] == list(range(1, len(mn) + 1))
+    assert f"LINE_COUNT\t= {len(mn)};" in lines and all(ln.endswith(" ;") for ln in mn)
+    assert all(len(m.group(1)) <= 32 for m in re.finditer(r"^\s+\d+:  !(.*) ;$", text, re.M))
+    used = [int(n) for n in re.findall(r"^\s+\d+:[JL] P\[(\d+)\]", text, re.M)]
+    defined = [int(n) for n in re.findall(r"^P\[(\d+)\]\{$", text, re.M)]
+    assert used == defined == list(range(1, len(defined) + 1))
+    assert len(re.findall(r"CONFIG : '[NF] [UD] [TB], -?\d, -?\d, -?\d'", text)) == len(program.targets)
+    assert text.count("TB 0.00sec,DO[1]=ON") == tp.robot_plan.plan.path.n_passes
+    with pytest.raises(InputError, match="capital letter"):
+        dialect("fanuc").check_program_name("plate")
+    split = dialect("fanuc").write(dataclasses.replace(program, settings=ProgramSettings(max_positions=3)),
+                                   tp.robot_plan.robot)
+    assert len(split) > 2 and all(dialect("fanuc").is_part_of(t, "PLATE_2") for t in list(split.values())[1:])
+    whole, parts = dialect("fanuc").read({name: text}), dialect("fanuc").read(split)
+    np.testing.assert_allclose(parts.poses, whole.poses, atol=1e-9)
+    assert parts.outputs == whole.outputs
+
+
 def test_melfa_program_rules(tmp_path):
     tp = small_plan("melfa")
     program = build_program(tp, "plate.stl")
@@ -232,7 +269,7 @@ def test_robodk_program_compiles_and_escapes_names():
 _NUMBER = re.compile(r"-?\d+\.\d+")
 
 
-@pytest.mark.parametrize("robot", ["melfa", "kuka", "abb", "robodk"])
+@pytest.mark.parametrize("robot", ["melfa", "kuka", "abb", "fanuc", "robodk"])
 def test_golden_programs(robot):
     """The small plate's programs: the text byte for byte but for the decimals, which may
     differ by 0.05 (mm, °, s: the spline fit and the timing move that little between
@@ -419,7 +456,7 @@ def test_every_program_sets_the_scanners_payload(generated):
     np.testing.assert_allclose(program.payload.cog, (flange_scanner @ [0, 0, -0.045, 1])[:3], atol=1e-12)
     out = dialect(robot).write(dataclasses.replace(program, payload=load), tp.robot_plan.robot)
     text = next(iter(out.values()))
-    first_move = re.search(r"^(\d+ Mov|PTP|    for op|    MoveAbsJ)", text, re.M).start()
+    first_move = re.search(r"^(\d+ Mov|PTP|    for op|    MoveAbsJ|\s+\d+:J )", text, re.M).start()
     if robot == "abb":  # the tooldata's load: kg, centre of gravity mm, its axes and moments
         from postproc.emit.dialects.rapid_read import rotation
 
@@ -431,6 +468,13 @@ def test_every_program_sets_the_scanners_payload(generated):
         assert v[0] == 1.25 and v[8:] == [0.001, 0.002, 0.003]
         np.testing.assert_allclose(v[1:4], cog * 1e3, atol=0.006)
         np.testing.assert_allclose(rotation(v[4:8]), program.tool[:3, :3], atol=1e-5)
+        dialect(robot).parse(out)
+    elif robot == "fanuc":  # the remarks give the payload schedule's values; PAYLOAD[1] selects it
+        m = re.search(r"^\s+\d+:  PAYLOAD\[1\] ;$", text, re.M)
+        assert m and m.start() < first_move
+        x, y, z = (f"{v:.3f}" for v in np.round(cog * 1e3, 3) + 0.0)
+        said = " ".join(re.findall(r"^\s+\d+:  !(.*) ;$", text, re.M))
+        assert f"PAYLOAD 1: 1.250 kg, centre of gravity X {x} Y {y} Z {z} mm on the flange" in said
         dialect(robot).parse(out)
     elif robot == "kuka":
         m = re.search(r"^\$LOAD = \{M ([\d.]+),CM \{X ([-\d.]+),Y ([-\d.]+),Z ([-\d.]+),A ([-\d.]+),B ([-\d.]+),"
@@ -544,15 +588,15 @@ def test_every_dialect_has_the_protocol():
     assert [dialect(n).SUFFIX for n in ("melfa", "kuka", "robodk")] == [".prg", ".src", ".py"]
 
 
-@pytest.mark.parametrize("robot", ["melfa", "kuka", "abb"])
+@pytest.mark.parametrize("robot", ["melfa", "kuka", "abb", "fanuc"])
 def test_every_target_lies_on_the_timed_trajectory(robot, tmp_path):
     """Issue 30: each Cartesian target of the program, as read back, is within 0.5 mm of the
     timed trajectory's TCP (Pinocchio FK of its joints at 250 Hz, the segments between samples)."""
     import postproc
     from postproc.robot.arm import load_robot
 
-    ext = {"melfa": ".prg", "kuka": ".src", "abb": ".mod"}[robot]
-    out = tmp_path / (("PLATE" if robot == "melfa" else "plate") + ext)
+    ext = {"melfa": ".prg", "kuka": ".src", "abb": ".mod", "fanuc": ".ls"}[robot]
+    out = tmp_path / (("PLATE" if robot in ("melfa", "fanuc") else "plate") + ext)
     job = postproc.run_job(PARTS / "test_surface.stl", robot=robot, output=str(out))
     files = {Path(k).name: v for k, v in job.files.items() if Path(k).suffix in (ext, ".dat")}
     back = dialect(robot).read({out.name: files.pop(out.name), **files})

@@ -15,14 +15,14 @@ from postproc.errors import InputError
 
 from conftest import REPO, SHARED
 
-ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "abb": "irb120"}
-MAIN = {"melfa": ".prg", "kuka": ".src", "abb": ".mod"}
-#: the program's name: MELFA names are capitals and digits
-STEM = {"melfa": "PLATE", "kuka": "plate", "abb": "plate"}
+ROBOTS = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "abb": "irb120", "fanuc": "lrmate200id"}
+MAIN = {"melfa": ".prg", "kuka": ".src", "abb": ".mod", "fanuc": ".ls"}
+#: the program's name: MELFA names are capitals and digits, TP's capitals, digits and '_'
+STEM = {"melfa": "PLATE", "kuka": "plate", "abb": "plate", "fanuc": "PLATE"}
 #: check's cycle estimate against the main command's: within 2 % on the MELFA and KUKA arms; on
 #: the IRB 120, whose acceleration limits (MoveIt's defaults) are a tenth of the others', its
 #: runs timed along the programmed points come out slower: 56.56 s against 53.02 s (+6.7 %)
-CYCLE = {"melfa": 0.02, "kuka": 0.02, "abb": 0.08}
+CYCLE = {"melfa": 0.02, "kuka": 0.02, "abb": 0.08, "fanuc": 0.02}
 
 
 PART = REPO / "examples" / "parts" / "test_surface.stl"
@@ -45,7 +45,7 @@ def written(tmp_path_factory, robot: str, *extra: str):
     return _WRITTEN[key]
 
 
-@pytest.fixture(scope="module", params=["melfa", "kuka", "abb"])
+@pytest.fixture(scope="module", params=["melfa", "kuka", "abb", "fanuc"])
 def plate(request, tmp_path_factory):
     """test_surface.stl's program written by the main command, and the cycle time it reported."""
     path, report = written(tmp_path_factory, request.param)
@@ -96,7 +96,8 @@ def test_the_cycle_estimate_of_a_curved_part_is_the_main_commands(cli, tmp_path)
 def _scan_position(path, robot) -> str:
     """Name of a position in the middle of the first pass's scan moves."""
     text = path.read_text()
-    pattern = {"melfa": r"^\d+ Mvs (P\d+)", "kuka": r"^LIN (XP\d+)", "abb": r"^\s+(?:MoveL|TriggL) (p\d+),"}[robot]
+    pattern = {"melfa": r"^\d+ Mvs (P\d+)", "kuka": r"^LIN (XP\d+)", "abb": r"^\s+(?:MoveL|TriggL) (p\d+),",
+               "fanuc": r"^\s+\d+:L (P\[\d+\])"}[robot]
     moves = re.findall(pattern, text, re.M)
     return moves[len(moves) // 4]
 
@@ -105,13 +106,17 @@ def _moved(text: str, robot: str, name: str, axis: int, by: float) -> str:
     """The program text with the position ``name`` moved ``by`` mm along base axis ``axis``."""
     pattern = {"melfa": rf"^({name}=\()([-\d.]+),([-\d.]+),([-\d.]+)",
                "kuka": rf"(DECL E6POS {name}=\{{)X ([-\d.]+),Y ([-\d.]+),Z ([-\d.]+)",
-               "abb": rf"(CONST robtarget {name} := \[\[)([-\d.]+),([-\d.]+),([-\d.]+)"}[robot]
+               "abb": rf"(CONST robtarget {name} := \[\[)([-\d.]+),([-\d.]+),([-\d.]+)",
+               "fanuc": rf"(^{re.escape(name)}\{{\n   GP1:\n.*\n)\tX = *([-\d.]+)  mm,\tY = *([-\d.]+)  mm,\tZ = *"
+                        r"([-\d.]+)  mm"}[robot]
 
     def move(m):
         xyz = [float(v) for v in m.groups()[1:]]
         xyz[axis] += by
         if robot == "kuka":
             return f"{m.group(1)}X {xyz[0]:.4f},Y {xyz[1]:.4f},Z {xyz[2]:.4f}"
+        if robot == "fanuc":
+            return f"{m.group(1)}\tX = {xyz[0]:.3f}  mm,\tY = {xyz[1]:.3f}  mm,\tZ = {xyz[2]:.3f}  mm"
         return m.group(1) + ",".join(f"{v:.3f}" for v in xyz)
     new, n = re.subn(pattern, move, text, flags=re.M)
     assert n == 1
@@ -136,7 +141,7 @@ def test_a_point_moved_out_of_reach_is_named(cli, plate):
     bad = _variant(path, "far", lambda t: _moved(t, robot, name, 0, 2500.0))
     r, rep = check(cli, bad, robot)
     assert r.code == 1
-    assert re.search(rf"FAILED  {name} \(far{MAIN[robot]}:\d+[^)]*\): .*reach", r.err), r.err
+    assert re.search(rf"FAILED  {re.escape(name)} \({bad.name}:\d+[^)]*\): .*reach", r.err), r.err
     assert {f["position"] for f in rep["findings"]} == {name}  # out of reach, and off its pass
     assert rep["cycle_time_s"] is None
 
@@ -178,6 +183,14 @@ def test_hand_edits_are_read_speed_removed_and_added_lines(cli, plate):
         del lines[moves[3]]
         (path.parent / "removed.mod").write_text("\n".join(lines) + "\n")
         names = ["fast.mod", "removed.mod"]
+    if robot == "fanuc":
+        text = path.read_text()
+        edit(path, "FAST.ls", lambda t: t.replace("/PROG  PLATE", "/PROG  FAST").replace("30.0mm/sec", "60mm/sec"))
+        lines = text.replace("/PROG  PLATE", "/PROG  REMOVED").splitlines()
+        moves = [i for i, ln in enumerate(lines) if re.match(r"^\s+\d+:L P\[\d+\] 30.0mm/sec CNT100 ;$", ln)]
+        del lines[moves[3]]
+        (path.parent / "REMOVED.ls").write_text(_renumbered("\n".join(lines) + "\n"))
+        names = ["FAST.ls", "REMOVED.ls"]
     # the fast one scans at 60 mm/s: the check holds it to the scan speed it was written for
     too_fast = check(cli, path.parent / names[0], robot)[0]
     assert too_fast.code == 1 and "above the scan speed 30 mm/s" in too_fast.err, too_fast.err
@@ -191,11 +204,24 @@ def test_hand_edits_are_read_speed_removed_and_added_lines(cli, plate):
         assert results["ADDED.prg"][1]["positions"] == results["REMOVED.prg"][1]["positions"] + 2
 
 
+def _renumbered(text: str) -> str:
+    """A TP program with its /MN lines numbered 1, 2, … again and LINE_COUNT set (as the
+    controller's editor keeps them)."""
+    head, rest = text.split("/MN\n", 1)
+    mn, pos = rest.split("/POS\n", 1)
+    body = [re.sub(r"^\s*\d+:", f"{k:4d}:", ln) for k, ln in enumerate(mn.splitlines(), 1)]
+    head = re.sub(r"LINE_COUNT\t= \d+;", f"LINE_COUNT\t= {len(body)};", head)
+    return head + "/MN\n" + "\n".join(body) + "\n/POS\n" + pos
+
+
 def _variant(path, name: str, change) -> object:
     """A copy of the program (a KRL .src with its .dat, renamed) with ``change`` applied to
     the file that holds the positions; its path."""
     if path.suffix in (".prg", ".mod"):
         return edit(path, name + path.suffix, change)
+    if path.suffix == ".ls":  # TP: the name in /PROG, in capitals
+        renamed = f"/PROG  {name.upper()}"
+        return edit(path, name.upper() + ".ls", lambda t: change(t).replace(f"/PROG  {path.stem}", renamed))
     (path.parent / (name + ".src")).write_text(path.read_text().replace(f"DEF {path.stem}(", f"DEF {name}("))
     dat = path.with_suffix(".dat").read_text().replace(f"DEFDAT {path.stem}", f"DEFDAT {name}")
     assert change(dat) != dat
@@ -229,6 +255,16 @@ def test_wrong_flags_fail_naming_the_position(cli, plate):
         assert re.search(r"(in the configuration 1 it is reachable .* only with the turn flag \d+|"
                          r"with the flags \(1, \d+\) joint \d would be at .*, beyond its limits)",
                          rep["findings"][0]["problem"]), rep["findings"][0]["problem"]
+    elif robot == "fanuc":
+        # the wrist flipped (N → F) at the run-in start: the arm reaches it so (J4 and J6 half a
+        # turn round), and the pass after it, run in that configuration, takes J4 to its limit
+        run_in = re.findall(r"^\s+\d+:J (P\[\d+\])", text, re.M)[2]
+        target = rf"(^{re.escape(run_in)}\{{\n   GP1:\n.*CONFIG : ')N"
+        flipped = _variant(path, "flip", lambda t: re.sub(target, r"\1F", t, flags=re.M))
+        r, rep = check(cli, flipped, robot)
+        assert r.code == 1, r.err
+        first = rep["findings"][0]
+        assert int(first["position"][2:-1]) > int(run_in[2:-1]) and "joint 4 reaches" in first["problem"], first
     else:
         # the wrist flipped in S but not in T: no solution has both
         run_in = re.findall(r"^PTP (XP\d+)", text, re.M)[1]
@@ -247,6 +283,9 @@ def test_joint_limits_fail_and_undefined_positions_are_refused_naming_them(cli, 
     elif robot == "abb":
         over = _variant(path, "over", lambda t: t.replace("jScanHome := [[0.0000,", "jScanHome := [[250.0000,"))
         home = "jScanHome"
+    elif robot == "fanuc":
+        over = _variant(path, "over", lambda t: t.replace("\tJ1=      0.000 deg,", "\tJ1=    250.000 deg,", 1))
+        home = "P[1]"
     else:
         over = _variant(path, "over", lambda t: t.replace("XSCANHOME={A1 0.0000,", "XSCANHOME={A1 250.0000,"))
         home = "XSCANHOME"
@@ -254,12 +293,16 @@ def test_joint_limits_fail_and_undefined_positions_are_refused_naming_them(cli, 
     assert r.code == 1
     assert rep["findings"][0]["position"] == home
     assert "joint 1 at 250.0° is beyond its limits" in rep["findings"][0]["problem"]
-    first = re.search({"melfa": r"^\d+ Mov (P\d+)", "kuka": r"^PTP (XP\d+)", "abb": r"^\s+MoveJ (p\d+),"}[robot],
-                      path.read_text(), re.M).group(1)
-    undefined = _variant(path, "undef", lambda t: re.sub(rf"^(DECL E6POS |  CONST robtarget )?{first}( :)?=.*\n", "",
-                                                         t, flags=re.M))
+    first = re.search({"melfa": r"^\d+ Mov (P\d+)", "kuka": r"^PTP (XP\d+)", "abb": r"^\s+MoveJ (p\d+),",
+                       "fanuc": r"^\s+\d+:J (P\[2\])"}[robot], path.read_text(), re.M).group(1)
+    if robot == "fanuc":
+        undefined = _variant(path, "undef", lambda t: re.sub(r"^P\[2\]\{\n(.*\n){4}\};\n", "", t, flags=re.M))
+    else:
+        undefined = _variant(path, "undef", lambda t: re.sub(rf"^(DECL E6POS |  CONST robtarget )?{first}( :)?=.*\n",
+                                                             "", t, flags=re.M))
     r = cli("check", undefined, "--robot", robot)
-    assert r.code == 2 and re.search(rf"undef{MAIN[robot]}:\d+: read: {first} is not (defined|declared)", r.err), r.err
+    assert r.code == 2 and re.search(rf"{undefined.name}:\d+: read: {re.escape(first)} is not (defined|declared)",
+                                     r.err), r.err
 
 
 def test_linear_move_through_the_wrist_singularity_fails(cli, tmp_path):
@@ -302,12 +345,12 @@ def test_kuka_turn_flags_of_joints_at_zero_match(cli, tmp_path):
 
 def test_split_programs_read_with_their_sub_programs(cli, plate, tmp_path):
     robot, path, cycle, _ = plate
-    main_file = tmp_path / (("SPLIT" if robot == "melfa" else "split") + MAIN[robot])
+    main_file = tmp_path / (("SPLIT" if robot in ("melfa", "fanuc") else "split") + MAIN[robot])
     r = cli(PART, "--robot", robot, "-o", main_file, "--max-positions", "80", "-q")
     assert r.code == 0, r.err
     r, rep = check(cli, main_file, robot)
     assert r.code == 0, r.err
-    assert len(rep["files"]) >= {"melfa": 3, "kuka": 6, "abb": 1}[robot]  # RAPID: one module, never split
+    assert len(rep["files"]) >= {"melfa": 3, "kuka": 6, "abb": 1, "fanuc": 3}[robot]  # RAPID: one module
     assert rep["cycle_time_s"] == pytest.approx(cycle, rel=CYCLE[robot])
 
 
@@ -423,7 +466,7 @@ def _copy(path, folder):
     import shutil
 
     for f in path.parent.iterdir():
-        if f.suffix.lower() in (".prg", ".src", ".dat", ".mod"):
+        if f.suffix.lower() in (".prg", ".src", ".dat", ".mod", ".ls"):
             shutil.copy(f, folder / f.name)
     return folder / path.name
 
@@ -683,24 +726,24 @@ def test_old_programs_with_xhome_are_still_read(cli, tmp_path_factory, tmp_path)
 
 
 def test_readers_refuse_fuzzed_programs_only_with_input_errors(tmp_path_factory):
-    """450 random byte flips, truncations and line edits of written programs: each is read or
+    """600 random byte flips, truncations and line edits of written programs: each is read or
     refused with an InputError naming file:line — never another exception — and a few of the
     ones read are checked without error."""
     import random
 
-    from postproc.emit.dialects import krl, melfa, rapid
+    from postproc.emit.dialects import krl, melfa, rapid, tp
     from postproc.offline.check import check_program
     from postproc.robot.arm import load_robot
 
     rng = random.Random(13)
     sources = {}
-    modules = {"melfa": melfa, "kuka": krl, "abb": rapid}
+    modules = {"melfa": melfa, "kuka": krl, "abb": rapid, "fanuc": tp}
     for robot in modules:
         path = written(tmp_path_factory, robot)[0]
         own = [path] + ([path.with_suffix(".dat")] if robot == "kuka" else [])
         sources[robot] = {f.name: f.read_bytes() for f in own}
     read, refused = [], 0
-    for _ in range(450):
+    for _ in range(600):
         robot = rng.choice(sorted(modules))
         files = dict(sources[robot])
         victim = rng.choice(sorted(files))
@@ -723,10 +766,10 @@ def test_readers_refuse_fuzzed_programs_only_with_input_errors(tmp_path_factory)
             parsed = modules[robot].parse(texts)
         except InputError as exc:
             refused += 1
-            assert re.search(r"^\S+\.(prg|src|dat|mod)(:\d+)?: read: ", str(exc)), str(exc)
+            assert re.search(r"^\S+\.(prg|src|dat|mod|ls)(:\d+)?: read: ", str(exc)), str(exc)
             continue
         read.append((robot, parsed))
-    assert refused > 225 and len(read) > 30
+    assert refused > 300 and len(read) > 40
     robots = {r: load_robot(ROBOTS[r]) for r in ROBOTS}
     for robot, parsed in read[:6]:
         check_program(parsed, robots[robot], modules[robot])
@@ -743,7 +786,7 @@ def test_the_main_command_compares_orientations_only_when_asked(tmp_path_factory
     assert other.read_bytes() == path.read_bytes()
 
 
-@pytest.fixture(scope="module", params=["melfa", "kuka", "abb"])
+@pytest.fixture(scope="module", params=["melfa", "kuka", "abb", "fanuc"])
 def placed(request, tmp_path_factory):
     """test_surface.stl's program with its report and its cell (--save-cell)."""
     from postproc.cli import main
@@ -777,11 +820,13 @@ def test_check_part_fails_a_pass_that_no_longer_scans(cli, placed, tmp_path):
     robot, path, folder = placed
     main = _copy(path, tmp_path)
     lines = main.read_text().splitlines()
-    k = _nth(lines, r"M_Out\(1\)=1$|\$OUT\[1\]=TRUE$|TriggL p\d+, vScan, tScanOn,", 1)
+    k = _nth(lines, r"M_Out\(1\)=1$|\$OUT\[1\]=TRUE$|TriggL p\d+, vScan, tScanOn,|DO\[1\]=ON ;$", 1)
     if robot == "melfa":
         lines[k] = lines[k].replace(" Wth M_Out(1)=1", "")
     elif robot == "abb":
         lines[k] = re.sub(r"TriggL (p\d+), vScan, tScanOn,", r"MoveL \1, vScan,", lines[k])
+    elif robot == "fanuc":
+        lines[k] = lines[k].replace(" TB 0.00sec,DO[1]=ON", "")
     else:
         del lines[k]
     main.write_text("\n".join(lines) + "\n")

@@ -13,7 +13,7 @@ from postproc.robot.arm import list_robots, load_robot
 
 from conftest import REPO, SHARED
 
-MODELS = ["rv-7frl", "rv-4fr", "kr6-r900-sixx", "kr16-2", "irb120"]
+MODELS = ["rv-7frl", "rv-4fr", "kr6-r900-sixx", "kr16-2", "irb120", "lrmate200id"]
 TABLE = json.loads((REPO / "tests" / "data" / "reference_fk.json").read_text())["robots"]
 HAVE_SHARED = (SHARED / "robot-reference").is_dir()
 
@@ -25,9 +25,12 @@ OPW_TABLE = {
     "kr6-r900-sixx": (0.025, -0.035, 0, 0.400, 0.455, 0.420, 0.080, [0, -90, 0, 0, 0, 0], [-1, 1, 1, -1, 1, -1]),
     "kr16-2": (0.260, 0.035, 0, 0.675, 0.680, 0.670, 0.158, [0, -90, 0, 0, 0, 0], [-1, 1, 1, -1, 1, -1]),
     "irb120": (0, -0.070, 0, 0.290, 0.270, 0.302, 0.072, [0, 0, -90, 0, 0, 0], [1] * 6),
+    # not in OPW_DERIVED.txt: read off ROS-Industrial's description (its base frame: c1 = 0)
+    "lrmate200id": (0.050, -0.035, 0, 0.0, 0.330, 0.335, 0.080, [0, 0, -90, 0, 0, 0], [1, 1, -1, -1, -1, -1]),
 }
 #: datasheet reach (wrist centre, mm)
-REACH_MM = {"rv-7frl": 908, "rv-4fr": 515, "kr6-r900-sixx": 901.5, "kr16-2": 1610, "irb120": 580}
+REACH_MM = {"rv-7frl": 908, "rv-4fr": 515, "kr6-r900-sixx": 901.5, "kr16-2": 1610, "irb120": 580,
+            "lrmate200id": 717}
 
 
 def test_shipped_models_and_aliases():
@@ -48,8 +51,10 @@ def test_fk_matches_stored_reference_poses(model):
 @pytest.mark.skipif(not HAVE_SHARED, reason="../shared/robot-reference is not here")
 @pytest.mark.parametrize("model", MODELS)
 def test_fk_matches_reference_urdf_on_random_joints(model):
-    from make_reference_fk import reference_fk
+    from make_reference_fk import REFERENCES, reference_fk
 
+    if not (SHARED / "robot-reference" / REFERENCES[model][0]).exists():
+        pytest.skip(f"the reference of {model} is not in ../shared (its poses are stored)")
     robot = load_robot(model)
     q = np.random.default_rng(7).uniform(robot.limits.lower, robot.limits.upper, (1000, 6))
     np.testing.assert_allclose(robot.fk(q), reference_fk(model, q), atol=1e-9)

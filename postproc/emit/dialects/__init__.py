@@ -2,7 +2,7 @@
 
 Each module has ``write(program: Program) -> dict[str, str]`` (file name → text; the first
 entry is the main program, the one that goes to stdout) and ``read(files) -> ReadBack``.
-MELFA, KRL and RAPID also have ``parse(files) -> ParsedProgram``, the reader that ``read`` and
+MELFA, KRL, RAPID and TP also have ``parse(files) -> ParsedProgram``, the reader that ``read`` and
 ``scanpost check`` share: it takes what ``write`` produces and the usual hand edits of it
 (other speeds, moved, added or removed points and lines, any letter case) and refuses, with the
 file and line, what it does not understand. Writers and readers return data and do no I/O.
@@ -21,7 +21,7 @@ import numpy as np
 from ...errors import InputError
 
 #: --robot choice -> dialect module
-BY_ROBOT = {"melfa": "melfa", "kuka": "krl", "abb": "rapid", "robodk": "robodk"}
+BY_ROBOT = {"melfa": "melfa", "kuka": "krl", "abb": "rapid", "fanuc": "tp", "robodk": "robodk"}
 
 
 @runtime_checkable
@@ -56,7 +56,7 @@ class CheckedDialect(Dialect, Protocol):
 
 
 def dialect(name: str) -> Dialect:
-    """The dialect module for a --robot choice (melfa, kuka, abb, robodk) or a dialect name."""
+    """The dialect module for a --robot choice (melfa, kuka, abb, fanuc, robodk) or a dialect name."""
     return importlib.import_module(f".{BY_ROBOT.get(name, name)}", __name__)
 
 
