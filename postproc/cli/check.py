@@ -17,12 +17,12 @@ PROGRAMS = {"melfa": ".prg", "kuka": ".src", "abb": ".mod", "fanuc": ".ls"}
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("check", help="check a MELFA, KRL, RAPID or TP program: reach, flags, limits, cycle time",
-                       description="Read a MELFA .prg, KRL .src/.dat, RAPID .mod or FANUC TP .ls program (as "
-                                   "scanpost writes it, or edited by hand), solve every position with its configuration "
-                                   "flags, check reach, joint limits, the wrist singularity and "
-                                   "continuity along the linear moves, and estimate the cycle time "
-                                   "at the programmed speeds. Exit 0: every check holds; 1: one "
-                                   "failed (each is named on stderr); 2: the file cannot be read.")
+                       description="Read a MELFA .prg, KRL .src/.dat, RAPID .mod or FANUC TP .ls program "
+                                   "(as scanpost writes it, or edited by hand), solve every position with its "
+                                   "configuration flags, check reach, joint limits, the wrist singularity and "
+                                   "continuity along the linear moves, and estimate the cycle time at the "
+                                   "programmed speeds. Exit 0: every check holds; 1: one failed (each is named on "
+                                   "stderr); 2: the file cannot be read.")
     p.add_argument("program", metavar="PROGRAM", help="MELFA .prg, KRL .src, RAPID .mod or TP .ls (the .dat and the "
                                                       "called programs are read from beside it)")
     p.add_argument("--robot", choices=list(PROGRAMS), required=True, help="controller language")
