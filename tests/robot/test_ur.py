@@ -1,0 +1,85 @@
+"""The closed-form UR kinematics (postproc/robot/ur.py): the DH forward kinematics against UR's
+ROS description, and the inverse kinematics' eight branches."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from postproc.robot import ur
+
+from conftest import SHARED
+
+#: joints (rad) and the UR5e's tool0 in its base frame (3 × 4 rows, m) from UR's ROS description
+#: (Universal_Robots_ROS2_Description 2.4.5, config/ur5e/default_kinematics.yaml, the chain of
+#: ur_macro.xacro), computed for these tests
+REFERENCE = [
+    ([0.3, -1.2, 1.4, -0.8, 1.1, 0.2],
+     [0.715806081, 0.405293734, -0.568646325, -0.58536289, -0.692852617, 0.310705245, -0.650705388,
+      -0.367896275, -0.087045421, 0.859766968, 0.503213528, 0.448532607]),
+    ([-2.0, -0.4, -1.9, 2.5, -0.7, 3.0],
+     [-0.259435699, -0.120493016, -0.958214251, -0.17073395, 0.965684291, -0.04482068, -0.255822119,
+      0.130315398, -0.012123035, -0.99170184, 0.127986297, 0.535503177]),
+    ([1.0, -2.2, 0.5, 0.3, 2.2, -1.4],
+     [-0.418246232, 0.707666928, -0.569453781, 0.164805753, -0.905714979, -0.372479211, 0.202335399,
+      0.118441046, -0.068923625, 0.600388838, 0.796732563, 0.957450749]),
+]
+
+
+def test_dh_table_matches_the_ros_description_poses():
+    """UR's DH table (FORMATS: d1 0.1625, a2 −0.425, a3 −0.3922, d4 0.1333, d5 0.0997, d6
+    0.0996) gives the ROS description's tool0 to within 1 µm (its angles are written to 9
+    digits) — far inside the 0.1 mm asked."""
+    for q, rows in REFERENCE:
+        got = ur.fk(ur.UR5E, np.array([q]))[0, :3, :]
+        np.testing.assert_allclose(got, np.reshape(rows, (3, 4)), atol=1e-6)
+
+
+@pytest.mark.skipif(not (SHARED / "robot-reference" / "ur5e" / "default_kinematics.yaml").exists(),
+                    reason="../shared/robot-reference is not here")
+def test_dh_table_matches_the_ros_description_on_random_joints():
+    import yaml
+
+    from postproc.robot.cell import pose
+
+    k = yaml.safe_load((SHARED / "robot-reference" / "ur5e" / "default_kinematics.yaml").read_text())["kinematics"]
+    chain = [pose((k[n]["x"], k[n]["y"], k[n]["z"]), (k[n]["roll"], k[n]["pitch"], k[n]["yaw"]))
+             for n in ("shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3")]
+    # wrist_3 → flange → tool0, as ur_macro.xacro has them; base_link and base are half a turn
+    # apart about z either way, so the DH base frame is the description's 'base'
+    tip = pose((0, 0, 0), (0, -math.pi / 2, -math.pi / 2)) @ pose((0, 0, 0), (math.pi / 2, 0, math.pi / 2))
+    q = np.random.default_rng(4).uniform(-math.pi, math.pi, (300, 6))
+    for qi, got in zip(q, ur.fk(ur.UR5E, q)):
+        t = np.eye(4)
+        for link, angle in zip(chain, qi):
+            c, s = math.cos(angle), math.sin(angle)
+            t = t @ link @ np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+        np.testing.assert_allclose(got, t @ tip, atol=1e-6)
+
+
+def test_ik_branches_reach_the_pose_and_hold_the_joints_they_came_from():
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-math.pi, math.pi, (3000, 6))
+    poses = ur.fk(ur.UR5E, q)
+    sol = ur.ik(ur.UR5E, poses)
+    assert sol.shape == (3000, ur.N_BRANCHES, 6)
+    valid = ~np.isnan(sol[..., 0])
+    assert not np.isnan(sol[valid]).any() and (np.abs(sol[valid]) <= math.pi + 1e-12).all()
+    reached = ur.fk(ur.UR5E, sol[valid])
+    np.testing.assert_allclose(reached, np.repeat(poses[:, None], ur.N_BRANCHES, 1)[valid], atol=1e-9)
+    back = np.abs((sol - q[:, None] + math.pi) % (2 * math.pi) - math.pi).max(axis=-1)
+    assert (np.nanmin(back, axis=1) < 1e-7).all()  # the joints each pose came from are a branch
+    assert valid.sum(axis=1).mean() > 6.5  # most poses have all eight
+
+
+def test_ik_of_a_pose_out_of_reach_is_nan_and_the_wrist_singularity_is_solved():
+    far = np.eye(4)
+    far[:3, 3] = [1.5, 0.0, 0.2]
+    assert np.isnan(ur.ik(ur.UR5E, far[None])).all()
+    q = np.array([[0.4, -1.0, 1.2, -0.3, 0.0, 0.5]])  # θ5 = 0: θ6 is free (0 returned)
+    sol = ur.ik(ur.UR5E, ur.fk(ur.UR5E, q))[0]
+    ok = sol[~np.isnan(sol[:, 0])]
+    assert len(ok)
+    np.testing.assert_allclose(ur.fk(ur.UR5E, ok), np.repeat(ur.fk(ur.UR5E, q), len(ok), 0), atol=1e-9)
