@@ -460,7 +460,7 @@ def test_every_program_sets_the_scanners_payload(generated):
     if robot == "abb":  # the tooldata's load: kg, centre of gravity mm, its axes and moments
         from postproc.emit.dialects.rapid_read import rotation
 
-        m = re.search(r"^  PERS tooldata tScan := \[TRUE,\[\[[^]]*\],\[[^]]*\]\],\[([\d.]+),\[([-\d.]+),([-\d.]+),"
+        m = re.search(r"^  PERS tooldata tScan := \[TRUE,\[\[[^]]*\],\[[^]]*\]\],\s*\[([\d.]+),\[([-\d.]+),([-\d.]+),"
                       r"([-\d.]+)\],\[([-\d.]+),([-\d.]+),([-\d.]+),([-\d.]+)\],([\d.]+),([\d.]+),([\d.]+)\]\];",
                       text, re.M)
         assert m and m.start() < first_move

@@ -7,7 +7,9 @@ MODULE plate
   ! positions: TCP in the robot base frame (wobj0), mm; orientation quaternion [q1 scalar, q2, q3, q4];
   ! confdata [cf1, cf4, cf6, cfx]; the scanner tool tScan on tool0 (its load: kg, mm, kg*m2)
   ! the scanner trigger: digital output do1 (define it in the I/O configuration)
-  PERS tooldata tScan := [TRUE,[[0.000,0.000,160.000],[1.000000,0.000000,0.000000,0.000000]],[0.500,[0.00,0.00,55.00],[1.000000,0.000000,0.000000,0.000000],0.000000,0.000000,0.000000]]; ! payload: Kreon Zephyr II
+  ! payload: Kreon Zephyr II
+  PERS tooldata tScan := [TRUE,[[0.000,0.000,160.000],[1.000000,0.000000,0.000000,0.000000]],
+    [0.500,[0.00,0.00,55.00],[1.000000,0.000000,0.000000,0.000000],0.000000,0.000000,0.000000]];
   CONST jointtarget jScanHome := [[0.0000,0.0000,0.0000,0.0000,90.0000,0.0000],[9E9,9E9,9E9,9E9,9E9,9E9]];
   CONST speeddata vScan := [30.00,500,5000,1000];
   VAR triggdata tScanOn;

@@ -116,8 +116,8 @@ def robtarget(pose: np.ndarray, conf: tuple[int, int, int, int]) -> str:
 
 
 def tooldata(tool: np.ndarray, payload: Payload | None) -> str:
-    """``[TRUE,[[x,y,z],[q..]],[mass,[cx,cy,cz],[aom],ix,iy,iz]]`` (the controller needs a mass
-    above 0: without a payload, 0.001 kg at the flange)."""
+    """``[TRUE,[[x,y,z],[q..]],[mass,[cx,cy,cz],[aom],ix,iy,iz]]`` over two lines (the controller
+    needs a mass above 0: without a payload, 0.001 kg at the flange)."""
     if payload is None:
         load = "[0.001,[0,0,0.001],[1,0,0,0],0,0,0]"
     else:
@@ -125,7 +125,7 @@ def tooldata(tool: np.ndarray, payload: Payload | None) -> str:
         aom = ",".join(_num(v, 6) for v in quaternion(payload.axes))
         ix, iy, iz = (_num(v, 6) for v in payload.inertia)
         load = f"[{_num(max(payload.mass, 0.001), 3)},[{cog}],[{aom}],{ix},{iy},{iz}]"
-    return f"[TRUE,{_pose(tool)},{load}]"
+    return f"[TRUE,{_pose(tool)},\n    {load}]"  # the load on a line of its own
 
 
 def speeddata(speed: float) -> str:
@@ -187,8 +187,8 @@ def write(program: Program, robot) -> dict[str, str]:
         "  ! confdata [cf1, cf4, cf6, cfx]; the scanner tool tScan on tool0 (its load: kg, mm, kg*m2)",
         f"  ! the scanner trigger: digital output {do} (define it in the I/O configuration)",
     ]
-    payload = "" if program.payload is None else f" ! payload: {one_line(program.payload.name)}"
-    decl = [f"  PERS tooldata {TOOL} := {tooldata(program.tool, program.payload)};{payload}",
+    payload = [] if program.payload is None else [f"  ! payload: {one_line(program.payload.name)}"]
+    decl = payload + [f"  PERS tooldata {TOOL} := {tooldata(program.tool, program.payload)};",
             f"  CONST jointtarget {HOME} := [[{','.join(_num(v, 4) for v in np.degrees(program.home))}],{NO_AXES}];"]
     decl += [f"  CONST speeddata {nm} := {speeddata(v)};" for v, nm in speeds.items()]
     decl += [f"  VAR triggdata {t};" for t in TRIGGERS]

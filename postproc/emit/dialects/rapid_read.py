@@ -179,13 +179,15 @@ def _statements(fname: str, text: str) -> list[_Statement]:
         if not buf.strip() and re.match(r"\s*(MODULE|ENDMODULE|(LOCAL\s+)?PROC|ENDPROC)\b", code, re.I):
             out.append(_Statement(fname, no, code.strip()))
             continue
-        for part in _split(code, ";")[:-1] if ";" in code else []:
-            out.append(_Statement(fname, start if buf.strip() else no, buf + " " + part))
-            buf = ""
-        rest = _split(code, ";")[-1]
-        if rest.strip():
-            start = no if not buf.strip() else start
-            buf += " " + rest
+        if not buf.strip():
+            start = no
+        buf += " " + code
+        if ";" in code:  # the statements the text so far ends (split outside brackets and strings)
+            parts = _split(buf, ";")
+            for part in parts[:-1]:
+                out.append(_Statement(fname, start, part))
+                start = no
+            buf = parts[-1]
     if buf.strip():
         raise InputError(f"a statement without its ';': {' '.join(buf.split())[:60]!r}", file=f"{fname}:{start}",
                          stage="read")
