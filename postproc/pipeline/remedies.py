@@ -64,8 +64,9 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     tried, exc = last
     if exc.nothing:  # no pass within reach of any placement: nothing to lean or leave out
         raise failure
-    if viewed and exc.unreachable:  # the passes out of reach, leaned over the part (the rest kept)
-        lean = sorted(set(exc.unreachable))
+    fills = _fill_passes(tried)
+    if viewed and set(exc.unreachable) - fills:  # the passes out of reach, leaned over the part (the rest kept)
+        lean = sorted(set(exc.unreachable) - fills)  # (a fill pass leans as its planning leaned it)
         for _ in range(LEAN_ROUNDS):  # each try is a placement search; then those it names too
             rows = np.isin(tried.path.pass_index, lean)
             turned = tilt_towards(tried.path, up, TILT_CAPS[1])
@@ -93,12 +94,12 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
         left = sorted(set(exc.unreachable))
         if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
             raise failure
-        if viewed:  # the passes that look sideways go first: without them the tops may be reached
+        if viewed:  # fill passes go first, then those that look sideways: without them the tops may be reached
             path = tried.path
             facing = np.bincount(path.pass_index, weights=-(path.beam_axis @ up), minlength=path.n_passes) \
                 / np.maximum(np.bincount(path.pass_index, minlength=path.n_passes), 1)
             sideways = [p for p in left if facing[p] < math.cos(TOP_VIEW)]
-            left = sideways or left
+            left = [p for p in left if p in _fill_passes(tried)] or sideways or left
         kept = _drop_passes(tried, left)
         log.log(logging.WARNING if warn else logging.INFO, "%s: placement: %s; leaving %d of %d passes out "
                 "(their area is reported as unreachable)%s", os.path.basename(plan.surface.source), exc.problem,
@@ -111,6 +112,25 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
                 raise
             tried, exc = kept, again
     raise failure
+
+
+def _fill_passes(plan: Plan) -> set[int]:
+    """The passes (0-based) of the plan's fill passes (:mod:`postproc.planning.fill`)."""
+    path = plan.path
+    if path.patch_index is None or not plan.patches:
+        return set()
+    fill = np.array([p.fill for p in plan.patches] + [False])
+    return set(np.unique(path.pass_index[fill[path.patch_index]]).tolist())
+
+
+def _only_fills_dropped(plan: Plan) -> bool:
+    """True where every pass the plan left out for the robot's reach was a fill pass: the plan
+    of the patches themselves is whole."""
+    d = plan.dropped
+    if d is None or not len(d.position) or d.patch_index is None or not plan.patches:
+        return False
+    fill = np.array([p.fill for p in plan.patches] + [False])
+    return bool(fill[d.patch_index].all())
 
 
 def _from(cell, failed):
@@ -175,8 +195,8 @@ def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
     except CheckError as exc:
         got, failure = None, exc
 
-    def dropped(solved: Plan) -> bool:
-        return solved.dropped is not None and len(solved.dropped.position) > 0
+    def dropped(solved: Plan) -> bool:  # passes of the patches lost (fill passes are extras)
+        return solved.dropped is not None and len(solved.dropped.position) > 0 and not _only_fills_dropped(solved)
 
     def warned(solved):
         if dropped(solved[0]):

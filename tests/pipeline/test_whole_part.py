@@ -357,3 +357,22 @@ def test_placement_takes_a_path_with_a_pass_number_missing():
                               patch_index=None if p.patch_index is None else p.patch_index[keep])
     rp = plan_robot(dataclasses.replace(plan, path=gap), "rv-7frl")
     assert np.isfinite(rp.joints.q).all() and len(rp.joints.q) == int(keep.sum())
+
+
+def test_fill_passes_are_extras_to_the_reach_remedies():
+    """A fill pass out of reach is left out before any pass of a patch, and a plan that lost
+    only fill passes is whole: the paper's plan is not solved again for it (issue 27: the
+    tray's main command had gone from 5.8 to 13.6 s for one fill pass the arm does not reach)."""
+    from types import SimpleNamespace
+
+    from postproc.pipeline.remedies import _fill_passes, _only_fills_dropped
+
+    patches = [SimpleNamespace(fill=False), SimpleNamespace(fill=True), SimpleNamespace(fill=False)]
+    path = SimpleNamespace(pass_index=np.array([0, 0, 1, 1, 2, 3]), patch_index=np.array([0, 0, 0, 0, 1, 2]))
+    plan = SimpleNamespace(path=path, patches=patches, dropped=None)
+    assert _fill_passes(plan) == {2}
+    assert not _only_fills_dropped(plan)
+    plan.dropped = SimpleNamespace(position=np.zeros((2, 3)), patch_index=np.array([1, 1]))
+    assert _only_fills_dropped(plan)
+    plan.dropped = SimpleNamespace(position=np.zeros((2, 3)), patch_index=np.array([1, 2]))
+    assert not _only_fills_dropped(plan)
