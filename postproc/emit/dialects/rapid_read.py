@@ -118,6 +118,43 @@ def _robtarget(value) -> tuple[np.ndarray, tuple[int, int]]:
     return _frame(v), (cfx, (cf1 & 0xF) | ((cf4 & 0xF) << 4) | ((cf6 & 0xF) << 8))
 
 
+def _jointtarget(value) -> np.ndarray:
+    """(6,) rad of a jointtarget's value (degrees)."""
+    v = _shape(value, (6, 6), "a jointtarget [[j1..j6],[eax_a..eax_f]]")
+    return np.radians(np.asarray(v[0], float))
+
+
+def _tooldata(value) -> np.ndarray:
+    """(4, 4) m: the TCP of a tooldata's value; Refused for a stationary tool or no mass."""
+    v = _shape(value, (None, (3, 4), (None, 3, 4, None, None, None)),
+               "a tooldata [robhold,[[x,y,z],[q1..q4]],[mass,[cx,cy,cz],[q1..q4],ix,iy,iz]]")
+    if v[0] is not True:
+        raise Refused("a tool the robot does not hold (robhold FALSE: a stationary tool) is not supported")
+    in_range("the tool's mass", float(v[2][0]), 0.0)
+    rotation(v[2][2])
+    return _frame(v[1])
+
+
+def _speeddata(value) -> float:
+    """The TCP speed (m/s) of a speeddata's value."""
+    v = _shape(value, (None,) * 4, "a speeddata [v_tcp,v_ori,v_leax,v_reax]")
+    for k, x in zip(("v_tcp", "v_ori", "v_leax", "v_reax"), v):
+        in_range(f"the speeddata's {k}", float(x), 0.0)
+    return float(v[0]) * 1e-3
+
+
+def _zonedata(value) -> bool:
+    """Whether a zonedata's value blends (not finep)."""
+    if not isinstance(value, list) or len(value) != 7 or not isinstance(value[0], bool):
+        raise Refused("a zonedata is [finep, pzone_tcp, pzone_ori, pzone_eax, zone_ori, zone_leax, zone_reax]")
+    return not value[0]
+
+
+#: the check of a declared value, by its type
+_CHECKS = {"ROBTARGET": _robtarget, "JOINTTARGET": _jointtarget, "TOOLDATA": _tooldata, "SPEEDDATA": _speeddata,
+           "ZONEDATA": _zonedata}
+
+
 def parse(files: dict[str, str]) -> ParsedProgram:
     """Read a RAPID module (``{file name: text}``; the first).
 
@@ -258,6 +295,11 @@ class _Reader:
             raise st.bad(f"cannot read the value ({exc})") from None
         if typ in _TYPES[:5] and value is None:
             raise st.bad(f"the {typ.lower()} {name} has no value")
+        if typ in _CHECKS:
+            try:
+                _CHECKS[typ](value)
+            except Refused as exc:
+                raise st.bad(f"cannot read the {typ.lower()} {name} ({exc})") from None
         if typ not in _TYPES:
             self.notes.append(f"{st.where}: {kind} {typ.lower()} {name} not used by the check")
         self.data[name.upper()] = (typ, value, st.where)
@@ -405,8 +447,7 @@ class _Reader:
         kind = "joint" if word in ("MOVEABSJ", "MOVEJ") else "linear"
         pose = q = flags = None
         if word == "MOVEABSJ":
-            value = _shape(self._value(target, "JOINTTARGET"), (6, 6), "a jointtarget [[j1..j6],[eax_a..eax_f]]")
-            q = np.radians(np.asarray(value[0], float))
+            q = _jointtarget(self._value(target, "JOINTTARGET"))
         else:
             pose, flags = _robtarget(self._value(target, "ROBTARGET"))
         v = self._speed(speed) if kind == "linear" else float("nan")
@@ -427,12 +468,7 @@ class _Reader:
         if name.lower() == "tool0":
             pose = np.eye(4)
         else:
-            value = _shape(self._value(name, "TOOLDATA"), (None, (3, 4), (None, 3, 4, None, None, None)),
-                           "a tooldata [robhold,[[x,y,z],[q1..q4]],[mass,[cx,cy,cz],[q1..q4],ix,iy,iz]]")
-            if value[0] is not True:
-                raise st.bad("a tool the robot does not hold (robhold FALSE: a stationary tool) is not supported")
-            in_range("the tool's mass", float(value[2][0]), 0.0)
-            pose = _frame(value[1])
+            pose = _tooldata(self._value(name, "TOOLDATA"))
         if self.tool is not None and (name.upper() != self.tool_name or not np.allclose(pose, self.tool)):
             raise st.bad("a tool change after the first move is not supported")
         self.tool, self.tool_name = pose, name.upper()
@@ -441,18 +477,12 @@ class _Reader:
         m = _SPEED.match(text)
         if m and text.upper() not in self.data:
             return (7000.0 if m.group(1).upper() == "MAX" else float(m.group(1))) * 1e-3
-        value = _shape(self._value(text, "SPEEDDATA"), (None,) * 4, "a speeddata [v_tcp,v_ori,v_leax,v_reax]")
-        for k, v in zip(("v_tcp", "v_ori", "v_leax", "v_reax"), value):
-            in_range(f"the speeddata's {k}", float(v), 0.0)
-        return float(value[0]) * 1e-3
+        return _speeddata(self._value(text, "SPEEDDATA"))
 
     def _blend(self, text: str) -> bool:
         if _ZONE.match(text) and text.upper() not in self.data:
             return text.upper() != "FINE"
-        value = self._value(text, "ZONEDATA")
-        if not isinstance(value, list) or len(value) != 7 or not isinstance(value[0], bool):
-            raise Refused("a zonedata is [finep, pzone_tcp, pzone_ori, pzone_eax, zone_ori, zone_leax, zone_reax]")
-        return not value[0]
+        return _zonedata(self._value(text, "ZONEDATA"))
 
     _WORDS = {"SETDO": set_do, "SET": set_reset, "RESET": set_reset, "VELSET": vel_set, "ACCSET": acc_set,
               "WAITTIME": wait_time, "TRIGGIO": trigg, "TRIGGEQUIP": trigg, "MOVEABSJ": move, "MOVEJ": move,

@@ -121,7 +121,13 @@ def _sections(fname: str, text: str) -> tuple[str, list[tuple[int, str]], dict]:
             raise InputError(f"P[{n}] is defined twice", file=where, stage="read")
         try:
             positions[n] = _position(m.group(2))
-        except Refused as exc:
+        except Refused as exc:  # named at the line of the field it is about, if it says which
+            keys = ("CONFIG", "UF", "UT", "X", "Y", "Z", "W", "P", "R") + tuple(f"J{j}" for j in range(1, 7))
+            key = next((k for k in keys if re.search(rf"\b{k}\b", str(exc))), None)
+            at = re.search(rf"\b{key}\s*[:=]", m.group(2)) if key else None
+            if at:
+                start = marks["/POS"] + 2 + text_pos[:m.start(2) + at.start()].count(chr(10))
+                where = f"{fname}:{start}"
             raise InputError(f"cannot read P[{n}] ({exc})", file=where, stage="read") from None
     return name, code, positions
 
