@@ -185,9 +185,9 @@ def test_hand_edits_are_read_speed_removed_and_added_lines(cli, plate):
         names = ["fast.mod", "removed.mod"]
     if robot == "fanuc":
         text = path.read_text()
-        edit(path, "FAST.ls", lambda t: t.replace("/PROG  PLATE", "/PROG  FAST").replace("30.0mm/sec", "60mm/sec"))
+        edit(path, "FAST.ls", lambda t: t.replace("/PROG  PLATE", "/PROG  FAST").replace("30mm/sec", "60mm/sec"))
         lines = text.replace("/PROG  PLATE", "/PROG  REMOVED").splitlines()
-        moves = [i for i, ln in enumerate(lines) if re.match(r"^\s+\d+:L P\[\d+\] 30.0mm/sec CNT100 ;$", ln)]
+        moves = [i for i, ln in enumerate(lines) if re.match(r"^\s+\d+:L P\[\d+\] 30mm/sec CNT100 ;$", ln)]
         del lines[moves[3]]
         (path.parent / "REMOVED.ls").write_text(_renumbered("\n".join(lines) + "\n"))
         names = ["FAST.ls", "REMOVED.ls"]

@@ -63,6 +63,13 @@ def config_text(robot, q: np.ndarray) -> str:
     return f"'{'N' if q[4] <= 0 else 'F'} {'U' if up[0] else 'D'} {'T' if front[0] else 'B'}, {t1}, {t4}, {t6}'"
 
 
+def _speed(v: float) -> str:
+    """A linear speed (m/s) as the move writes it in mm/sec: a whole number where it is one,
+    else to 0.1 mm/s (whether the controller takes decimals there is unconfirmed: check)."""
+    mm = round(v * 1e3, 1)
+    return f"{mm:.0f}" if mm == round(mm) else f"{mm:.1f}"
+
+
 def _num(x: float) -> str:
     return f"{round(float(x), 3) + 0.0:.3f}"
 
@@ -115,7 +122,7 @@ def _body(steps: list[Step], robot, positions: list[list[str]], override: str) -
         if step.kind == "movej":
             lines.append(f"J P[{n}] {override}% FINE")
             continue
-        move = f"L P[{n}] {step.speed * 1e3:.1f}mm/sec {'CNT100' if step.blend else 'FINE'}"
+        move = f"L P[{n}] {_speed(step.speed)}mm/sec {'CNT100' if step.blend else 'FINE'}"
         if after is not None and after.output is not None:  # at this move's end: the next one's start
             if after.delay:
                 raise InputError("TP: the trigger delay must be 0 here (the switching is moved along the path "
