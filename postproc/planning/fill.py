@@ -170,7 +170,9 @@ def _spine(points: np.ndarray, normals: np.ndarray, spacing: float, step: float,
                      pos[-1] + np.outer(np.arange(1, ends + 1), pos[-1] - pos[-2])])
     d = np.gradient(pos, axis=0)
     d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
-    nrm = np.array([normals[i].mean(axis=0) for i in tree.query_ball_point(pos, reach)])
+    nearest = tree.query(pos)[1]  # where no sample is within reach (a long run-on): the nearest's
+    nrm = np.array([normals[i].mean(axis=0) if i else normals[k]
+                    for i, k in zip(tree.query_ball_point(pos, reach), nearest)])
     nrm -= np.einsum("ij,ij->i", nrm, d)[:, None] * d
     nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
     return pos, nrm, d
