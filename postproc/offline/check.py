@@ -409,29 +409,32 @@ SPIKE = math.radians(120.0)
 
 
 def _spikes(moves, port: int) -> list[Finding]:
-    """A finding for each target of a linear move with the scanner ``port`` on, between two
-    others, where the path turns back by more than :data:`SPIKE`: a scan path runs on along its
-    pass, so such a target is off it (moved by hand)."""
+    """A finding for each target where the path turns back by more than :data:`SPIKE` and
+    the scanner ``port`` is on along the move to it or the move from it (the first and the last
+    scan targets included): a scan path runs on along its pass, so such a target is off it
+    (moved by hand). The targets are followed from each joint move's on, along the linear moves."""
     found: list[Finding] = []
-    on, last = False, []  # the scanning moves just before
+    on, chain = False, []  # (move, scanning) since the last joint move, that one first
     for mv in moves:
         if mv.output is not None and mv.output[0] == port:
             on = mv.output[1]
-        if not (on and mv.kind == "linear" and mv.pose is not None):
-            last = []
+        if mv.pose is None or mv.kind == "joint":
+            chain = [] if mv.pose is None else [(mv, False)]
             continue
-        if len(last) == 2:
-            a, b = last
-            u, v = b.pose[:3, 3] - a.pose[:3, 3], mv.pose[:3, 3] - b.pose[:3, 3]
-            nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
-            if nu > 1e-6 and nv > 1e-6:
-                turn = math.acos(float(np.clip(u @ v / (nu * nv), -1.0, 1.0)))
-                if turn > SPIKE:
-                    found.append(Finding(b.name, b.where, f"the scanning path turns back by {_deg(turn)} at it "
-                                                          f"({nu * 1e3:.1f} mm from the target before, "
-                                                          f"{nv * 1e3:.1f} mm to the one after): a scan target "
-                                                          "moved off its pass?"))
-        last = (last + [mv])[-2:]
+        chain.append((mv, on))
+        if len(chain) < 3:
+            continue
+        (a, _), (b, b_on), (c, c_on) = chain[-3:]
+        if not (b_on or c_on):
+            continue
+        u, v = b.pose[:3, 3] - a.pose[:3, 3], c.pose[:3, 3] - b.pose[:3, 3]
+        nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
+        if nu > 1e-6 and nv > 1e-6:
+            turn = math.acos(float(np.clip(u @ v / (nu * nv), -1.0, 1.0)))
+            if turn > SPIKE:
+                found.append(Finding(b.name, b.where, f"the scanning path turns back by {_deg(turn)} at it "
+                                                      f"({nu * 1e3:.1f} mm from the target before, {nv * 1e3:.1f} "
+                                                      "mm to the one after): a scan target moved off its pass?"))
     return found
 
 

@@ -123,11 +123,32 @@ def _moved(text: str, robot: str, name: str, axis: int, by: float) -> str:
     return new
 
 
+def _scan_ends(path, robot) -> list[str]:
+    """The first two and the last scan targets of the first pass (scan start, the first point
+    after it, the last before the run-out)."""
+    text = path.read_text()
+    pattern = {"melfa": r"^\d+ (Mov|Mvs) (P\d+)", "kuka": r"^(PTP|LIN) (XP\d+)", "abb": r"^\s+(MoveJ|MoveL|TriggL) (p\d+),",
+               "fanuc": r"^\s+\d+:(J|L) (P\[\d+\])"}[robot]
+    moves = re.findall(pattern, text, re.M)
+    first = next(i for i, (kind, _) in enumerate(moves) if kind.upper() not in ("MOV", "PTP", "MOVEJ", "J"))
+    last = next(i for i in range(first, len(moves)) if moves[i][0].upper() in ("MOV", "PTP", "MOVEJ", "J")) - 2
+    return [moves[first][1], moves[first + 1][1], moves[last][1]]
+
+
 @pytest.mark.parametrize("axis", [0, 1, 2])
-def test_a_scan_target_moved_50_mm_fails_naming_it(cli, plate, axis):
+@pytest.mark.parametrize("where", ["middle", "ends"])
+def test_a_scan_target_moved_50_mm_fails_naming_it(cli, plate, axis, where):
     """Issue 30: one scan target moved 50 mm (along x, y or z of the base) makes the scanning
-    path turn back at it: the check fails there, whichever the dialect."""
+    path turn back at it: the check fails there, whichever the dialect — in the middle of a
+    pass and at its ends (the scan start, the point after it, the last before the run-out)."""
     robot, path, _, _ = plate
+    if where == "ends":
+        for k, name in enumerate(_scan_ends(path, robot)):
+            bad = _variant(path, f"end{axis}{k}", lambda t, n=name: _moved(t, robot, n, axis, 50.0))
+            r, rep = check(cli, bad, robot)
+            assert r.code == 1, (name, r.err)
+            assert any(f["position"] == name and "turns back" in f["problem"] for f in rep["findings"]), (name, r.err)
+        return
     name = _scan_position(path, robot)
     bad = _variant(path, f"moved{axis}", lambda t: _moved(t, robot, name, axis, 50.0))
     r, rep = check(cli, bad, robot)
