@@ -65,6 +65,16 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     if exc.nothing:  # no pass within reach of any placement: nothing to lean or leave out
         raise failure
     fills = _fill_passes(tried)
+    if viewed and set(exc.unreachable) & fills:  # fill passes out of reach: extras, left out at once
+        kept = _drop_passes(tried, sorted(set(exc.unreachable) & fills))
+        path, extra = to_path(kept)
+        try:
+            return kept, extra, plan_robot(kept, robot_model, _from(cell, exc), timings, path=path)
+        except PlacementError as again:
+            if again.nothing:
+                raise failure from None
+            tried, exc = kept, again
+            fills = _fill_passes(tried)
     if viewed and set(exc.unreachable) - fills:  # the passes out of reach, leaned over the part (the rest kept)
         lean = sorted(set(exc.unreachable) - fills)  # (a fill pass leans as its planning leaned it)
         for _ in range(LEAN_ROUNDS):  # each try is a placement search; then those it names too
@@ -86,7 +96,7 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
                 log.debug("passes %s leaned to %.0f°: %s", _numbers(lean), math.degrees(TILT_CAPS[1]), other)
                 if other.unreachable:  # what is left out next is left out of the leaned plan
                     tried, exc = again, other
-                more = sorted(set(other.unreachable) - set(lean))
+                more = sorted(set(other.unreachable) - set(lean) - fills)
                 if not more:
                     break
                 lean = sorted(set(lean) | set(more))
