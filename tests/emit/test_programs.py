@@ -158,9 +158,11 @@ def test_rapid_program_rules():
     assert sum("TriggIO tScanOn, 0\\DOp:=do1, 1;" in ln for ln in body) == tp.robot_plan.plan.path.n_passes
     assert body[-1] == "    SetDO do1, 0;" and "    ConfL \\Off;" in body
     assert re.search(r"^  PERS tooldata tScan := \[TRUE,\[\[", text, re.M)
-    assert dialect("abb").program_name("MODULE") == "MODULE_"  # no reserved word
-    with pytest.raises(InputError, match="reserved word"):
-        dialect("abb").check_program_name("ENDPROC")
+    assert dialect("abb").program_name("MODULE") == "MODULE_scan"  # no reserved word
+    assert dialect("abb").program_name("main") == "main_scan"  # nor a name of the program's own
+    for name in ("ENDPROC", "main", "p12", "tScan"):
+        with pytest.raises(InputError, match="reserved word"):
+            dialect("abb").check_program_name(name)
 
 
 def test_tp_program_rules():

@@ -127,8 +127,8 @@ def _scan_ends(path, robot) -> list[str]:
     """The first two and the last scan targets of the first pass (scan start, the first point
     after it, the last before the run-out)."""
     text = path.read_text()
-    pattern = {"melfa": r"^\d+ (Mov|Mvs) (P\d+)", "kuka": r"^(PTP|LIN) (XP\d+)", "abb": r"^\s+(MoveJ|MoveL|TriggL) (p\d+),",
-               "fanuc": r"^\s+\d+:(J|L) (P\[\d+\])"}[robot]
+    pattern = {"melfa": r"^\d+ (Mov|Mvs) (P\d+)", "kuka": r"^(PTP|LIN) (XP\d+)",
+               "abb": r"^\s+(MoveJ|MoveL|TriggL) (p\d+),", "fanuc": r"^\s+\d+:(J|L) (P\[\d+\])"}[robot]
     moves = re.findall(pattern, text, re.M)
     first = next(i for i, (kind, _) in enumerate(moves) if kind.upper() not in ("MOV", "PTP", "MOVEJ", "J"))
     last = next(i for i in range(first, len(moves)) if moves[i][0].upper() in ("MOV", "PTP", "MOVEJ", "J")) - 2
@@ -604,6 +604,9 @@ REFUSED = [
     ("abb", "wobj", ".mod", r"^    MoveL p\d+,", _sub(r"tScan;", r"tScan\\WObj:=wTable;"), 2,
      "a work object other than wobj0"),
     ("abb", "circular", ".mod", r"^    MoveL p\d+,", _sub("MoveL", "MoveC"), 2, "straight-line programs"),
+    ("abb", "speed-name", ".mod", r"^    MoveL p\d+,", _sub("vScan", "v123"), 2, "v123 is not defined"),
+    ("abb", "nesting", ".mod", r"^  CONST robtarget p\d+ :=",
+     _sub(r":= .*;$", ":= " + "[" * 3000 + "1" + "]" * 3000 + ";"), 2, "nests deeper than 8 brackets"),
     ("abb", "no-semicolon", ".mod", r"^ENDMODULE", _sub("ENDMODULE", "MoveL p1, vScan, z0, tScan"), 2,
      "a statement without its ';'"),
     # FANUC TP (issue 30)

@@ -27,8 +27,11 @@ from .rapid_names import check_program_name
 EQUIP_LAG = 1.0
 #: predefined zones: ``fine`` (an exact stop) and the path zones z0 … z200
 _ZONE = re.compile(r"^(?:FINE|Z(?:0|1|5|10|15|20|30|40|50|60|80|100|150|200))$", re.I)
-#: predefined speeds v5 … v7000 (TCP mm/s) and vmax (taken as 7000 mm/s on a linear move)
-_SPEED = re.compile(r"^V(\d+|MAX)$", re.I)
+#: the predefined speeds v5 … v7000 (TCP mm/s) and vmax (taken as 7000 mm/s on a linear move)
+_SPEED = re.compile(r"^V(5|10|20|30|40|50|60|80|100|150|200|300|400|500|600|800|1000|1500|2000|2500|3000|4000"
+                    r"|5000|6000|7000|MAX)$", re.I)
+#: the deepest nesting of brackets a RAPID value has (a robtarget: 2; a tooldata: 3)
+NESTING = 8
 #: data types read; others are declared with a note
 _TYPES = ("ROBTARGET", "JOINTTARGET", "TOOLDATA", "SPEEDDATA", "ZONEDATA", "TRIGGDATA")
 _DECL = re.compile(r"^(?:LOCAL\s+|TASK\s+)?(CONST|PERS|VAR)\s+(\w+)\s+(\w+)\s*(?::=\s*(.*))?$", re.I | re.S)
@@ -73,14 +76,17 @@ def _split(text: str, sep: str = ",") -> list[str]:
     return [p.strip() for p in out]
 
 
-def _aggregate(text: str):
-    """A RAPID value: a number, TRUE/FALSE, or an aggregate ``[…]`` of them (nested lists)."""
+def _aggregate(text: str, depth: int = 0):
+    """A RAPID value: a number, TRUE/FALSE, or an aggregate ``[…]`` of them (nested lists, at
+    most :data:`NESTING` deep)."""
     text = text.strip()
     if text.startswith("["):
         if not text.endswith("]"):
             raise Refused(f"the aggregate {text[:30]!r}… is not closed")
+        if depth >= NESTING:
+            raise Refused(f"the aggregate nests deeper than {NESTING} brackets, which no RAPID data does")
         inner = text[1:-1].strip()
-        return [_aggregate(p) for p in _split(inner)] if inner else []
+        return [_aggregate(p, depth + 1) for p in _split(inner)] if inner else []
     if text.upper() in ("TRUE", "FALSE"):
         return text.upper() == "TRUE"
     return scalar(text)
@@ -246,6 +252,7 @@ class _Reader:
         self.tool: np.ndarray | None = None
         self.tool_name = ""
         self.override, self.vmax = 1.0, math.inf
+        self.slow_joints: set[str] = set()  # the speeds of joint moves other than vmax, noted once each
         self.out: tuple[int, bool] | None = None
         self.wait = 0.0
         self.stack: list[str] = []
@@ -450,7 +457,12 @@ class _Reader:
             q = _jointtarget(self._value(target, "JOINTTARGET"))
         else:
             pose, flags = _robtarget(self._value(target, "ROBTARGET"))
-        v = self._speed(speed) if kind == "linear" else float("nan")
+        v = self._speed(speed)
+        if kind == "joint" and speed.upper() != "VMAX" and speed.upper() not in self.slow_joints:
+            self.slow_joints.add(speed.upper())
+            self.notes.append(f"{st.where}: the joint moves at {speed} (its TCP speed) are timed at the joint "
+                              "limits × VelSet, as with vmax: the controller may take longer")
+        v = v if kind == "linear" else float("nan")
         blend = self._blend(zone)
         self.moves.append(Instruction(kind, target if not target.startswith("[") else f"line {st.where}",
                                       st.where, pose=pose, joints=q, flags=flags,
