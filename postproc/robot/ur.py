@@ -9,8 +9,9 @@ UR-10 arms", 2013, written here anew):
 
 - θ1 from the wrist-2 point p05 = p06 − d6·z6, whose distance along the shoulder axis z1 is
   d4: sin(θ1 − atan2(p05y, p05x)) = d4 / |p05xy| — two shoulder branches;
-- θ5 from cos θ5 = z6 · z1 — two wrist branches;
-- θ6 from the x and y axes of the flange against z1 (free, 0, where sin θ5 = 0);
+- θ5 from cos θ5 = z6 · z1 and |sin θ5| = |(x6 · z1, y6 · z1)| — two wrist branches;
+- θ6 from the x and y axes of the flange against z1; where sin θ5 = 0 (the wrist singularity)
+  θ6 is free, and the first of 0, 5°, 10°, … with which the arm reaches is taken;
 - θ2, θ3 from the planar two-link arm in frame 1 that reaches the origin of frame 4 — two
   elbow branches; θ4 from the rest of the turn about z1.
 
@@ -81,6 +82,14 @@ def _wrap(x: np.ndarray) -> np.ndarray:
     return -((-x + math.pi) % (2 * math.pi) - math.pi)
 
 
+def _planar(p: URParams, poses: np.ndarray, t1: np.ndarray, t5: np.ndarray, t6: np.ndarray):
+    """(T14 (N, 4, 4), cos θ3 (N,)): frame 4 in frame 1 for θ1, θ5, θ6, and the elbow's cosine
+    of the planar two-link arm that reaches its origin (beyond ±1: out of reach)."""
+    t14 = np.linalg.solve(_dh(t1, *p.table[0]), poses) @ np.linalg.inv(_dh(t5, *p.table[4]) @ _dh(t6, *p.table[5]))
+    px, py = t14[:, 0, 3], t14[:, 1, 3]
+    return t14, (px * px + py * py - p.a2 ** 2 - p.a3 ** 2) / (2 * p.a2 * p.a3)
+
+
 def ik(p: URParams, poses: np.ndarray) -> np.ndarray:
     """Every solution (N, 8, 6) rad in (−π, π] of the flange poses (N, 4, 4), NaN where a
     branch does not exist (out of reach, or the shoulder inside its offset)."""
@@ -98,18 +107,24 @@ def ik(p: URParams, poses: np.ndarray) -> np.ndarray:
         for shoulder in range(2):
             t1 = phi + (lean if shoulder == 0 else math.pi - lean)
             s1, c1 = np.sin(t1), np.cos(t1)
-            c5 = np.clip(z[:, 0] * s1 - z[:, 1] * c1, -1.0, 1.0)
+            xz, yz, zz = (v[:, 0] * s1 - v[:, 1] * c1 for v in (x, y, z))  # the flange's axes · z1
+            s5 = np.hypot(xz, yz)  # |sin θ5|, exact near the singularity (where arccos is not)
             for wrist in range(2):
-                t5 = np.arccos(c5) * (1.0 if wrist == 0 else -1.0)
-                s5 = np.sin(t5)
-                free = np.abs(s5) < 1e-12
-                t6 = np.where(free, 0.0, np.arctan2((-y[:, 0] * s1 + y[:, 1] * c1) / np.where(free, 1.0, s5),
-                                                    (x[:, 0] * s1 - x[:, 1] * c1) / np.where(free, 1.0, s5)))
-                t01 = _dh(t1, *p.table[0])
-                t45, t56 = _dh(t5, *p.table[4]), _dh(t6, *p.table[5])
-                t14 = np.linalg.solve(t01, poses) @ np.linalg.inv(t45 @ t56)
+                sign = 1.0 if wrist == 0 else -1.0
+                t5 = sign * np.arctan2(s5, zz)
+                free = s5 < 1e-10  # θ5 = 0 or π: θ6 free; one that lets the arm reach is taken
+                t6 = np.where(free, 0.0, np.arctan2(-sign * yz, sign * xz))
+                t14, c3 = _planar(p, poses, t1, t5, t6)
+                stuck = np.flatnonzero(free & (np.abs(c3) > 1.0 + 1e-12))
+                for trial in np.linspace(-math.pi, math.pi, 72, endpoint=False)[1:]:
+                    if not len(stuck):
+                        break
+                    t6s = np.full(len(stuck), trial)
+                    t14s, c3s = _planar(p, poses[stuck], t1[stuck], t5[stuck], t6s)
+                    fits = np.abs(c3s) <= 1.0 + 1e-12
+                    t6[stuck[fits]], t14[stuck[fits]], c3[stuck[fits]] = trial, t14s[fits], c3s[fits]
+                    stuck = stuck[~fits]
                 px, py = t14[:, 0, 3], t14[:, 1, 3]
-                c3 = (px * px + py * py - p.a2 ** 2 - p.a3 ** 2) / (2 * p.a2 * p.a3)
                 reach = ok1 & (np.abs(c3) <= 1.0 + 1e-12)
                 for elbow in range(2):
                     t3 = np.arccos(np.clip(c3, -1.0, 1.0)) * (1.0 if elbow == 0 else -1.0)

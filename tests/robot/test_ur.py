@@ -75,11 +75,18 @@ def test_ik_branches_reach_the_pose_and_hold_the_joints_they_came_from():
 
 
 def test_ik_of_a_pose_out_of_reach_is_nan_and_the_wrist_singularity_is_solved():
+    """θ5 = 0 or π: θ6 is free, but the offset wrist makes the arm's reach depend on it; a
+    review found poses where θ6 = 0 left no branch ([0, −1, 0.3, −1, 0, 1.5], and 64 of 2000
+    with θ5 = π): each is solved now."""
     far = np.eye(4)
     far[:3, 3] = [1.5, 0.0, 0.2]
     assert np.isnan(ur.ik(ur.UR5E, far[None])).all()
-    q = np.array([[0.4, -1.0, 1.2, -0.3, 0.0, 0.5]])  # θ5 = 0: θ6 is free (0 returned)
-    sol = ur.ik(ur.UR5E, ur.fk(ur.UR5E, q))[0]
-    ok = sol[~np.isnan(sol[:, 0])]
-    assert len(ok)
-    np.testing.assert_allclose(ur.fk(ur.UR5E, ok), np.repeat(ur.fk(ur.UR5E, q), len(ok), 0), atol=1e-9)
+    q = np.random.default_rng(5).uniform(-math.pi, math.pi, (2000, 6))
+    q[:1000, 4], q[1000:, 4] = 0.0, math.pi
+    q = np.vstack([q, [[0.4, -1.0, 1.2, -0.3, 0.0, 0.5], [0.0, -1.0, 0.3, -1.0, 0.0, 1.5], [0, 0, 0, 0, 1e-9, 0]]])
+    poses = ur.fk(ur.UR5E, q)
+    sol = ur.ik(ur.UR5E, poses)
+    valid = ~np.isnan(sol[..., 0])
+    assert valid.any(axis=1).all()
+    np.testing.assert_allclose(ur.fk(ur.UR5E, sol[valid]), np.repeat(poses[:, None], ur.N_BRANCHES, 1)[valid],
+                               atol=1e-9)
