@@ -35,8 +35,11 @@ def run() -> None:
     try:
         for sig in (signal.SIGINT, signal.SIGTERM):  # also where the shell ignored SIGINT (`&`)
             signal.signal(sig, signals.handler)
-        from .cli import main  # numpy and the rest load here: an interrupt now is caught too
-
+        try:
+            from .cli import main  # numpy and the rest load here: an interrupt now is caught too
+        except ImportError:  # an interrupt inside a C extension's import surfaces as its ImportError
+            signals.checkpoint()  # (numpy: "PyCapsule_Import could not import module datetime")
+            raise
         code = main()
     except KeyboardInterrupt as exc:
         _quiet_signals()

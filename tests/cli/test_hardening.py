@@ -117,6 +117,36 @@ def test_an_interrupt_at_any_moment_is_one_line_and_no_output(tmp_path, sig, del
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
+def test_an_interrupt_that_an_import_turns_into_an_import_error_is_an_interrupt(monkeypatch, capsys):
+    """A SIGINT while numpy's C extension imports ``datetime`` surfaces as an ImportError
+    ("PyCapsule_Import could not import module datetime"; seen once in CI under load, exit 1
+    with a traceback): with the signal pending, it is the interrupt — one line, 130."""
+    import builtins
+
+    from postproc import launch, signals
+
+    real_import = builtins.__import__
+
+    def importing(name, globals=None, locals=None, fromlist=(), level=0):
+        if level == 1 and name == "cli" and (globals or {}).get("__name__") == "postproc.launch":
+            signals._pending = signal.SIGINT  # the handler ran; the extension turned it into this
+            raise ImportError('PyCapsule_Import could not import module "datetime"')
+        return real_import(name, globals, locals, fromlist, level)
+
+    saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    monkeypatch.setattr(builtins, "__import__", importing)
+    monkeypatch.setattr(sys, "unraisablehook", sys.unraisablehook)
+    try:
+        with pytest.raises(SystemExit) as exit_:
+            launch.run()
+    finally:
+        for sig, h in saved.items():
+            signal.signal(sig, h)
+        signals.clear()
+    assert exit_.value.code == 130
+    assert capsys.readouterr().err == "scanpost: interrupted\n"
+
+
 # --- ranges checked before any work ---------------------------------------------------------
 
 SCANNER = """[scanner]
