@@ -211,6 +211,13 @@ def left_over(out: tuple[int, bool] | None) -> list[str]:
     return [] if out is None else [f"output {out[0]} set to {int(out[1])} after the last move: not part of any move"]
 
 
+def pack_turns(a, b, c):
+    """Three signed turn or quarter-turn counts (ints or int arrays) as one flag, four bits each
+    in two's complement, ``a`` lowest: the turn flags of RAPID's confdata and TP's CONFIG, as the
+    check compares them (bit by bit, :func:`postproc.offline.check._flags_match`)."""
+    return (a & 0xF) | ((b & 0xF) << 4) | ((c & 0xF) << 8)
+
+
 def one_line(text: str, ascii_only: bool = True) -> str:
     """``text`` as one line of a comment: every character that is not printable (controls, line
     breaks of any kind: CR, VT, FF, NEL, U+2028 …) and, with ``ascii_only``, every one beyond

@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from ..program import Payload, Program
-from . import one_line
+from . import one_line, pack_turns
 from .rapid_names import NAME_LIMIT, RESERVED, SUFFIX, check_program_name, program_name  # noqa: F401
 from .rapid_read import parse, read  # noqa: F401 - the dialect's reader, as ``dialect("abb")``
 
@@ -88,7 +88,7 @@ def config_of(robot, q: np.ndarray) -> np.ndarray:
     front, elbow_up = posture(robot, q)
     cfx = 4 * (~front).astype(int) + 2 * (~elbow_up).astype(int) + (q[:, 4] < 0).astype(int)
     quarter = np.floor(q / (math.pi / 2)).astype(np.int64)
-    turns = (quarter[:, 0] & 0xF) | ((quarter[:, 3] & 0xF) << 4) | ((quarter[:, 5] & 0xF) << 8)
+    turns = pack_turns(quarter[:, 0], quarter[:, 3], quarter[:, 5])
     return np.stack([cfx, turns], -1)
 
 

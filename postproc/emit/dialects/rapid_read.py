@@ -18,6 +18,7 @@ from . import (
     in_range,
     left_over,
     lines_of,
+    pack_turns,
     port,
     scalar,
 )
@@ -121,7 +122,7 @@ def _robtarget(value) -> tuple[np.ndarray, tuple[int, int]]:
     if any(c != int(c) for c in conf) or not 0 <= conf[3] <= 7 or any(not -8 <= c <= 7 for c in conf[:3]):
         raise Refused(f"the confdata {conf} is not [cf1, cf4, cf6, cfx]: whole quarter turns, cfx 0..7")
     cf1, cf4, cf6, cfx = (int(c) for c in conf)
-    return _frame(v), (cfx, (cf1 & 0xF) | ((cf4 & 0xF) << 4) | ((cf6 & 0xF) << 8))
+    return _frame(v), (cfx, pack_turns(cf1, cf4, cf6))
 
 
 def _jointtarget(value) -> np.ndarray:

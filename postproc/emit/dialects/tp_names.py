@@ -6,6 +6,7 @@ from __future__ import annotations
 import re
 
 from ...errors import InputError
+from . import pack_turns
 
 SUFFIX = ".ls"
 #: longest program name (R-30iB: 36 characters; older controllers 8 — check and lower it there)
@@ -34,4 +35,4 @@ def flags(noflip: bool, up: bool, front: bool, turns: tuple[int, int, int]) -> t
     """(configuration, turns) as the check compares them: 4 × T (front) + 2 × U (elbow up)
     + N (no flip); the turn numbers of J1, J4, J6 four bits each, two's complement, J1 lowest."""
     t1, t4, t6 = turns
-    return 4 * int(front) + 2 * int(up) + int(noflip), (t1 & 0xF) | ((t4 & 0xF) << 4) | ((t6 & 0xF) << 8)
+    return 4 * int(front) + 2 * int(up) + int(noflip), pack_turns(t1, t4, t6)
