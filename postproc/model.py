@@ -354,7 +354,9 @@ class Patch:
     passes, from the scanner to the part (the reversed mean normal when it has none).
     passes: how many passes it has. note: why it has none ("" when it has). fill: a fill pass
     (:mod:`postproc.planning.fill`) over what the other patches' passes leave undigitized on
-    ``surface`` (faces of those patches), not a patch of its own.
+    ``surface`` (faces of those patches), not a patch of its own. segment: the index of the
+    segmentation's patch it was planned from (its pieces share it), None for a fill pass or
+    a plan of one surface.
     """
 
     surface: Surface
@@ -363,6 +365,7 @@ class Patch:
     passes: int
     note: str = ""
     fill: bool = False
+    segment: int | None = None
 
     def __post_init__(self) -> None:
         _frozen(self.view)

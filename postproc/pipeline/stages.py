@@ -49,7 +49,12 @@ class PlanSettings:
     scanning, m (the cell's [collision] clearance_mm); points nearer are not scanned.
     margin: how much farther than ``clearance`` the planner keeps the housing from the part,
     m (the smoothing turns the scanner a little; the main command widens it where the timed
-    trajectory still comes too near).
+    trajectory still comes too near the part). table_margin: the same from the table (widened
+    where the timed trajectory still comes too near the table); a view sees a wall's foot only
+    where the housing keeps ``clearance + table_margin`` above it. patch_margins: (patch,
+    margin) pairs, the ``margin`` of those patches of a whole-part plan (their index in the
+    segmentation's order): the main command widens it for the patches whose scanning still
+    came too near the part.
     plan_faces: a mesh of more faces is planned on a copy simplified to this many
     (:mod:`~postproc.geometry.simplify`); 0: on the mesh as read.
     views: a whole-part plan's views (``VIEWS``): "all" (every side the scanner can reach,
@@ -80,6 +85,8 @@ class PlanSettings:
     clearance: float = 0.005
     tessellation: float | None = None
     margin: float = PLAN_MARGIN
+    table_margin: float = PLAN_MARGIN
+    patch_margins: tuple[tuple[int, float], ...] = ()
     orientation: str = "visibility"
     plan_faces: int = PLAN_FACES
     views: str = "all"
@@ -126,9 +133,11 @@ class PlanSettings:
             from ..geometry.segment import unit_up
 
             unit_up(self.up)
-        if not (0.0 <= self.margin <= 0.05):
-            raise InputError(f"the planner's housing margin must be 0 to 50 mm, not {self.margin * 1e3:g} mm",
-                             stage="settings")
+        for name, value in (("", self.margin), (" from the table", self.table_margin),
+                            *((f" of patch {i + 1}", m) for i, m in self.patch_margins)):
+            if not (0.0 <= value <= 0.05):
+                raise InputError(f"the planner's housing margin{name} must be 0 to 50 mm, not {value * 1e3:g} mm",
+                                 stage="settings")
         if not (0.0 <= self.clearance <= 0.1):
             raise InputError(f"the clearance ([collision] clearance_mm) must be 0 to 100 mm, not "
                              f"{self.clearance * 1e3:g} mm", stage="settings")
@@ -141,6 +150,11 @@ class PlanSettings:
             raise InputError("--view plans one patch and --up the whole part: give one of them",
                              stage="settings")
         return self
+
+    def for_patch(self, index: int) -> PlanSettings:
+        """These settings for patch ``index`` of a whole-part plan: its own margin, if it has one."""
+        own = dict(self.patch_margins)
+        return self if index not in own else dataclasses.replace(self, margin=own[index], patch_margins=())
 
     @property
     def max_bridge(self) -> float:
@@ -239,8 +253,6 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     from ..planning.bridging import bridge_gaps, overscan
     from ..planning.clearance import clear_housing, keep_clear, tilt_towards
     from ..planning.passes import isovscan, zigzag
-    from ..robot.housing import housing_clear, with_table
-
     src = mesh.source
     flat = None
     if settings.strategy in ("isovscan", "adaptive") or settings.flatten_always:
@@ -248,9 +260,7 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
             flat = flatten(surface)
     with stage("passes", timings, src):
         clear = fov_clear(mesh, settings.scanner)
-        obstacles = (mesh.vertices, mesh.faces) if up is None else with_table(mesh.vertices, mesh.faces, up)
-        housing = housing_clear(*obstacles, settings.scanner.body, settings.scanner.standoff,
-                                settings.clearance + settings.margin + mesh.deviation)
+        housing = housing_check(mesh, up, settings)
 
     made: dict[tuple[bool, float, float | None], ScanPath] = {}
 
@@ -429,6 +439,19 @@ def fov_clear(mesh: Mesh, scanner: Scanner):
             ok &= first_hit_faces(mesh, origin, d)[0] >= SIDE_CLEARANCE
         return ok
     return clear
+
+
+def housing_check(mesh: Mesh, up: np.ndarray | None, settings: PlanSettings):
+    """The planner's check of the scanner's housing (:func:`~postproc.robot.housing.housing_clear`)
+    on the part (``mesh``) and, where ``up`` is given, the table under it: the housing kept
+    ``clearance + margin`` from the part and ``clearance + table_margin`` from the table (raised
+    by the planner's ``PLAN_TABLE_MARGIN``), both plus the mesh's deviation."""
+    from ..robot.housing import PLAN_TABLE_MARGIN, housing_clear, with_table
+
+    keep = settings.clearance + settings.margin + mesh.deviation
+    obstacles = (mesh.vertices, mesh.faces) if up is None else with_table(
+        mesh.vertices, mesh.faces, up, PLAN_TABLE_MARGIN + (settings.table_margin - settings.margin))
+    return housing_clear(*obstacles, settings.scanner.body, settings.scanner.standoff, keep)
 
 
 def rounded(x: float | None, digits: int = 6) -> float | None:

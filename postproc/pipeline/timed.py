@@ -16,7 +16,7 @@ from ..errors import CheckError
 from ..model import Scanner, ScanPath
 from .remedies import paper_plan, solve_oriented, solve_reachable
 from .solve import RobotPlan, collision_scene, plan_robot
-from .stages import Plan, mean_beam, stage
+from .stages import Plan, PlanSettings, mean_beam, stage
 
 if TYPE_CHECKING:  # for the annotations only: these modules import scipy, toppra, coal
     from ..motion.conditioning import ToolPath
@@ -223,9 +223,9 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
         from .plan import plan_mesh
 
         s = dataclasses.replace(original.settings, orientation=plan.settings.orientation)  # the one solved
-        wider = dataclasses.replace(s, margin=s.margin + REPLAN_MARGIN)
-        log.info("collision: %s; planning again with the housing %.0f mm farther from the part",
-                 collision_message(clearance, traj, rp.cell.motion.collision, rp), (wider.margin - s.margin) * 1e3)
+        wider, what = _wider(s, plan, clearance, traj)
+        log.info("collision: %s; planning again with the housing %.0f mm farther from %s",
+                 collision_message(clearance, traj, rp.cell.motion.collision, rp), REPLAN_MARGIN * 1e3, what)
         again = plan_mesh(original.mesh, wider, original.timings)
         start = dataclasses.replace(cell if cell is not None else Cell(), start=rp.placed)  # placed where it was first
         return timed_plan(again, robot_model, start, conditioning, scan_speed, override, rate, rise, replan + 1,
@@ -304,6 +304,48 @@ def _without_collisions(plan: Plan, clearance, traj, problem: str) -> Plan | Non
 #: how much farther the planner keeps the housing each time the timed trajectory still came
 #: too near while scanning, m
 REPLAN_MARGIN = 0.005
+
+
+def _wider(s: PlanSettings, plan: Plan, clearance, traj) -> tuple[PlanSettings, str]:
+    """(settings, in words what they keep the housing farther from) to plan again with where
+    the scanner came too near while scanning: ``REPLAN_MARGIN`` farther from the table where
+    it came too near the table; from the part, in the patches whose scanning came too near it
+    (their own margins: the others keep their plans; a run-in or run-out is its pass's),
+    everywhere where it came too near on a fill pass, a move to or from home or the arm
+    itself."""
+    near = [(i, c) for i, c in clearance.below if c.first.startswith(_SCANNER_END)]
+    table = any(c.second == "table" for _, c in near)
+    segments: set[int] = set()
+    named: set[int] = set()  # those patches, numbered as the report numbers them
+    everywhere = False
+    path = plan.path
+    for i, c in near:
+        if c.second == "table":
+            continue
+        move = _move_at(traj, i)  # scanning, or its run-in or run-out: the pass's patch
+        rows = path.pass_index == move.pass_no - 1
+        ks = np.unique(path.patch_index[rows]) if path.patch_index is not None else np.zeros(0, np.int64)
+        found = {plan.patches[k].segment for k in ks} if len(ks) else {None}
+        log.debug("the %s %.1f mm from the %s on pass %d (%s): patches %s", c.first, 1e3 * c.distance, c.second,
+                  move.pass_no, move.kind, sorted(found, key=str))
+        everywhere |= c.second != "part" or None in found
+        segments |= found - {None}
+        named |= {int(k) for k in ks}
+    own = dict(s.patch_margins)
+    what = []
+    if everywhere:
+        s = dataclasses.replace(s, margin=s.margin + REPLAN_MARGIN,
+                                patch_margins=tuple((k, m + REPLAN_MARGIN) for k, m in s.patch_margins))
+        what.append("the part")
+    elif segments:
+        own.update({k: own.get(k, s.margin) + REPLAN_MARGIN for k in segments})
+        s = dataclasses.replace(s, patch_margins=tuple(sorted(own.items())))
+        what.append(f"the part in patch{'es' if len(named) > 1 else ''} "
+                    f"{', '.join(str(k + 1) for k in sorted(named))}")
+    if table:
+        s = dataclasses.replace(s, table_margin=s.table_margin + REPLAN_MARGIN)
+        what.append("the table")
+    return s, " and ".join(what)
 
 
 def _in_links(clearance, traj) -> bool:

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import InputError, ScanpostError
 from ..model import Flattening, Mesh, Patch, ScanPath, Surface
-from .stages import Plan, PlanSettings, fov_clear, mean_beam, plan_surface, stage
+from .stages import Plan, PlanSettings, fov_clear, housing_check, mean_beam, plan_surface, stage
 
 #: a patch smaller than this many laser footprints (Lopt × I3D) gets passes of its own only
 #: where the passes of the others leave it undigitized ...
@@ -65,7 +65,7 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
                 done = np.zeros(max(int(part.face_ids.max()), max(s.skip_faces)) + 1, dtype=bool)
                 done[list(s.skip_faces)] = True
                 skip = done[part.face_ids]
-            seg = segment_views(part, solid, up, s.scanner, s.clearance + s.margin + read.deviation,
+            seg = segment_views(part, solid, up, s.scanner, s.clearance + s.table_margin + read.deviation,
                                 merge=MERGE * s.scanner.laser_width * s.interval, skip=skip)
     with stage("select", timings, src):
         scannable = surface_of(part, np.flatnonzero(seg.scannable))
@@ -79,11 +79,14 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
     notes: list[tuple[Surface, str]] = []
     hits: list[ScanPath] = []  # what the scanner's housing would hit
     turned: list[bool] = []  # a patch planned otherwise than with the paper's orientation
-    for faces, view in big:
-        _plan_patch(part, faces, mesh, s, timings, planned, notes, hits, turned, view=view)
+    origin: list[int] = []  # the segmentation's patch each entry of planned comes from
+    for i, (faces, view) in enumerate(big):
+        _plan_patch(part, faces, mesh, s.for_patch(i), timings, planned, notes, hits, turned, view=view)
+        origin += [i] * (len(planned) - len(origin))
     if small:
         with stage("passes", timings, src):
-            _plan_small(part, small, mesh, s, timings, planned, notes, MIN_PATCH * footprint, hits, turned)
+            _plan_small(part, small, mesh, s, timings, planned, notes, MIN_PATCH * footprint, hits, turned,
+                        origin, n_big)
     if not planned:
         raise InputError("no patch of the part could be planned: " +
                          "; ".join(n for _, n in notes[:3]), file=src, stage="passes")
@@ -95,7 +98,8 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
         paths = [travel(planned[k][2], rev, back) for k, rev, back in tour]
         path = concatenate(paths, list(range(len(tour))))
     patches = [Patch(surface=planned[k][0], flattening=planned[k][1], view=mean_beam(p, planned[k][0]),
-                     passes=p.n_passes, fill=k >= n_patches) for (k, _, _), p in zip(tour, paths)]
+                     passes=p.n_passes, fill=k >= n_patches, segment=origin[k] if k < n_patches else None)
+               for (k, _, _), p in zip(tour, paths)]
     patches += [Patch(surface=surf, flattening=None, view=mean_beam(None, surf), passes=0, note=note)
                 for surf, note in notes]
     flat = patches[0].flattening if len(patches) == 1 else None
@@ -189,11 +193,8 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
     found = groups(smp.points, smp.normals, smp.weight, missed, sample_spacing(scannable), FILL_MIN_AREA)
     if not found:
         return []
-    from ..robot.housing import housing_clear, with_table
-
     fov = fov_clear(mesh, s.scanner)
-    housing = housing_clear(*with_table(mesh.vertices, mesh.faces, seg.up), s.scanner.body, s.scanner.standoff,
-                            s.clearance + s.margin + mesh.deviation)
+    housing = housing_check(mesh, seg.up, s)
 
     def clear(points: np.ndarray, beam: np.ndarray, laser: np.ndarray) -> np.ndarray:
         ok = fov(points, beam)
@@ -219,10 +220,13 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
 
 
 def _plan_small(part, small_views: list, mesh: Mesh, s: PlanSettings, timings: dict[str, float],
-                planned: list, notes: list, min_area: float, hits: list, turned: list) -> None:
+                planned: list, notes: list, min_area: float, hits: list, turned: list, origin: list,
+                first: int) -> None:
     """The patches smaller than a footprint: each is left to the passes planned so far where
     they digitize ``COVERED_BY_OTHERS`` of it (simulated); otherwise the largest left is
-    planned (at least ``min_area``, m²) and the rest judged again with its passes."""
+    planned (at least ``min_area``, m²) and the rest judged again with its passes. origin:
+    the segmentation's patch of each entry of ``planned``, extended here; first: the
+    segmentation's index of the first small patch."""
     from ..geometry.mesh import surface_of
     from ..planning.ordering import concatenate
     from ..scanner.simulate import simulate
@@ -250,7 +254,9 @@ def _plan_small(part, small_views: list, mesh: Mesh, s: PlanSettings, timings: d
         i = max(wanted, key=lambda j: (areas[j], -j))
         todo.discard(i)
         before = len(planned)
-        _plan_patch(part, small[i], mesh, s, timings, planned, notes, hits, turned, view=small_views[i][1])
+        _plan_patch(part, small[i], mesh, s.for_patch(first + i), timings, planned, notes, hits, turned,
+                    view=small_views[i][1])
+        origin += [first + i] * (len(planned) - len(origin))
         new = [p for _, _, p in planned[before:]]
     for i in sorted(todo):
         why = "covered by the passes of other patches" if share[i] >= COVERED_BY_OTHERS else \

@@ -372,3 +372,80 @@ def test_passes_are_left_out_to_a_collision_only_in_the_last_plan_tried(monkeypa
     with pytest.raises(CheckError):
         timed._plan_timed(plan, "rv-7frl")
     assert calls == [(plan, timed.LEAVE_ROUNDS)]
+
+
+def test_a_patch_margin_widens_only_that_patch_and_the_table_margin_only_the_views():
+    """PlanSettings.patch_margins: the planner keeps the housing farther from the part in the
+    patches named (their index in the segmentation's order) and plans the others as before;
+    table_margin (not margin) is how far the views keep the housing above the table."""
+    import postproc.geometry.segment as segment
+    import postproc.pipeline.stages as stages
+    from postproc.errors import InputError
+    from postproc.pipeline import PlanSettings, plan_mesh
+
+    used, real = [], stages.housing_check
+
+    def recorded(mesh, up, settings):
+        used.append(settings.margin)
+        return real(mesh, up, settings)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(stages, "housing_check", recorded)
+        base = plan_mesh(_box(), PlanSettings())
+        n_base = len(used)
+        wide = plan_mesh(_box(), PlanSettings(patch_margins=((1, 0.02),)))
+    assert set(used[:n_base]) == {stages.PLAN_MARGIN}
+    assert sorted(used[n_base:]).count(0.02) == 1  # patch 2's plan alone, fills at the plan's own margin
+    segs = [p.segment for p in base.patches if p.passes and not p.fill]
+    assert sorted(segs) == list(range(len(segs)))  # each planned patch knows its segment
+    for a, b in zip(base.patches, wide.patches):  # the same patches, in the same order
+        assert a.segment == b.segment and a.surface.area == b.surface.area
+    same = [k for k, p in enumerate(base.patches) if p.segment not in (None, 1)]
+    for k in same:  # the other patches' passes are the same points
+        pa, pb = base.path.patch_index == k, wide.path.patch_index == k
+        np.testing.assert_array_equal(base.path.position[pa], wide.path.position[pb])
+    assert PlanSettings(patch_margins=((1, 0.02),)).for_patch(1).margin == 0.02
+    assert PlanSettings(patch_margins=((1, 0.02),)).for_patch(0).margin == stages.PLAN_MARGIN
+    for bad in (dict(patch_margins=((0, 0.2),)), dict(table_margin=-0.001)):
+        with pytest.raises(InputError, match="margin"):
+            PlanSettings(**bad).validate()
+    keeps = []
+    with pytest.MonkeyPatch.context() as mp:
+        real_views = segment.segment_views
+        mp.setattr(segment, "segment_views", lambda *a, **kw: keeps.append(a[4]) or real_views(*a, **kw))
+        plan_mesh(_box(), PlanSettings(margin=0.01, table_margin=0.004))
+    assert keeps == [pytest.approx(0.005 + 0.004)]
+
+
+def test_a_replan_keeps_the_housing_farther_from_what_it_came_too_near():
+    """timed._wider: the scanner too near the part while scanning pass k widens the margin of
+    the patch that pass belongs to only; too near the table, the table margin; on a fill pass
+    or near the arm, the margin everywhere."""
+    from types import SimpleNamespace as NS
+
+    import postproc.pipeline.timed as timed
+    from postproc.pipeline import PlanSettings
+    from postproc.robot.collision import Contact
+
+    # three passes: pass 1 in patch 0 (segment 4), pass 2 in patch 1 (segment 2), pass 3 a fill
+    path = NS(pass_index=np.array([0, 0, 1, 1, 2]), patch_index=np.array([0, 0, 1, 1, 2]))
+    plan = NS(path=path, patches=[NS(segment=4), NS(segment=2), NS(segment=None)])
+    moves = [NS(kind="scan", pass_no=k + 1, start=float(k), duration=1.0) for k in range(3)]
+    traj = NS(t=np.array([0.5, 1.5, 2.5]), moves=moves)
+    s = PlanSettings()
+    m = timed.REPLAN_MARGIN
+
+    def near(*which):
+        return NS(below=[(i, Contact(0.002, i, "scanner housing", second)) for i, second in which])
+
+    got, what = timed._wider(s, plan, near((1, "part")), traj)
+    assert got.margin == s.margin and dict(got.patch_margins) == {2: pytest.approx(s.margin + m)}
+    assert got.table_margin == s.table_margin and what == "the part in patch 2"
+    again, _ = timed._wider(got, plan, near((1, "part"), (0, "part")), traj)
+    assert dict(again.patch_margins) == {2: pytest.approx(s.margin + 2 * m), 4: pytest.approx(s.margin + m)}
+    got, what = timed._wider(s, plan, near((0, "table")), traj)
+    assert (got.margin, got.patch_margins) == (s.margin, ()) and got.table_margin == pytest.approx(s.table_margin + m)
+    assert what == "the table"
+    for fill in (near((2, "part")), near((0, "link_1"))):
+        got, what = timed._wider(s, plan, fill, traj)
+        assert got.margin == pytest.approx(s.margin + m) and what == "the part"
