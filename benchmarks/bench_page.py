@@ -29,23 +29,17 @@ def main(argv: list[str] | None = None) -> int:
 
     import postproc
     from postproc.page import scan_page
-    from postproc.pipeline import (
-        collision_report,
-        plan_report,
-        report_with_coverage,
-        robot_report,
-        simulation_report,
-        timing_report,
-    )
+    from postproc.pipeline import collision_report, plan_report, robot_report, simulate_plan, timing_report
+    from postproc.report import with_coverage
 
     argv = sys.argv[1:] if argv is None else argv
     part = Path(argv[0]) if argv else REPO / "examples" / "parts" / "test_surface.stl"
     plan = postproc.plan_file(part)
     tp = postproc.plan_timed(plan, "rv-7frl")
     plan = tp.robot_plan.plan
-    cov, metrics = simulation_report(plan, tp.toolpath.path, tp.toolpath.scanning)
-    report = report_with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp),
-                                   **collision_report(tp)}, metrics)
+    cov, figures = simulate_plan(plan, tp.toolpath.path, tp.toolpath.scanning)
+    report = with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp),
+                            **collision_report(tp)}, figures)
 
     times = []
     for _ in range(2):

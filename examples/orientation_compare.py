@@ -26,7 +26,7 @@ NAMES = ("test_surface", "low_curvature", "high_curvature", "ski_mask", "closed_
 def main(argv: list[str] | None = None) -> int:
     from reproduce_paper import stack
 
-    from postproc.pipeline import PlanSettings, plan_figure, plan_file, simulation_report
+    from postproc.pipeline import PlanSettings, plan_figure, plan_file, simulate_plan
 
     argv = sys.argv[1:] if argv is None else argv
     out_dir = Path(argv[0]) if argv else HERE / "figures"
@@ -41,11 +41,11 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             plan = plan_file(PARTS / f"{name}.stl", settings)
             t1 = time.perf_counter()
-            cov, m = simulation_report(plan)
+            cov, m = simulate_plan(plan)
             t2 = time.perf_counter()
-            got = "–" if m["overlap_obtained"] is None else f"{100 * m['overlap_obtained']:.1f} %"
+            got = "–" if m.overlap_obtained is None else f"{100 * m.overlap_obtained:.1f} %"
             print(f"| {name} | {orientation} | {plan.path.n_passes} | {1e3 * plan.path.pass_interval:.2f} | "
-                  f"{100 * m['coverage']:.2f} % | {100 * m['quality_coverage']:.2f} % | {got} | {t1 - t0:.1f} | "
+                  f"{100 * m.coverage:.2f} % | {100 * m.quality_coverage:.2f} % | {got} | {t1 - t0:.1f} | "
                   f"{t2 - t1:.1f} |")
             if name == "corrugated_sheet":
                 label = "paper's orientation" if orientation == "normal" else "whole-line orientation"

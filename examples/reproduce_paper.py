@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from postproc.export import coverage_figure
     from postproc.model import Scanner
-    from postproc.pipeline import PlanSettings, plan_file, plan_report, simulation_report
+    from postproc.pipeline import PlanSettings, plan_file, plan_report, simulate_plan
     from postproc.scanner.simulate import MISSED
 
     argv = sys.argv[1:] if argv is None else argv
@@ -43,15 +43,15 @@ def main(argv: list[str] | None = None) -> int:
     for strategy in ("isovscan", "zigzag", "adaptive"):
         plan = plan_file(PARTS / "ski_mask.stl", PlanSettings(scanner=scanner, strategy=strategy,
                                                               pass_interval=0.0145))
-        cov, m = simulation_report(plan)
+        cov, m = simulate_plan(plan)
         r = plan_report(plan)
         s = plan.surface
         flank = np.degrees(np.arccos(np.clip(s.normals @ s.mean_normal, -1, 1))) > 45
         flank_cov = s.areas[flank & (cov.klass != MISSED)].sum() / s.areas[flank].sum()
         length[strategy] = r["path_length_mm"]
-        rows.append((strategy, r["passes"], r["path_length_mm"], 100 * m["coverage"],
-                     100 * flank_cov, 100 * m["overlap_fraction"], m["overlap_width_mean_mm"],
-                     m["overlap_width_std_mm"], 100 * r["pass_spacing_cv"]))
+        rows.append((strategy, r["passes"], r["path_length_mm"], 100 * m.coverage,
+                     100 * flank_cov, 100 * m.overlap_fraction, m.overlap_width_mean_mm,
+                     m.overlap_width_std_mm, 100 * r["pass_spacing_cv"]))
         images.append(coverage_figure(s, plan.path, cov.klass, f"ski mask, {strategy}"))
     print("| strategy | passes | path mm | coverage | flanks covered | overlap area | "
           "overlap width mm (mean ± std) | pass spacing CV |")

@@ -9,7 +9,8 @@ import sys
 import numpy as np
 
 from ..errors import InputError
-from ._common import add_planning, add_robot, add_verbosity, cad_lines, input_files, settings_from_args
+from ..report.text import cad_lines
+from ._common import add_planning, add_robot, add_verbosity, input_files, settings_from_args
 
 COLUMNS = ("pass", "segment", "q1", "q2", "q3", "q4", "q5", "q6", "branch", "laser_flipped")
 

@@ -18,22 +18,24 @@ import numpy as np
 from ..config import SCAN_SPEED_RANGE
 from ..emit.dialects import OUTPUT_PORTS
 from ..errors import InputError
+from ..report.text import (
+    cad_lines,
+    copy_lines,
+    denominator_line,
+    orientation_lines,
+    overlap_line,
+    patch_lines,
+    uncovered_line,
+)
 from ._common import (
     _number,
     _vector,
     add_planning,
     add_robot,
     add_verbosity,
-    cad_lines,
     check_ranges,
-    copy_lines,
-    denominator_line,
     input_files,
-    orientation_lines,
-    overlap_line,
-    patch_lines,
     settings_from_args,
-    uncovered_line,
 )
 
 log = logging.getLogger("scanpost")
@@ -303,16 +305,16 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
     from ..motion.conditioning import Conditioning
     from ..pipeline import (
         collision_report,
+        compare_orientations,
         executed_path,
-        orientation_report,
         plan_report,
         plan_timed,
-        report_with_coverage,
         robot_report,
-        simulation_report,
+        simulate_plan,
         stage,
         timing_report,
     )
+    from ..report import with_coverage
 
     trajectory = args.trajectory if first else trajectory
     cond = dataclasses.replace(Conditioning(), run_in=None,
@@ -324,16 +326,16 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
     plan = tp.robot_plan.plan  # as solved: beam axes turned or passes left out to reach them
     pitch = tp.timing.scan_speed / plan.settings.scanner.frame_rate  # laser lines this far apart
     with stage("simulate", plan.timings, args.part):
-        cov, coverage = simulation_report(plan, executed_path(tp), tp.toolpath.scanning,
-                                        frame_spacing=pitch if pitch > plan.settings.scanner.line_pitch else None)
+        cov, coverage = simulate_plan(plan, executed_path(tp), tp.toolpath.scanning,
+                                      frame_spacing=pitch if pitch > plan.settings.scanner.line_pitch else None)
     orientations = None
     if compare and args.compare_orientations:
         with stage("compare", plan.timings, args.part):  # the other orientation, planned and simulated
-            orientations = orientation_report(plan)
-    report = report_with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp),
-                                   **collision_report(tp)}, coverage)
+            orientations = compare_orientations(plan)
+    report = with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp),
+                            **collision_report(tp)}, coverage)
     if orientations is not None:
-        report["orientations"] = orientations
+        report["orientations"] = {k: f.to_dict() for k, f in orientations.items()}
     psettings = ProgramSettings(output=args.output_port, native_delay=args.robot in ("kuka", "abb"),
                                 delay_on=args.trigger_delay * 1e-3,
                                 delay_off=args.trigger_delay * 1e-3,

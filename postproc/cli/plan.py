@@ -8,7 +8,8 @@ import os
 import sys
 
 from ..errors import InputError
-from ._common import add_planning, add_verbosity, cad_lines, copy_lines, input_files, patch_lines, settings_from_args
+from ..report.text import cad_lines, copy_lines, patch_lines
+from ._common import add_planning, add_verbosity, input_files, settings_from_args
 
 log = logging.getLogger("scanpost")
 

@@ -7,21 +7,16 @@ import os
 import sys
 
 from ..errors import InputError
-from ._common import (
-    _number,
-    add_planning,
-    add_verbosity,
+from ..report.text import (
     cad_lines,
-    check_ranges,
     copy_lines,
     denominator_line,
-    input_files,
     orientation_lines,
     overlap_line,
     patch_lines,
-    settings_from_args,
     uncovered_line,
 )
+from ._common import _number, add_planning, add_verbosity, check_ranges, input_files, settings_from_args
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -46,15 +41,8 @@ def run(args: argparse.Namespace) -> int:
 
     from ..export import coverage_ply, report_json
     from ..fileio import check_targets, write_all
-    from ..pipeline import (
-        orientation_report,
-        plan_figure,
-        plan_file,
-        plan_report,
-        report_with_coverage,
-        simulation_report,
-        stage,
-    )
+    from ..pipeline import compare_orientations, plan_figure, plan_file, plan_report, simulate_plan, stage
+    from ..report import with_coverage
 
     for name, suffix in ((args.report, ".json"), (args.coverage_mesh, ".ply"), (args.figure, ".png"),
                          (args.html, ".html")):
@@ -67,10 +55,11 @@ def run(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     plan = plan_file(args.part, settings)
     with stage("simulate", plan.timings, args.part):
-        cov, metrics = simulation_report(plan, max_view_angle=math.radians(args.max_view_angle))
+        cov, figures = simulate_plan(plan, max_view_angle=math.radians(args.max_view_angle))
     with stage("compare", plan.timings, args.part):  # the other orientation, planned and simulated
-        orientations = orientation_report(plan, max_view_angle=math.radians(args.max_view_angle))
-    report = {**report_with_coverage(plan_report(plan), metrics), "orientations": orientations}
+        orientations = compare_orientations(plan, max_view_angle=math.radians(args.max_view_angle))
+    report = {**with_coverage(plan_report(plan), figures),
+              "orientations": {k: f.to_dict() for k, f in orientations.items()}}
     files: dict[str, str | bytes] = {}
     if args.report:
         files[args.report] = report_json(report)

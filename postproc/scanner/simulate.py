@@ -90,7 +90,7 @@ class Coverage:
     by pass p.
     frames: laser lines along the path at the frame spacing; rays: occlusion rays cast.
     why: (S,) object, the reason of each sample left undigitized as the report gives it
-    (:func:`~postproc.pipeline.report.simulation_report` sets it; "" where digitized; None
+    (:func:`~postproc.pipeline.coverage.simulate_plan` sets it; "" where digitized; None
     until then).
     """
 

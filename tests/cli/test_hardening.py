@@ -231,7 +231,7 @@ def test_duplicated_faces_leave_the_coverage_unchanged(tmp_path, how):
 
     from postproc import PlanSettings, plan_file
     from postproc.model import Mesh
-    from postproc.pipeline import simulation_report
+    from postproc.pipeline import simulate_plan
 
     m = plane(width=0.3, height=0.2, n=61, m=41)
     f = m.faces
@@ -239,10 +239,10 @@ def test_duplicated_faces_leave_the_coverage_unchanged(tmp_path, how):
              "copied vertices": Mesh(np.vstack([m.vertices, m.vertices]), np.vstack([f, f + len(m.vertices)])),
              "reversed": Mesh(m.vertices, np.vstack([f, f[:, ::-1]])),
              "rotated corners": Mesh(m.vertices, np.vstack([f, f[:, [1, 2, 0]]]))}[how]
-    one = simulation_report(plan_file(write_stl(m, tmp_path / "one.stl"), PlanSettings()))[1]
-    two = simulation_report(plan_file(write_stl(twice, tmp_path / "two.stl"), PlanSettings()))[1]
-    assert two["coverage"] == pytest.approx(one["coverage"], abs=1e-9)
-    assert two["overlap_fraction"] == pytest.approx(one["overlap_fraction"], abs=1e-9)
+    one = simulate_plan(plan_file(write_stl(m, tmp_path / "one.stl"), PlanSettings()))[1]
+    two = simulate_plan(plan_file(write_stl(twice, tmp_path / "two.stl"), PlanSettings()))[1]
+    assert two.coverage == pytest.approx(one.coverage, abs=1e-9)
+    assert two.overlap_fraction == pytest.approx(one.overlap_fraction, abs=1e-9)
 
 
 def test_float32_coordinates_far_from_the_origin_are_refused(cli, tmp_path):
@@ -259,12 +259,12 @@ def test_a_path_that_digitizes_nothing_is_a_failed_check():
 
     from postproc import PlanSettings, plan_mesh
     from postproc.errors import CheckError
-    from postproc.pipeline import simulation_report
+    from postproc.pipeline import simulate_plan
 
     plan = plan_mesh(plane(width=0.3, height=0.2), PlanSettings())
     away = dataclasses.replace(plan.path, position=plan.path.position + [0.0, 0.0, 1.0])  # 1 m above
     with pytest.raises(CheckError, match="digitize none"):
-        simulation_report(plan, away)
+        simulate_plan(plan, away)
 
 
 def test_a_pass_left_without_points_is_skipped_by_the_ik():

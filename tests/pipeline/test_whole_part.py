@@ -226,7 +226,7 @@ def test_links_rise_to_the_clearance_between_patches():
 def test_coverage_does_not_depend_on_the_mesh():
     """Area samples: one sheet meshed 4x finer reports the same coverage within 0.5 points,
     and a mesh whose every face is there twice the same as the mesh itself."""
-    from postproc.pipeline import PlanSettings, plan_mesh, simulation_report
+    from postproc.pipeline import PlanSettings, plan_mesh, simulate_plan
 
     def sheet(n: int) -> Mesh:
         def fn(u, v):
@@ -238,11 +238,11 @@ def test_coverage_does_not_depend_on_the_mesh():
     cov = []
     for n in (61, 241):
         plan = plan_mesh(sheet(n), settings)
-        cov.append(simulation_report(plan)[1]["coverage"])
+        cov.append(simulate_plan(plan)[1].coverage)
     assert cov[0] < 0.99 and abs(cov[0] - cov[1]) < 0.005
     base = sheet(61)
     twice = Mesh(base.vertices, np.vstack([base.faces, base.faces]))
-    assert simulation_report(plan_mesh(twice, settings))[1]["coverage"] == pytest.approx(cov[0], abs=1e-9)
+    assert simulate_plan(plan_mesh(twice, settings))[1].coverage == pytest.approx(cov[0], abs=1e-9)
 
 
 def _manifold_mesh(part) -> Mesh:

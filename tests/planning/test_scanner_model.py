@@ -109,22 +109,22 @@ def test_the_camera_must_see_the_lit_point():
 
 def test_quality_coverage_follows_the_noise_table():
     plan_mesh_ = plane(width=0.3, height=0.2, n=61, m=41)
-    from postproc.pipeline import PlanSettings, plan_mesh, simulation_report
+    from postproc.pipeline import PlanSettings, plan_mesh, simulate_plan
 
     plan = plan_mesh(plan_mesh_, PlanSettings())
-    _, m = simulation_report(plan)
-    assert m["coverage"] == pytest.approx(1.0) and m["quality_coverage"] == pytest.approx(1.0)
+    _, m = simulate_plan(plan)
+    assert m.coverage == pytest.approx(1.0) and m.quality_coverage == pytest.approx(1.0)
     # a noisier scanner: 0.02 mm everywhere in range → nothing within the 0.015 mm threshold
     noisy = dataclasses.replace(Scanner(), noise_sigma=(20e-6,) * 9)
     plan = plan_mesh(plan_mesh_, PlanSettings(scanner=noisy))
-    cov, m = simulation_report(plan)
-    assert m["coverage"] == pytest.approx(1.0) and m["quality_coverage"] == 0.0
+    cov, m = simulate_plan(plan)
+    assert m.coverage == pytest.approx(1.0) and m.quality_coverage == 0.0
     assert np.nanmin(cov.noise) >= 20e-6 and np.isfinite(cov.face_noise).all()
 
 
 def test_coverage_does_not_drift_with_the_mesh():
     """One path, the same curved sheet meshed 4×, 16× and 64× finer: coverage within 0.5 points."""
-    from postproc.pipeline import PlanSettings, plan_mesh, simulation_report
+    from postproc.pipeline import PlanSettings, plan_mesh, simulate_plan
 
     def sheet(n: int) -> Mesh:
         m = int(n * 2 / 3)
@@ -136,7 +136,7 @@ def test_coverage_does_not_drift_with_the_mesh():
     got = []
     for n in (31, 61, 121, 241):
         other = plan_mesh(sheet(n), PlanSettings(orientation="normal"))
-        got.append(simulation_report(dataclasses.replace(other, path=plan.path))[1]["coverage"])
+        got.append(simulate_plan(dataclasses.replace(other, path=plan.path))[1].coverage)
     assert max(got) - min(got) < 0.005, got
 
 
@@ -245,17 +245,17 @@ def test_the_interval_follows_the_width_the_strips_digitize():
     asked for (the line falls off the convex surface); narrowed, two passes would leave its
     flanks: three passes, overlapping 15 % or more. The paper's orientation keeps the paper's
     interval; an interval given is kept."""
-    from postproc.pipeline import PlanSettings, plan_file, plan_mesh, simulation_report
+    from postproc.pipeline import PlanSettings, plan_file, plan_mesh, simulate_plan
     from postproc.pipeline.stages import corrected_intervals
 
     paper = plan_file(REPO / "examples" / "parts" / "half_tube.stl", PlanSettings(orientation="normal"))
     mesh = paper.mesh
     plan = plan_mesh(mesh, PlanSettings())
-    m0, m = simulation_report(paper)[1], simulation_report(plan)[1]
+    m0, m = simulate_plan(paper)[1], simulate_plan(plan)[1]
     assert paper.path.n_passes == 2 and paper.path.pass_interval == pytest.approx(0.06545)
-    assert m0["overlap_obtained"] < 0.12
+    assert m0.overlap_obtained < 0.12
     assert plan.path.n_passes == 3 and plan.path.pass_interval < 0.06545 * 0.95
-    assert m["overlap_obtained"] >= 0.15 and m["coverage"] >= m0["coverage"] - 1e-3
+    assert m.overlap_obtained >= 0.15 and m.coverage >= m0.coverage - 1e-3
     given = plan_mesh(mesh, PlanSettings(pass_interval=0.06545))
     assert given.path.n_passes == 2 and given.path.pass_interval == 0.06545
     # the rule alone: narrower only, by 3 % at least, to half at most; then a pass more, then halfway

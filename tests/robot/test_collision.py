@@ -406,7 +406,7 @@ def test_a_scan_past_a_wall_leans_away_from_it(tmp_path):
 
     from postproc.config import load_scanner
     from postproc.geometry.mesh import load_mesh
-    from postproc.pipeline import PlanSettings, plan_file, simulation_report
+    from postproc.pipeline import PlanSettings, plan_file, simulate_plan
 
     part = m3d.Manifold.cube((250.0, 180.0, 10.0)) + m3d.Manifold.cube((250.0, 10.0, 100.0)).translate((0, 170.0, 10.0))
     mesh = part.to_mesh()
@@ -421,8 +421,8 @@ def test_a_scan_past_a_wall_leans_away_from_it(tmp_path):
     assert not clear(bare.path.position, bare.path.beam_axis, bare.path.laser_dir).all()
     plan = plan_file(path, PlanSettings(scanner=scanner, view=view, max_angle=0.5))
     assert clear(plan.path.position, plan.path.beam_axis, plan.path.laser_dir).all()
-    _, sim = simulation_report(plan)
-    assert sim["coverage"] > 0.85
+    _, sim = simulate_plan(plan)
+    assert sim.coverage > 0.85
 
 
 class _StillRobot:

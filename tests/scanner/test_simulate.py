@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from postproc.model import Mesh
-from postproc.pipeline import PlanSettings, plan_file, plan_mesh, plan_report, simulation_report
+from postproc.pipeline import PlanSettings, plan_file, plan_mesh, plan_report, simulate_plan
 from postproc.scanner.simulate import MISSED, ONCE, OVERLAP
 
 from conftest import REPO, plane, sphere_cap
@@ -19,18 +19,18 @@ PARTS = REPO / "examples" / "parts"
 
 def test_plate_is_fully_covered_with_the_planned_overlap():
     plan = plan_mesh(plane(width=0.3, height=0.2, n=121, m=81), PlanSettings())
-    cov, m = simulation_report(plan)
-    assert m["coverage"] == pytest.approx(1.0, abs=1e-9)
+    cov, m = simulate_plan(plan)
+    assert m.coverage == pytest.approx(1.0, abs=1e-9)
     # 3 passes, 2 overlap bands (77 − 65.45) mm wide, measured at face resolution (2.5 mm)
     expected = 2 * (77 - 65.45) * 300 / (300 * 200)
-    assert m["overlap_fraction"] == pytest.approx(expected, abs=0.03)
-    assert m["overlap_width_mean_mm"] == pytest.approx(77 - 65.45, abs=3.0)
+    assert m.overlap_fraction == pytest.approx(expected, abs=0.03)
+    assert m.overlap_width_mean_mm == pytest.approx(77 - 65.45, abs=3.0)
     assert set(np.unique(cov.klass)) <= {ONCE, OVERLAP}
     assert np.nanmax(cov.distance) == pytest.approx(0.060, abs=1e-6)  # at the standoff
     assert (cov.view_angle[cov.passes > 0] < math.radians(35)).all()
     # the plate's strips are Lopt wide: the overlap obtained is the one asked for
-    assert m["effective_width_mm"] == pytest.approx(77.0, abs=1.5)
-    assert m["overlap_obtained"] == pytest.approx(0.15, abs=0.02)
+    assert m.effective_width_mm == pytest.approx(77.0, abs=1.5)
+    assert m.overlap_obtained == pytest.approx(0.15, abs=0.02)
     assert plan.path.pass_interval == pytest.approx(0.077 * 0.85)  # the paper's interval kept
 
 
@@ -59,8 +59,8 @@ def test_view_angle_and_depth_limits_cut_the_laser_line():
 
     plan = plan_mesh(plane(width=0.3, height=0.2, n=61, m=41), PlanSettings())
     # the fan is ±32.7° wide at the standoff: with a 5° view-angle limit only its middle counts
-    _, m = simulation_report(plan, max_view_angle=math.radians(5))
-    assert m["coverage"] < 0.5
+    _, m = simulate_plan(plan, max_view_angle=math.radians(5))
+    assert m.coverage < 0.5
     # the depth is measured along the beam axis: a zigzag over a roof sees its two halves
     # 60 ± x·tan 30° deep; a 59.9–62 mm range keeps only a strip along each pass
     n, m_ = 61, 41
@@ -73,10 +73,10 @@ def test_view_angle_and_depth_limits_cut_the_laser_line():
 
     roof = Mesh(verts, grid_faces(n, m_))
     shallow = dataclasses.replace(plan.settings.scanner, distance_min=0.0599, distance_max=0.062)
-    cov, m = simulation_report(plan_mesh(roof, PlanSettings(scanner=shallow, strategy="zigzag")))
-    assert m["coverage"] < 0.6 and (cov.klass == MISSED).any()
-    cov, m = simulation_report(plan_mesh(roof, PlanSettings(strategy="zigzag")))
-    assert m["coverage"] > 0.95
+    cov, m = simulate_plan(plan_mesh(roof, PlanSettings(scanner=shallow, strategy="zigzag")))
+    assert m.coverage < 0.6 and (cov.klass == MISSED).any()
+    cov, m = simulate_plan(plan_mesh(roof, PlanSettings(strategy="zigzag")))
+    assert m.coverage > 0.95
 
 
 def test_zigzag_misses_the_flanks_of_the_ski_mask():
@@ -92,10 +92,10 @@ def test_zigzag_misses_the_flanks_of_the_ski_mask():
     for strategy in ("isovscan", "zigzag"):
         plan = plan_file(PARTS / "ski_mask.stl", PlanSettings(scanner=scanner, strategy=strategy,
                                                               pass_interval=0.0145))
-        _, out[strategy] = simulation_report(plan)
-    assert out["isovscan"]["coverage"] > 0.97
-    assert out["zigzag"]["coverage"] < 0.8
-    assert out["zigzag"]["overlap_width_std_mm"] > out["isovscan"]["overlap_width_std_mm"]
+        _, out[strategy] = simulate_plan(plan)
+    assert out["isovscan"].coverage > 0.97
+    assert out["zigzag"].coverage < 0.8
+    assert out["zigzag"].overlap_width_std_mm > out["isovscan"].overlap_width_std_mm
 
 
 @pytest.mark.parametrize("part", ["sphere cap", "high_curvature.stl"])
@@ -109,8 +109,8 @@ def test_adaptive_meets_the_spacing_and_coverage_target(part):
             if part == "sphere cap" else plan_file(PARTS / part, settings)
         report = plan_report(plan)
         cv[strategy] = report["pass_spacing_cv"]
-        _, m = simulation_report(plan)
-        assert m["coverage"] >= (0.995 if strategy == "adaptive" else 0.99)
+        _, m = simulate_plan(plan)
+        assert m.coverage >= (0.995 if strategy == "adaptive" else 0.99)
     assert cv["isovscan"] > 0.02 and cv["adaptive"] <= 0.01
     # the overscan past slanted pass ends: marked off the part, next to the end of a run
     off = ~plan.path.on_part
@@ -152,8 +152,8 @@ def test_adaptive_on_concave_outlines_and_coarse_meshes(part, width):
     cov = {}
     for strategy in ("isovscan", "adaptive"):
         plan = plan_mesh(mesh, PlanSettings(strategy=strategy, scanner=scanner))
-        _, m = simulation_report(plan)
-        cov[strategy] = m["coverage"]
+        _, m = simulate_plan(plan)
+        cov[strategy] = m.coverage
     assert cov["adaptive"] >= cov["isovscan"] - 0.005
     path, i3d = plan.path, plan.path.pass_interval
     for p in range(path.n_passes - 2):
@@ -174,8 +174,8 @@ def test_adaptive_covers_the_strips_beyond_its_outer_passes(height):
     scanner = dataclasses.replace(Scanner(), laser_width=0.12)
     plan = plan_mesh(plane(width=0.3, height=height, n=121, m=81),
                      PlanSettings(strategy="adaptive", scanner=scanner))
-    _, m = simulation_report(plan)
-    assert m["coverage"] > 0.995
+    _, m = simulate_plan(plan)
+    assert m.coverage > 0.995
     ys = plan.path.position[plan.path.on_part, 1]
     assert ys.min() <= 0.06 + 1e-6 and ys.max() >= height - 0.06 - 1e-6  # bands reach both edges
 

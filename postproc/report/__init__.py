@@ -1,0 +1,10 @@
+"""The report's figures as typed records, and what turns them into the JSON report.
+
+A record holds a stage's figures as computed, in SI units and unrounded; its ``to_dict()``
+gives them as the JSON report has them (mm, mm², rounded). Nothing here computes a figure:
+the pipeline does (:mod:`postproc.pipeline.coverage`), and hands the records over.
+"""
+
+from .coverage import AreaCoverage, CoverageFigures, OrientationFigures, with_coverage
+
+__all__ = ["AreaCoverage", "CoverageFigures", "OrientationFigures", "with_coverage"]
