@@ -29,8 +29,8 @@ def main(argv: list[str] | None = None) -> int:
 
     import postproc
     from postproc.page import scan_page
-    from postproc.pipeline import collision_report, plan_report, robot_report, simulate_plan, timing_report
-    from postproc.report import with_coverage
+    from postproc.pipeline import clearance_figures, plan_report, robot_figures, simulate_plan, timing_figures
+    from postproc.report import robot_sections, with_coverage
 
     argv = sys.argv[1:] if argv is None else argv
     part = Path(argv[0]) if argv else REPO / "examples" / "parts" / "test_surface.stl"
@@ -38,8 +38,8 @@ def main(argv: list[str] | None = None) -> int:
     tp = postproc.plan_timed(plan, "rv-7frl")
     plan = tp.robot_plan.plan
     cov, figures = simulate_plan(plan, tp.toolpath.path, tp.toolpath.scanning)
-    report = with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp),
-                            **collision_report(tp)}, figures)
+    report = with_coverage({**plan_report(plan), **robot_sections(robot_figures(tp.robot_plan), timing_figures(tp),
+                                                                  clearance_figures(tp))}, figures)
 
     times = []
     for _ in range(2):

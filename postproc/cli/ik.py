@@ -43,7 +43,7 @@ def joints_csv(joints) -> str:
 def run(args: argparse.Namespace) -> int:
     from ..export import report_json
     from ..fileio import check_targets, write_all
-    from ..pipeline import plan_file, plan_report, robot_report, solve_oriented
+    from ..pipeline import plan_file, plan_report, robot_figures, solve_oriented
     from ..robot.cell import load_cell
 
     if args.output and os.path.splitext(args.output)[1].lower() != ".csv":
@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     except CheckError as exc:  # every side out of this robot's reach: from above
         plan, _, rp = solve_oriented(from_above(plan, exc), model, cell)
     text = joints_csv(rp.joints)
-    rep = robot_report(rp)
+    rep = robot_figures(rp).to_dict()
     files = {}
     if args.output:
         files[args.output] = text

@@ -304,17 +304,17 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
     from ..emit.program import ProgramSettings, build_program
     from ..motion.conditioning import Conditioning
     from ..pipeline import (
-        collision_report,
+        clearance_figures,
         compare_orientations,
         executed_path,
         plan_report,
         plan_timed,
-        robot_report,
+        robot_figures,
         simulate_plan,
         stage,
-        timing_report,
+        timing_figures,
     )
-    from ..report import with_coverage
+    from ..report import robot_sections, with_coverage
 
     trajectory = args.trajectory if first else trajectory
     cond = dataclasses.replace(Conditioning(), run_in=None,
@@ -332,8 +332,8 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
     if compare and args.compare_orientations:
         with stage("compare", plan.timings, args.part):  # the other orientation, planned and simulated
             orientations = compare_orientations(plan)
-    report = with_coverage({**plan_report(plan), **robot_report(tp.robot_plan), **timing_report(tp),
-                            **collision_report(tp)}, coverage)
+    report = with_coverage({**plan_report(plan), **robot_sections(robot_figures(tp.robot_plan), timing_figures(tp),
+                                                                  clearance_figures(tp))}, coverage)
     if orientations is not None:
         report["orientations"] = {k: f.to_dict() for k, f in orientations.items()}
     psettings = ProgramSettings(output=args.output_port, native_delay=args.robot in ("kuka", "abb"),

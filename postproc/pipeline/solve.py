@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import JointPath, ScanPath, used_vertices
+from ..report.robot import RobotFigures
 from .stages import PLAN_MARGIN, Plan, mean_beam, stage
 
 if TYPE_CHECKING:  # for the annotations only: the robot's module imports Pinocchio
@@ -207,31 +208,19 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float):
     return collides
 
 
-def robot_report(rp: RobotPlan) -> dict:
-    """Figures of the joint path (lengths mm, angles deg) for JSON reports."""
+def robot_figures(rp: RobotPlan) -> RobotFigures:
+    """The figures of the joint path (:class:`~postproc.report.robot.RobotFigures`)."""
     j = rp.joints
     lim = rp.robot.limits
     steps = np.abs(np.diff(j.q, axis=0))
     same_pass = (np.diff(j.pass_index) == 0) & (np.diff(j.segment_index) == 0)  # within a run
-    margins = np.minimum(j.q - lim.lower, lim.upper - j.q).min(axis=0)
-
-    def mm(t: np.ndarray) -> list[list[float]]:
-        out = np.array(t, float)
-        out[:3, 3] *= 1e3
-        return (np.round(out, 9) + 0.0).tolist()
-
-    return {
-        "robot_model": rp.robot.name,
-        "placement": rp.placement,
-        "part_pose": mm(j.part_pose),
-        "tool_pose": mm(rp.tool),
-        "configurations": sorted({int(c) for c in j.config}),
-        "laser_flipped_passes": sorted({int(p) + 1 for p in np.unique(j.pass_index[j.flipped])}),
-        "joint_limit_margin_deg": [round(math.degrees(float(m)), 3) for m in margins],
-        "wrist_singularity_margin_deg": round(math.degrees(float(j.wrist.min())), 3),
-        "max_joint_step_in_pass_deg": round(math.degrees(float(steps[same_pass].max())), 3)
-        if same_pass.any() else 0.0,
-    }
+    return RobotFigures(
+        robot_model=rp.robot.name, placement=rp.placement, part_pose=j.part_pose, tool_pose=rp.tool,
+        configurations=tuple(sorted({int(c) for c in j.config})),
+        laser_flipped_passes=tuple(sorted({int(p) + 1 for p in np.unique(j.pass_index[j.flipped])})),
+        joint_limit_margin=np.minimum(j.q - lim.lower, lim.upper - j.q).min(axis=0),
+        wrist_margin=float(j.wrist.min()),
+        max_joint_step=float(steps[same_pass].max()) if same_pass.any() else 0.0)
 
 
 def collision_scene(rp: RobotPlan | None, robot=None, tool=None, plan: Plan | None = None,

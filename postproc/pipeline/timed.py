@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import CheckError
 from ..model import Scanner, ScanPath
+from ..report.robot import ClearanceFigures, TimingFigures
 from .remedies import paper_plan, solve_oriented, solve_reachable
 from .solve import RobotPlan, collision_scene, plan_robot
 from .stages import Plan, PlanSettings, mean_beam, stage
@@ -397,30 +398,24 @@ def collision_message(clearance, traj, wanted: float, rp: RobotPlan | None = Non
             f"{clearance.evaluated} samples evaluated")
 
 
-def collision_report(tp: TimedPlan) -> dict:
-    """The smallest clearance of the trajectory, where it is, and what it was held to (mm)."""
+def clearance_figures(tp: TimedPlan) -> ClearanceFigures | None:
+    """The smallest clearance of the trajectory, where it is, and what it was held to (None
+    where the trajectory was not checked)."""
     c = tp.clearance
     if c is None:
-        return {}
+        return None
     m = _move_at(tp.trajectory, c.smallest.index)
-    return {"min_clearance_mm": round(c.smallest.distance * 1e3, 3),
-            "min_clearance_at": {"t_s": round(float(tp.trajectory.t[c.smallest.index]), 4),
-                                 "move": m.kind, "pass": m.pass_no, "segment": m.segment_no,
-                                 "bodies": [c.smallest.first, c.smallest.second]},
-            "clearance_mm": round(tp.robot_plan.cell.motion.collision * 1e3, 3),
-            "collision_samples_evaluated": c.evaluated}
+    return ClearanceFigures(distance=c.smallest.distance, t=float(tp.trajectory.t[c.smallest.index]), move=m.kind,
+                            pass_no=m.pass_no, segment_no=m.segment_no, bodies=(c.smallest.first, c.smallest.second),
+                            wanted=tp.robot_plan.cell.motion.collision, evaluated=c.evaluated)
 
 
-def timing_report(tp: TimedPlan) -> dict:
+def timing_figures(tp: TimedPlan) -> TimingFigures:
     """Cycle time, its lower bound, speeds and the peak joint loads as fractions of limits (the
     jerk: of the trajectory's jerk, the differences of its sampled acceleration)."""
     traj, rp = tp.trajectory, tp.robot_plan
     lim = rp.robot.limits
     k = tp.timing.override
-
-    def peak(x: np.ndarray, limit: np.ndarray) -> list[float]:
-        return [round(float(v), 4) for v in np.abs(x).max(axis=0) / limit]
-
     link = [m for m in traj.moves if m.kind == "link"]
     jerk_link = np.zeros(6)
     if link:
@@ -429,24 +424,12 @@ def timing_report(tp: TimedPlan) -> dict:
             sel |= (traj.t > m.start + 2 / tp.timing.rate) & (traj.t < m.start + m.duration - 2 / tp.timing.rate)
         if sel.any():
             jerk_link = np.abs(traj.jerk[sel]).max(axis=0)
-    return {
-        "cycle_time_s": round(float(traj.cycle_time), 3),
-        "cycle_time_lower_bound_s": round(float(traj.lower_bound), 3),
-        "run_in_mm": round(tp.toolpath.run_in * 1e3, 3),
-        "scan_speed_mm_s": round(tp.timing.scan_speed * 1e3, 3),
-        "override": k,
-        "sample_rate_hz": tp.timing.rate,
-        "joint_velocity_limits": [round(float(v), 6) for v in lim.velocity * k],
-        "joint_acc_limits": [round(float(v), 6) for v in lim.acceleration * k],
-        "joint_jerk_limits": [round(float(v), 6) for v in lim.jerk * k],
-        "peak_velocity_fraction": peak(traj.qd, lim.velocity * k),
-        "peak_acceleration_fraction": peak(traj.qdd, lim.acceleration * k),
-        "peak_jerk_fraction": peak(traj.jerk, lim.jerk * k),
-        "peak_jerk_deg_s3": [round(float(v), 3) for v in np.degrees(np.abs(traj.jerk).max(axis=0))],
-        "peak_jerk_fraction_linking_moves": [round(float(v), 4) for v in jerk_link / (lim.jerk * k)],
-        "smoothing_deviation_mm": round(tp.toolpath.deviation_position * 1e3, 4),
-        "smoothing_deviation_deg": round(math.degrees(tp.toolpath.deviation_angle), 4),
-        "slow_scanning": [{"pass": p, "segment": s, "from_mm": a, "to_mm": b} for p, s, a, b in traj.slow],
-        "scanner_events": [{"t_s": round(t, 4), "on": on, "pass": p, "segment": s}
-                           for t, on, p, s in traj.events],
-    }
+    return TimingFigures(
+        cycle_time=float(traj.cycle_time), lower_bound=float(traj.lower_bound), run_in=tp.toolpath.run_in,
+        scan_speed=tp.timing.scan_speed, override=k, rate=tp.timing.rate,
+        velocity_limits=lim.velocity * k, acc_limits=lim.acceleration * k, jerk_limits=lim.jerk * k,
+        peak_velocity=np.abs(traj.qd).max(axis=0) / (lim.velocity * k),
+        peak_acceleration=np.abs(traj.qdd).max(axis=0) / (lim.acceleration * k),
+        peak_jerk=np.abs(traj.jerk).max(axis=0) / (lim.jerk * k), peak_jerk_abs=np.abs(traj.jerk).max(axis=0),
+        peak_jerk_linking=jerk_link / (lim.jerk * k), smoothing_deviation=tp.toolpath.deviation_position,
+        smoothing_angle=tp.toolpath.deviation_angle, slow=tuple(traj.slow), events=tuple(traj.events))

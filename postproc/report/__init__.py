@@ -6,5 +6,7 @@ the pipeline does (:mod:`postproc.pipeline.coverage`), and hands the records ove
 """
 
 from .coverage import AreaCoverage, CoverageFigures, OrientationFigures, with_coverage
+from .robot import ClearanceFigures, RobotFigures, TimingFigures, robot_sections
 
-__all__ = ["AreaCoverage", "CoverageFigures", "OrientationFigures", "with_coverage"]
+__all__ = ["AreaCoverage", "ClearanceFigures", "CoverageFigures", "OrientationFigures", "RobotFigures",
+           "TimingFigures", "robot_sections", "with_coverage"]

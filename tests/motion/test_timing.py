@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from postproc.motion.conditioning import Conditioning, condition
-from postproc.pipeline import PlanSettings, plan_mesh, plan_timed, timing_report
+from postproc.pipeline import PlanSettings, plan_mesh, plan_timed, timing_figures
 from postproc.robot.arm import load_robot
 
 from conftest import REPO, cylinder, plane
@@ -129,7 +129,7 @@ def test_cycle_time_is_close_to_its_lower_bound(timed_plate):
     _, tp = timed_plate
     traj = tp.trajectory
     assert traj.lower_bound <= traj.cycle_time <= 1.05 * traj.lower_bound
-    r = timing_report(tp)
+    r = timing_figures(tp).to_dict()
     assert r["cycle_time_s"] == pytest.approx(traj.cycle_time, abs=1e-3)
     assert len(r["joint_acc_limits"]) == 6 and max(r["peak_velocity_fraction"]) <= 1.01
 
@@ -143,7 +143,7 @@ def test_override_slows_the_linking_moves(timed_plate):
     assert (np.abs(traj.qd) <= lim.velocity * 0.25 * 1.01).all()
     # the override scales the jerk limits too (the old timing's run-ins: 3.1 times the limit)
     assert (np.abs(differenced_jerk(traj.t, traj.qdd)) <= lim.jerk * 0.25 * 1.01).all()
-    r = timing_report(slow)
+    r = timing_figures(slow).to_dict()
     assert r["joint_jerk_limits"] == pytest.approx(lim.jerk * 0.25, rel=1e-6)
     assert max(r["peak_jerk_fraction"]) <= 1.01
 
