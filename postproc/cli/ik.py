@@ -76,14 +76,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def summary(rp, rep: dict) -> str:
-    from ..pipeline.report import cad_report
+    from ..pipeline.report import cad_figures
 
     j = rp.joints
     margins = ", ".join(f"J{i + 1} {m:.1f}°" for i, m in enumerate(rep["joint_limit_margin_deg"]))
     flips = rep["laser_flipped_passes"]
     return "\n".join([
         f"scanpost ik: {os.path.basename(rp.plan.surface.source)} on {rp.robot.title} ({rp.robot.name})",
-        *cad_lines({"cad": cad_report(rp.plan)}),
+        *cad_lines({"cad": None if (cad := cad_figures(rp.plan)) is None else cad.to_dict()}),
         f"  part      {rp.placement}",
         f"  path      {j.pass_index.max() + 1} passes, {len(j.q)} points, configuration(s) "
         f"{rep['configurations']}, laser turned 180° on passes {flips if flips else 'none'}",

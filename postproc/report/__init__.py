@@ -6,7 +6,8 @@ the pipeline does (:mod:`postproc.pipeline.coverage`), and hands the records ove
 """
 
 from .coverage import AreaCoverage, CoverageFigures, OrientationFigures, with_coverage
+from .plan import CadFigures, PatchFigures, PlanFigures, ViewFigures
 from .robot import ClearanceFigures, RobotFigures, TimingFigures, robot_sections
 
-__all__ = ["AreaCoverage", "ClearanceFigures", "CoverageFigures", "OrientationFigures", "RobotFigures",
-           "TimingFigures", "robot_sections", "with_coverage"]
+__all__ = ["AreaCoverage", "CadFigures", "ClearanceFigures", "CoverageFigures", "OrientationFigures", "PatchFigures",
+           "PlanFigures", "RobotFigures", "TimingFigures", "ViewFigures", "robot_sections", "with_coverage"]
