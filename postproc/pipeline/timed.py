@@ -313,7 +313,8 @@ def _wider(s: PlanSettings, plan: Plan, clearance, traj) -> tuple[PlanSettings, 
     it came too near the table; from the part, in the patches whose scanning came too near it
     (their own margins: the others keep their plans; a run-in or run-out is its pass's),
     everywhere where it came too near on a fill pass, a move to or from home or the arm
-    itself."""
+    itself, or where the table is farther too (its margin may change the views, and with them
+    which patch is which)."""
     near = [(i, c) for i, c in clearance.below if c.first.startswith(_SCANNER_END)]
     table = any(c.second == "table" for _, c in near)
     segments: set[int] = set()
@@ -334,6 +335,8 @@ def _wider(s: PlanSettings, plan: Plan, clearance, traj) -> tuple[PlanSettings, 
         named |= {int(k) for k in ks}
     own = dict(s.patch_margins)
     what = []
+    if table and segments:  # a wider table margin may change the views, and so the patches' numbers
+        everywhere = True
     if everywhere:
         s = dataclasses.replace(s, margin=s.margin + REPLAN_MARGIN,
                                 patch_margins=tuple((k, m + REPLAN_MARGIN) for k, m in s.patch_margins))

@@ -446,6 +446,9 @@ def test_a_replan_keeps_the_housing_farther_from_what_it_came_too_near():
     got, what = timed._wider(s, plan, near((0, "table")), traj)
     assert (got.margin, got.patch_margins) == (s.margin, ()) and got.table_margin == pytest.approx(s.table_margin + m)
     assert what == "the table"
+    got, what = timed._wider(s, plan, near((1, "part"), (0, "table")), traj)  # the patches may be others then
+    assert got.margin == pytest.approx(s.margin + m) and got.table_margin == pytest.approx(s.table_margin + m)
+    assert what == "the part and the table"
     for fill in (near((2, "part")), near((0, "link_1"))):
         got, what = timed._wider(s, plan, fill, traj)
         assert got.margin == pytest.approx(s.margin + m) and what == "the part"
