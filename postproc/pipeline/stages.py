@@ -452,8 +452,3 @@ def housing_check(mesh: Mesh, up: np.ndarray | None, settings: PlanSettings):
     obstacles = (mesh.vertices, mesh.faces) if up is None else with_table(
         mesh.vertices, mesh.faces, up, PLAN_TABLE_MARGIN + (settings.table_margin - settings.margin))
     return housing_clear(*obstacles, settings.scanner.body, settings.scanner.standoff, keep)
-
-
-def rounded(x: float | None, digits: int = 6) -> float | None:
-    """A report number: rounded, or None where there is none (or it is not finite)."""
-    return None if x is None or not math.isfinite(x) else float(round(x, digits))

@@ -333,7 +333,6 @@ def _wider(s: PlanSettings, plan: Plan, clearance, traj) -> tuple[PlanSettings, 
         everywhere |= c.second != "part" or None in found
         segments |= found - {None}
         named |= {int(k) for k in ks}
-    own = dict(s.patch_margins)
     what = []
     if table and segments:  # a wider table margin may change the views, and so the patches' numbers
         everywhere = True
@@ -342,6 +341,7 @@ def _wider(s: PlanSettings, plan: Plan, clearance, traj) -> tuple[PlanSettings, 
                                 patch_margins=tuple((k, m + REPLAN_MARGIN) for k, m in s.patch_margins))
         what.append("the part")
     elif segments:
+        own = dict(s.patch_margins)
         own.update({k: own.get(k, s.margin) + REPLAN_MARGIN for k in segments})
         s = dataclasses.replace(s, patch_margins=tuple(sorted(own.items())))
         what.append(f"the part in patch{'es' if len(named) > 1 else ''} "

@@ -6,9 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-
-def _r(x: float | None, digits: int) -> float | None:
-    return None if x is None else round(x, digits)
+from .numbers import rounded as _r
 
 
 @dataclass(frozen=True)

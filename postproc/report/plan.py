@@ -9,10 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-def _r(x: float | None, digits: int = 6) -> float | None:
-    """A report number: rounded, or None where there is none (or it is not finite)."""
-    return None if x is None or not math.isfinite(x) else float(round(x, digits))
+from .numbers import rounded as _r
 
 
 def _vector(v: np.ndarray) -> list[float | None]:
