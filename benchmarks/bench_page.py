@@ -3,7 +3,7 @@
     pip install ".[bench]" && python benchmarks/bench_page.py [PART]
 
 Plans, solves, times and simulates PART (default ``examples/parts/test_surface.stl``) on the
-MELFA robot as the main command does, then writes its page (:func:`postproc.page.scan_page`):
+MELFA robot as the main command does, then writes its page (:func:`postproc.pipeline.page.scan_page`):
 first in the process (packing plotly.js included), then again. The reference writes the same
 three figures with ``plotly.io.to_html`` (``include_plotlyjs=True`` for the first), which
 validates each trace and embeds the library uncompressed. Prints both sizes and times; the
@@ -28,8 +28,8 @@ def main(argv: list[str] | None = None) -> int:
     import plotly.io as pio
 
     import postproc
-    from postproc.page import scan_page
     from postproc.pipeline import clearance_figures, plan_report, robot_figures, simulate_plan, timing_figures
+    from postproc.pipeline.page import scan_page
     from postproc.report import robot_sections, with_coverage
 
     argv = sys.argv[1:] if argv is None else argv

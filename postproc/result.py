@@ -33,7 +33,7 @@ class Job:
 
     def page(self) -> str:
         """The scan report page (HTML; the ``html`` option's file, or made now)."""
-        from .page import scan_page
+        from .pipeline.page import scan_page
 
         made = [v for k, v in self.files.items() if k.lower().endswith((".html", ".htm"))]
         if made:

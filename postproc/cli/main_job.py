@@ -277,7 +277,7 @@ def run_args(args: argparse.Namespace, settings, cell, model: str):
     if args.report:
         files[args.report] = report_json(report)
     if args.html:
-        from ..page import scan_page
+        from ..pipeline.page import scan_page
 
         tp, cov = one["tp"], one["cov"]
         with stage("page", plan.timings, args.html):

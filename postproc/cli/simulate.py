@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     if args.figure:
         files[args.figure] = plan_figure(plan, cov, f"{report['part']}: {report['strategy']}")
     if args.html:
-        from ..page import scan_page
+        from ..pipeline.page import scan_page
 
         with stage("page", plan.timings, args.html):
             files[args.html] = scan_page(plan, cov, report)

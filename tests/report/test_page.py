@@ -16,7 +16,7 @@ import pytest
 
 from postproc.cli import main
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 PART = REPO / "examples" / "parts" / "test_surface.stl"
 CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
 
@@ -109,7 +109,7 @@ def test_main_page_holds_the_part_passes_robot_and_plots(main_page):
 
 
 def test_main_page_is_the_same_for_the_same_inputs(main_page, tmp_path):
-    import postproc.page as page_module
+    import postproc.report.page as page_module
 
     page_module._packed_plotly.cache_clear()  # packed again, as in a new process
     again = tmp_path / "again.html"
@@ -120,7 +120,7 @@ def test_main_page_is_the_same_for_the_same_inputs(main_page, tmp_path):
 def test_cycle_breakdown_puts_the_moves_before_the_first_run_and_after_the_last_apart():
     from types import SimpleNamespace as Move
 
-    from postproc.page import cycle_breakdown
+    from postproc.pipeline.page import cycle_breakdown
 
     moves = [Move(kind="link", pass_no=1, duration=0.3), Move(kind="link", pass_no=1, duration=0.2),  # from home
              Move(kind="scan", pass_no=1, duration=5.0, scan_window=(0.5, 4.5)),
@@ -139,7 +139,7 @@ def test_a_thin_wall_shown_simplified_keeps_its_sides_apart(monkeypatch):
 
     import trimesh
 
-    import postproc.page as page_module
+    import postproc.pipeline.page as page_module
     from postproc.model import Mesh
 
     box = trimesh.creation.box((0.2, 0.15, 0.001))
@@ -151,8 +151,9 @@ def test_a_thin_wall_shown_simplified_keeps_its_sides_apart(monkeypatch):
     plan = SimpleNamespace(mesh=Mesh(v, f), surface=SimpleNamespace(face_ids=top), patches=())
     cov = SimpleNamespace(klass=np.ones(len(top), dtype=np.int64), face_noise=np.full(len(top), 1e-5))
     monkeypatch.setattr(page_module, "DISPLAY_FACES", 600)
-    dv, df, klass, noise, _, n = page_module._display_mesh(plan, cov)
-    assert n == len(f) and len(df) < 0.8 * len(f)  # pyfqmr stops short of the target on a thin box
+    view = page_module.part_view(plan, cov, np.eye(4))
+    dv, df, klass, noise = view.vertices, view.faces, view.klass, view.noise
+    assert view.faces_planned == len(f) and len(df) < 0.8 * len(f)  # pyfqmr stops short of the target on a thin box
     facing = np.cross(dv[df[:, 1]] - dv[df[:, 0]], dv[df[:, 2]] - dv[df[:, 0]])[:, 2]
     assert (klass[facing > 0] == 1).all() and (klass[facing < 0] == 3).all()
     assert np.isnan(noise[facing < 0]).all()
@@ -167,7 +168,7 @@ def test_page_text_is_the_same_for_the_same_inputs(simulate_page, tmp_path):
 
 
 def test_large_parts_are_shown_simplified_and_say_so(monkeypatch, tmp_path):
-    import postproc.page as page_module
+    import postproc.pipeline.page as page_module
 
     monkeypatch.setattr(page_module, "DISPLAY_FACES", 4000)
     target = tmp_path / "p.html"

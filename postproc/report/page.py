@@ -1,5 +1,5 @@
 """The scan report page (``--html``): one self-contained HTML file to look at before running
-the robot.
+the robot, drawn from :class:`PageData` (computed by :mod:`postproc.pipeline.page`).
 
 It holds a 3D view of the part coloured by the simulated coverage (missed, once, twice or
 more; the predicted noise and the patches as other layers), the passes with the laser line
@@ -13,8 +13,8 @@ The figures are drawn by plotly.js, embedded in the page (from the ``plotly`` pa
 the page opens with no network. The library and the figures' JSON are gzip-compressed and
 base64-encoded, and unpacked by the browser's ``DecompressionStream`` (plotly.js: 2.0 MB
 instead of 4.8 MB). Lengths on the page are mm, in the robot's base
-frame (the part's frame without a robot). :func:`scan_page` returns the text and does no I/O;
-the same inputs give the same bytes.
+frame (the part's frame without a robot). :func:`render_page` returns the text and does no
+I/O; the same inputs give the same bytes.
 """
 
 from __future__ import annotations
@@ -24,11 +24,10 @@ import functools
 import gzip
 import html
 import json
+from dataclasses import dataclass
 
 import numpy as np
 
-#: a part with more faces than this is shown simplified to this many (said on the page)
-DISPLAY_FACES = 60_000
 #: the laser line and the beam axis are drawn every LASER_STEP of each pass, m
 LASER_STEP = 0.03
 #: the robot replay's frames, and the most samples a time plot keeps (its peaks kept)
@@ -40,6 +39,73 @@ _CLASS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4", "#b0b0b0")
 _REASON_COLOURS = ("#d62728", "#ff7f0e", "#8c2d04", "#e377c2", "#9467bd", "#bcbd22", "#7f3b08", "#f4a582",
                    "#67001f", "#fdae61")
 _JOINT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
+
+
+@dataclass(frozen=True)
+class PartView:
+    """The part as shown, in the page's frame: vertices (V, 3) m, faces (F, 3); per face its
+    coverage class (F,) (an index into the classes: missed, once, twice or more, not
+    scannable), predicted noise (F,) m or NaN, patch (F,) or −1, and where ``reasons`` is not
+    empty the index (F,) of the reason of most of its missed area. faces_planned: the faces of
+    the mesh planned on; faces_read: of the file as read; patches: the plan's patch count."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    klass: np.ndarray
+    noise: np.ndarray
+    patch: np.ndarray
+    reasons: tuple[str, ...]
+    reason: np.ndarray | None
+    faces_planned: int
+    faces_read: int
+    patches: int
+
+
+@dataclass(frozen=True)
+class ClosestPose:
+    """The robot where the collision check found its smallest clearance: t s, the arm's
+    polyline (9, 3) m, the two bodies, their exact distance and the check's bound on it, m,
+    and their nearest points (2, 3) m."""
+
+    t: float
+    arm: np.ndarray
+    first: str
+    second: str
+    distance: float
+    bound: float
+    points: np.ndarray
+
+
+@dataclass(frozen=True)
+class RobotReplay:
+    """The robot at the replay's N frames (base frame, m): t (N,) s; arm (N, 9, 3) the base,
+    the six joints, the flange and the scanner's origin; housing (N, E, 2, 3) the scanner
+    housing's edges; beam (N, 2, 3) scanner origin to TCP (one point where the laser is off);
+    closest: the pose of the smallest clearance, or None."""
+
+    t: np.ndarray
+    arm: np.ndarray
+    housing: np.ndarray
+    beam: np.ndarray
+    closest: ClosestPose | None = None
+
+
+@dataclass(frozen=True)
+class PageData:
+    """What the page draws. part; path: the :class:`~postproc.model.Path` drawn, and
+    scanning (P,) where its laser is on (None: throughout); to_world (4, 4) part frame → the
+    page's. For the main job: the timed trajectory, the joint limits, the scan speed m/s, the
+    cycle time by what the robot does (s) and the robot replay."""
+
+    part: PartView
+    path: object
+    scanning: np.ndarray | None
+    to_world: np.ndarray
+    trajectory: object = None
+    limits: object = None
+    scan_speed: float = 0.0
+    cycle: dict | None = None
+    robot: RobotReplay | None = None
 
 
 def _packed(text: str, level: int = 6) -> str:
@@ -75,55 +141,6 @@ def _polylines(pieces: list[np.ndarray]) -> dict[str, list]:
     return out
 
 
-def _display_mesh(plan, cov, extra: np.ndarray | None = None) -> tuple:
-    """The part as shown: (vertices (V, 3) m, faces (F, 3), class (F,) index into
-    ``_CLASS_NAMES``, noise (F,) m or NaN, patch (F,) or -1, faces of the mesh planned on),
-    simplified to about ``DISPLAY_FACES`` faces above that (pyfqmr's target), each shown face
-    taking the values of the nearest of the mesh's faces round its centre that faces its way
-    (a thin wall's two sides stay apart). extra: (F,) more values per face of the mesh, taken
-    the same way and returned seventh."""
-    mesh, surface = plan.mesh, plan.surface
-    n = len(mesh.faces)
-    klass = np.full(n, 3, dtype=np.int64)
-    klass[surface.face_ids] = cov.klass
-    noise = np.full(n, np.nan)
-    noise[surface.face_ids] = cov.face_noise
-    patch = np.full(n, -1, dtype=np.int64)
-    for i, p in enumerate(plan.patches):
-        if p.passes and not p.fill:
-            patch[p.surface.face_ids] = i
-    v, f = mesh.vertices, mesh.faces
-    if n > DISPLAY_FACES:
-        from scipy.spatial import cKDTree
-
-        from .geometry.simplify import simplified
-
-        v, f = simplified(mesh.vertices, mesh.faces, DISPLAY_FACES)
-        _, near = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(v[f].mean(axis=1), k=8)
-        agree = np.einsum("nkj,nj->nk", _face_normals(mesh.vertices, mesh.faces)[near], _face_normals(v, f)) > 0
-        nearest = np.where(agree.any(axis=1), near[np.arange(len(near)), agree.argmax(axis=1)], near[:, 0])
-        klass, noise, patch = klass[nearest], noise[nearest], patch[nearest]
-        extra = None if extra is None else extra[nearest]
-    return (v, f, klass, noise, patch, n) + (() if extra is None else (extra,))
-
-
-def _missed_reasons(plan, cov, n_mesh: int) -> tuple[list[str], np.ndarray | None]:
-    """(the reasons, (F,) per face of the mesh the index of the reason of most of its missed
-    area) from ``cov.why``; None where the coverage has no reasons."""
-    why = getattr(cov, "why", None)
-    if why is None:
-        return [], None
-    missed = why != ""
-    reasons = sorted(set(why[missed].tolist()))
-    if not reasons:
-        return [], None
-    code = np.array([reasons.index(w) if w else -1 for w in why.tolist()])
-    face = plan.surface.face_ids[cov.samples.face]
-    weight = np.zeros((n_mesh, len(reasons)))
-    np.add.at(weight, (face[missed], code[missed]), cov.samples.weight[missed])
-    return reasons, np.argmax(weight, axis=1)
-
-
 def _face_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
     """(F, 3) area-weighted normals of the faces f of v."""
     return np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
@@ -140,13 +157,11 @@ def _mesh_trace(v: np.ndarray, f: np.ndarray, name: str, **style) -> dict:
             **style}
 
 
-def _part_traces(plan, cov, to_world: np.ndarray) -> tuple[list[dict], str]:
+def _part_traces(view: PartView) -> tuple[list[dict], str]:
     """The part's traces (by coverage class; the noise and the patches as hidden layers) and a
     note on its display."""
-    reasons, reason = _missed_reasons(plan, cov, len(plan.mesh.faces))
-    v, f, klass, noise, patch, n, *more = _display_mesh(plan, cov, reason)
-    reason = more[0] if more else None
-    v = _placed(v, to_world)
+    v, f, klass, noise, patch = view.vertices, view.faces, view.klass, view.noise, view.patch
+    reasons, reason, n = view.reasons, view.reason, view.faces_planned
     area = np.linalg.norm(_face_normals(v, f), axis=1)
     traces = []
     for c, (name, colour) in enumerate(zip(_CLASS_NAMES, _CLASS_COLOURS)):
@@ -168,12 +183,12 @@ def _part_traces(plan, cov, to_world: np.ndarray) -> tuple[list[dict], str]:
             noise[finite] * 1e3, 4).tolist(), intensitymode="cell", colorscale="Viridis",
             visible="legendonly", colorbar={"title": {"text": "noise mm"}, "len": 0.5, "x": 1.0},
             hoverinfo="skip"))
-    if (patch >= 0).any() and len(plan.patches) > 1:
+    if (patch >= 0).any() and view.patches > 1:
         sel = patch >= 0
         traces.append(_mesh_trace(v, f[sel], "patches", intensity=patch[sel].astype(float).tolist(),
                                   intensitymode="cell", colorscale="Rainbow", showscale=False,
                                   visible="legendonly", hoverinfo="skip"))
-    shown, read = len(f), max(plan.mesh.faces_read, n)
+    shown, read = len(f), view.faces_read
     simplified = (f"shown simplified to {shown:,} (each shown face coloured as the nearest face round "
                   "its centre that faces its way)")
     if read > n:
@@ -217,83 +232,46 @@ def _path_traces(path, scanning: np.ndarray | None, to_world: np.ndarray) -> lis
     ]
 
 
-def _box_edges(pose: np.ndarray, size) -> list[np.ndarray]:
-    """The 12 edges of a box (centre pose (4, 4), sizes (3,), m), each (2, 3)."""
-    corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
-    w = (corners * np.asarray(size)) @ pose[:3, :3].T + pose[:3, 3]
-    pairs = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
-    return [w[[a, b]] for a, b in pairs]
+def _robot_traces(arm: np.ndarray, housing: np.ndarray, beam: np.ndarray) -> list[dict]:
+    """The robot's traces at one frame: the links, the housing, the beam (:class:`RobotReplay`)."""
+    return [
+        {"type": "scatter3d", "mode": "lines+markers", "name": "robot (links from FK)",
+         **_polylines([arm]), "line": {"color": "#e6a000", "width": 10},
+         "marker": {"size": 4, "color": "#444444"}, "hoverinfo": "name"},
+        {"type": "scatter3d", "mode": "lines", "name": "scanner housing", **_polylines(list(housing)),
+         "line": {"color": "#5b2c83", "width": 5}, "hoverinfo": "name"},
+        {"type": "scatter3d", "mode": "lines", "name": "laser on", **_polylines([beam]),
+         "line": {"color": "#ff0000", "width": 6}, "hoverinfo": "name"},
+    ]
 
 
-class _Replay:
-    """Forward kinematics of the robot's links, the scanner housing and the beam at joint values."""
-
-    def __init__(self, tp) -> None:
-        from .robot.bodies import tool_bodies
-        from .robot.cell import translation
-
-        rp = tp.robot_plan
-        self.robot, self.tool = rp.robot, rp.tool
-        scanner = rp.plan.settings.scanner
-        self.to_scanner = rp.tool @ translation(0.0, 0.0, -scanner.standoff)  # flange → scanner origin
-        self.boxes = [(b.pose, b.dims) for b in tool_bodies(self.to_scanner, scanner) if b.kind == "box"]
-        self.model = rp.robot.model
-        self.data = self.model.createData()
-        self.flange = self.model.getFrameId("flange")
-
-    def at(self, q: np.ndarray, laser_on: bool) -> list[dict]:
-        """The robot's traces at joint values q: the links, the housing, the beam."""
-        import pinocchio as pin
-
-        pin.forwardKinematics(self.model, self.data, np.asarray(q, float))
-        pin.updateFramePlacements(self.model, self.data)
-        joints = [np.zeros(3)] + [self.data.oMi[j].translation.copy() for j in range(1, 7)]
-        flange = self.data.oMf[self.flange].homogeneous
-        c0 = (flange @ self.to_scanner)[:3, 3]
-        tcp = (flange @ self.tool)[:3, 3]
-        arm = np.array(joints + [flange[:3, 3], c0])
-        edges = [e for pose, size in self.boxes for e in _box_edges(flange @ pose, size)]
-        beam = [np.stack([c0, tcp])] if laser_on else [np.stack([c0, c0])]
-        return [
-            {"type": "scatter3d", "mode": "lines+markers", "name": "robot (links from FK)",
-             **_polylines([arm]), "line": {"color": "#e6a000", "width": 10},
-             "marker": {"size": 4, "color": "#444444"}, "hoverinfo": "name"},
-            {"type": "scatter3d", "mode": "lines", "name": "scanner housing", **_polylines(edges),
-             "line": {"color": "#5b2c83", "width": 5}, "hoverinfo": "name"},
-            {"type": "scatter3d", "mode": "lines", "name": "laser on", **_polylines(beam),
-             "line": {"color": "#ff0000", "width": 6}, "hoverinfo": "name"},
-        ]
-
-
-def _scene_figure(plan, cov, path, scanning, tp, report: dict) -> tuple[dict, str]:
-    """The 3D figure (part, passes, and with ``tp`` the robot's replay) and the part's note."""
-    to_world = np.eye(4) if tp is None else np.asarray(tp.robot_plan.joints.part_pose, float)
-    traces, note = _part_traces(plan, cov, to_world)
-    traces += _path_traces(path, scanning, to_world)
+def _scene_figure(data: PageData) -> tuple[dict, str]:
+    """The 3D figure (part, passes, and for the main job the robot's replay) and the part's note."""
+    robot = data.robot
+    traces, note = _part_traces(data.part)
+    traces += _path_traces(data.path, data.scanning, data.to_world)
     layout = {
         "scene": {"aspectmode": "data", "xaxis": {"title": {"text": "x mm"}},
                   "yaxis": {"title": {"text": "y mm"}}, "zaxis": {"title": {"text": "z mm"}}},
         "margin": {"l": 0, "r": 0, "t": 30, "b": 0}, "height": 720,
         "legend": {"x": 0.0, "y": 1.0, "bgcolor": "rgba(255,255,255,0.7)"},
-        "title": {"text": "the part " + ("in the robot's base frame" if tp is not None else "in its own frame")
+        "title": {"text": "the part " + ("in the robot's base frame" if robot is not None else "in its own frame")
                   + ", coloured by the simulated coverage", "font": {"size": 14}},
     }
     fig = {"data": traces, "layout": layout, "config": {"displaylogo": False, "responsive": True}}
-    if tp is None:
+    if robot is None:
         return fig, note
-    traj = tp.trajectory
-    replay = _Replay(tp)
-    index = np.unique(np.searchsorted(traj.t, np.linspace(0.0, traj.t[-1], FRAMES)).clip(0, len(traj.t) - 1))
     first = len(traces)
     robot_ids = [first, first + 1, first + 2]
-    fig["data"] += replay.at(traj.q[index[0]], bool(traj.scan[index[0]]))
-    if tp.clearance is not None:
-        fig["data"] += _clearance_traces(tp, replay)
+    fig["data"] += _robot_traces(robot.arm[0], robot.housing[0], robot.beam[0])
+    if robot.closest is not None:
+        fig["data"] += _clearance_traces(robot.closest)
     frames, steps = [], []
-    for n, i in enumerate(index):
+    for n, t in enumerate(robot.t):
         name = f"frame {n}"  # unique, where the times would round alike (a cycle under 1.5 s)
-        frames.append({"name": name, "data": replay.at(traj.q[i], bool(traj.scan[i])), "traces": robot_ids})
-        steps.append({"label": f"{traj.t[i]:.2f}", "method": "animate",
+        frames.append({"name": name, "data": _robot_traces(robot.arm[n], robot.housing[n], robot.beam[n]),
+                       "traces": robot_ids})
+        steps.append({"label": f"{t:.2f}", "method": "animate",
                       "args": [[name], {"mode": "immediate", "frame": {"duration": 0, "redraw": True},
                                         "transition": {"duration": 0}}]})
     fig["frames"] = frames
@@ -319,22 +297,17 @@ def _scene_figure(plan, cov, path, scanning, tp, report: dict) -> tuple[dict, st
     return fig, note
 
 
-def _clearance_traces(tp, replay: _Replay) -> list[dict]:
+def _clearance_traces(c: ClosestPose) -> list[dict]:
     """The pose where the collision check found its smallest clearance (a hidden layer) and
     the two bodies' nearest points there, joined, with their exact distance."""
-    from .pipeline.solve import collision_scene
-
-    c, traj = tp.clearance.smallest, tp.trajectory
-    q = traj.q[c.index]
-    exact, p1, p2 = collision_scene(tp.robot_plan).nearest_points(q, c.first, c.second)
-    ghost = replay.at(q, bool(traj.scan[c.index]))[0]
-    ghost.update(name=f"pose of the smallest clearance (t = {traj.t[c.index]:.2f} s)",
+    ghost = _robot_traces(c.arm, np.zeros((0, 2, 3)), c.points)[0]
+    ghost.update(name=f"pose of the smallest clearance (t = {c.t:.2f} s)",
                  line={"color": "#ff00aa", "width": 6, "dash": "dash"}, visible="legendonly")
-    label = f"{exact * 1e3:.1f} mm"
+    label = f"{c.distance * 1e3:.1f} mm"
     return [ghost, {"type": "scatter3d", "mode": "lines+markers+text", "name":
-                    f"smallest clearance: {c.first} to {c.second}, {label} at t = {traj.t[c.index]:.2f} s "
-                    f"(the check's bound {c.distance * 1e3:.1f} mm)",
-                    **_polylines([np.stack([p1, p2])]), "text": [label, "", ""],
+                    f"smallest clearance: {c.first} to {c.second}, {label} at t = {c.t:.2f} s "
+                    f"(the check's bound {c.bound * 1e3:.1f} mm)",
+                    **_polylines([c.points]), "text": [label, "", ""],
                     "marker": {"size": 5, "color": "#ff00aa"}, "line": {"color": "#ff00aa", "width": 6},
                     "textposition": "top center", "hoverinfo": "name"}]
 
@@ -381,10 +354,10 @@ def _peaks(t: np.ndarray, y: np.ndarray, most: int = PLOT_POINTS) -> tuple[list,
     return (np.round(t[keep], 4) + 0.0).tolist(), (np.round(y[keep], 4) + 0.0).tolist()
 
 
-def _time_figure(tp, report: dict) -> dict:
+def _time_figure(page: PageData, report: dict) -> dict:
     """Joint positions, velocities and accelerations as fractions of their limits, the TCP
     speed against the scan speed and the trigger, against time."""
-    traj, lim = tp.trajectory, tp.robot_plan.robot.limits
+    traj, lim = page.trajectory, page.limits
     override = float(report.get("override", 1.0))
     rows = [
         ("position (−1, +1: the limits)", (traj.q - 0.5 * (lim.upper + lim.lower)) / (0.5 * (lim.upper - lim.lower))),
@@ -423,7 +396,7 @@ def _time_figure(tp, report: dict) -> dict:
     x, y = _peaks(traj.t, traj.tcp_speed * 1e3)
     data.append({"type": "scatter", "mode": "lines", "x": x, "y": y, "name": "TCP speed", "xaxis": "x4",
                  "yaxis": "y4", "line": {"color": "#333333", "width": 1.5}})
-    v_scan = tp.timing.scan_speed * 1e3
+    v_scan = page.scan_speed * 1e3
     data.append({"type": "scatter", "mode": "lines", "x": [0.0, float(traj.t[-1])], "y": [v_scan, v_scan],
                  "name": f"scan speed {v_scan:g} mm/s", "xaxis": "x4", "yaxis": "y4",
                  "line": {"color": "#d62728", "dash": "dash", "width": 1.5}})
@@ -439,26 +412,8 @@ def _time_figure(tp, report: dict) -> dict:
     return {"data": data, "layout": layout, "config": {"displaylogo": False, "responsive": True}}
 
 
-def cycle_breakdown(traj) -> dict[str, float]:
-    """The cycle time by what the robot does, s: scanning (laser on), run-in and run-out (the
-    rest of the scanning moves), linking (the moves between two runs), approach and return
-    (the moves before the first run and after the last: from and to home)."""
-    out = {"scanning": 0.0, "run-in and run-out": 0.0, "linking": 0.0, "approach and return": 0.0}
-    scans = [i for i, m in enumerate(traj.moves) if m.kind == "scan"]
-    for i, m in enumerate(traj.moves):
-        if m.kind == "scan":
-            on = m.duration if m.scan_window is None else m.scan_window[1] - m.scan_window[0]
-            out["scanning"] += on
-            out["run-in and run-out"] += m.duration - on
-        elif not scans or i < scans[0] or i > scans[-1]:
-            out["approach and return"] += m.duration
-        else:
-            out["linking"] += m.duration
-    return out
-
-
-def _cycle_figure(traj) -> dict:
-    parts = cycle_breakdown(traj)
+def _cycle_figure(traj, parts: dict[str, float]) -> dict:
+    """The cycle time by what the robot does (``parts``, s), as one stacked bar."""
     colours = ("#2ca02c", "#98df8a", "#1f77b4", "#aec7e8")
     data = [{"type": "bar", "orientation": "h", "y": ["cycle"], "x": [round(v, 3)], "name": f"{k} {v:.2f} s",
              "marker": {"color": c}, "hovertemplate": f"{k}: %{{x:.2f}} s<extra></extra>"}
@@ -479,7 +434,8 @@ def figure_rows(report: dict) -> list[tuple[str, str]]:
     r = report
     rows = [("part", str(r.get("part", ""))), ("strategy, scanner", f"{r.get('strategy')}, {r.get('scanner')}"),
             ("passes", f"{r.get('passes')} ({r.get('path_length_mm', 0):.0f} mm scanned)"),
-            ("coverage (simulated)", _pct(r.get("coverage")) + (f" of {r['coverage_of']}" if r.get("coverage_of") else "")),
+            ("coverage (simulated)",
+             _pct(r.get("coverage")) + (f" of {r['coverage_of']}" if r.get("coverage_of") else "")),
             ("within the noise threshold", _pct(r.get("quality_coverage"))),
             ("digitized twice or more", _pct(r.get("overlap_fraction")))]
     if r.get("sides_area_mm2") is not None:
@@ -533,29 +489,22 @@ def warnings_of(report: dict) -> list[str]:
 
 def _asset(name: str) -> str:
     """The page's stylesheet or script, shipped in templates/ (``page.css``, ``page.js``)."""
-    from .resources import data_dir
+    from ..resources import data_dir
 
     return (data_dir("templates") / name).read_text().rstrip("\n")
 
 
-
-def scan_page(plan, cov, report: dict, path=None, scanning: np.ndarray | None = None, tp=None) -> str:
-    """The page's HTML text.
-
-    plan: the :class:`~postproc.pipeline.stages.Plan`; cov: its simulated
-    :class:`~postproc.scanner.simulate.Coverage`; report: the job's report dict (figures for the
-    table). path, scanning: the path drawn and where the laser is on (default: the plan's path,
-    on throughout). tp: the :class:`~postproc.pipeline.timed.TimedPlan` of the main job (the
-    robot replay and the time plots), or None (``scanpost simulate``: no robot).
-    """
-    path = plan.path if path is None else path
-    scene, note = _scene_figure(plan, cov, path, scanning, tp, report)
+def render_page(data: PageData, report: dict) -> str:
+    """The page's HTML text: ``data`` drawn, and the report's figures (``report``: the job's
+    report dict) as a table and its warnings."""
+    robot = data.robot is not None
+    scene, note = _scene_figure(data)
     figures = {"scene": scene}
-    if tp is not None:
-        figures["cycle"] = _cycle_figure(tp.trajectory)
-        figures["time"] = _time_figure(tp, report)
+    if robot:
+        figures["cycle"] = _cycle_figure(data.trajectory, data.cycle)
+        figures["time"] = _time_figure(data, report)
     version, packed = _packed_plotly()
-    data = _packed(json.dumps(figures, separators=(",", ":"), allow_nan=False))
+    packed_figures = _packed(json.dumps(figures, separators=(",", ":"), allow_nan=False))
     esc = html.escape
     rows = "".join(f"<tr><td>{esc(k)}</td><td>{esc(v)}</td></tr>" for k, v in figure_rows(report))
     warns = warnings_of(report)
@@ -564,12 +513,12 @@ def scan_page(plan, cov, report: dict, path=None, scanning: np.ndarray | None = 
     robot_html = ("<h2>Cycle time</h2><div id='cycle' class='plot'></div><h2>Joints, TCP speed and trigger</h2>"
                   "<p class='note'>Positions as a fraction of the joint range (±1 at the limits), velocities and "
                   "accelerations as fractions of the limits; each curve thinned to its largest value in each of "
-                  f"at most {PLOT_POINTS} bins.</p><div id='time' class='plot'></div>") if tp is not None else \
+                  f"at most {PLOT_POINTS} bins.</p><div id='time' class='plot'></div>") if robot else \
         ("<p class='note'>No robot in this job (<code>scanpost simulate</code> plans and simulates the path): "
          "the main command's page adds the robot replay, the joint plots and the cycle time.</p>")
     title = f"scanpost: {report.get('part', '')}"
     replay = (" The slider and the play button replay the robot's trajectory "
-              f"({FRAMES} frames).") if tp is not None else ""
+              f"({FRAMES} frames).") if robot else ""
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width">
 <meta name="generator" content="scanpost (plotly.js from plotly {esc(version)})">
@@ -579,12 +528,12 @@ def scan_page(plan, cov, report: dict, path=None, scanning: np.ndarray | None = 
 <p id="error"></p>
 <h2>Figures</h2><table>{rows}</table>
 <h2>Warnings</h2>{warn_html}
-<h2>Part, passes{' and robot' if tp is not None else ''}</h2>
+<h2>Part, passes{' and robot' if robot else ''}</h2>
 <p class="note">{esc(note)} Click a legend entry to show or hide a layer (the predicted noise, the
 patches, the beam axis).{replay} Lengths in mm.</p>
 <div id="scene" class="plot"></div>
 {robot_html}
-<script type="application/octet-stream" id="figures-gz">{data}</script>
+<script type="application/octet-stream" id="figures-gz">{packed_figures}</script>
 <script type="application/octet-stream" id="plotly-gz">{packed}</script>
 <script>{_asset("page.js")}</script>
 </body></html>
