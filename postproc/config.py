@@ -46,6 +46,7 @@ import os
 import tomllib
 
 from .errors import InputError
+from .fileio import check_readable
 from .model import Scanner
 
 # file key -> (Scanner field, factor from file units to SI)
@@ -89,8 +90,6 @@ MASS_LIMIT, COG_LIMIT, INERTIA_LIMIT = 100.0, 1.0, 100.0
 
 def read_toml(path: str | os.PathLike, stage: str) -> dict:
     """The parsed TOML file, or an InputError naming the file and the stage."""
-    from .fileio import check_readable
-
     name = os.fspath(path)
     check_readable(name, stage, "TOML file")
     try:

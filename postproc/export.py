@@ -6,11 +6,14 @@ in millimetres, directions are unit vectors, passes and segments are numbered fr
 
 from __future__ import annotations
 
+import io
 import json
 
 import numpy as np
 
 from .model import Flattening, ScanPath, Surface
+
+# matplotlib is imported where used: heavy to load, and `import postproc` stays fast
 
 PATH_COLUMNS = ("pass", "segment", "x", "y", "z", "vlx", "vly", "vlz", "vcx", "vcy", "vcz",
                 "on_part", "patch")
@@ -174,8 +177,6 @@ def coverage_figure(surface, path, klass: np.ndarray, title: str = "", view: np.
     along ``view`` (the direction from the scanner to the part; default the reversed mean
     normal), the faces drawn lowest first so that what is seen from above covers what lies
     under it. matplotlib, headless."""
-    import io
-
     import matplotlib
 
     matplotlib.use("Agg")

@@ -12,6 +12,7 @@ import os
 import re
 import shutil
 import signal
+import stat
 import sys
 import tempfile
 import threading
@@ -66,8 +67,6 @@ def check_readable(path: str, stage: str = "read", what: str = "file") -> None:
     """Raise InputError naming ``path`` unless it is a regular file that can be opened for
     reading: missing, a folder, a FIFO or a device (whose reading would block or never end),
     or permission denied. ``what`` names the kind of file in the message."""
-    import stat
-
     try:
         info = os.stat(path)
     except FileNotFoundError:

@@ -4,8 +4,11 @@ report — with the same checks, and returns the files instead of writing them."
 
 from __future__ import annotations
 
+import argparse
 import os
 
+from .cli.main_job import parser, prepare, run_args
+from .errors import InputError
 from .result import Job  # noqa: F401 - the result run_job returns, importable from here too
 
 
@@ -19,10 +22,6 @@ def run_job(part: str | os.PathLike, *, robot: str = "melfa", **options) -> Job:
     ``setups=2``, …); the values they take on the command line, as Python values. An
     unknown option is a TypeError; a bad value the command line's InputError.
     """
-    import argparse
-
-    from .cli.main_job import parser, prepare, run_args
-
     cli = parser()
     actions = {a.dest: a for a in cli._actions if a.option_strings and a.dest not in ("help", "robot")}
     unknown = sorted(set(options) - set(actions))
@@ -41,8 +40,6 @@ def run_job(part: str | os.PathLike, *, robot: str = "melfa", **options) -> Job:
     try:
         args = cli.parse_args(argv)
     except SystemExit:  # argparse said why on stderr
-        from .errors import InputError
-
         raise InputError(f"run_job(): the options {options} are not what the command line takes "
                          "(see the message above)", stage="settings") from None
     settings, cell, model = prepare(args)

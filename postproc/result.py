@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .pipeline.page import scan_page
+
 
 @dataclass(frozen=True)
 class Job:
@@ -33,8 +35,6 @@ class Job:
 
     def page(self) -> str:
         """The scan report page (HTML; the ``html`` option's file, or made now)."""
-        from .pipeline.page import scan_page
-
         made = [v for k, v in self.files.items() if k.lower().endswith((".html", ".htm"))]
         if made:
             return made[0]

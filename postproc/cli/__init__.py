@@ -17,6 +17,7 @@ import threading
 
 from .. import __version__, signals
 from ..errors import ScanpostError
+from ..fileio import stdout_to_devnull
 from . import check, cosim, ik, main_job, plan, robots, simulate
 
 #: subcommand name -> module with ``add_parser(subparsers)`` and ``run(args) -> int``
@@ -153,8 +154,6 @@ def main(argv: list[str] | None = None) -> int:
 def stdout_gone() -> int:
     """Exit code 141 (as SIGPIPE's) once the reader of stdout has gone; stdout to /dev/null, so
     that the interpreter's last flush does not fail again."""
-    from ..fileio import stdout_to_devnull
-
     stdout_to_devnull()
     return 128 + signal.SIGPIPE
 

@@ -7,12 +7,14 @@ import dataclasses
 import math
 import os
 
+from ..config import load_scanner
 from ..errors import InputError
 from ..geometry.cad import TESSELLATION, TESSELLATION_RANGE
-from ..geometry.simplify import PLAN_FACES
+from ..geometry.simplify import PLAN_FACES, PLAN_FACES_RANGE
 from ..geometry.units import UNITS
 from ..model import Scanner
 from ..pipeline import STRATEGIES, PlanSettings
+from ..robot.arm import ALIASES
 
 
 def _vector(text: str) -> tuple[float, float, float]:
@@ -124,8 +126,6 @@ def add_part_file(g: argparse._ActionsContainer) -> None:
 
 def add_plan_faces(g: argparse._ActionsContainer) -> None:
     """--plan-faces: the planning copy of a large mesh."""
-    from ..geometry.simplify import PLAN_FACES_RANGE
-
     g.add_argument("--plan-faces", type=int, metavar="N", default=PLAN_FACES,
                    help=f"plan a mesh of more faces on a copy simplified to N faces, the checks allowing "
                         f"for how far it lies from the part ({PLAN_FACES_RANGE[0]} to {PLAN_FACES_RANGE[1]}, "
@@ -134,8 +134,6 @@ def add_plan_faces(g: argparse._ActionsContainer) -> None:
 
 def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSettings:
     """PlanSettings from the parsed planning options; raises InputError for bad values."""
-    from ..config import load_scanner
-
     scanner = load_scanner(args.scanner) if args.scanner else Scanner()
     changes: dict[str, float] = {}
     if args.laser_width is not None:
@@ -159,8 +157,6 @@ def settings_from_args(args: argparse.Namespace, **extra: object) -> PlanSetting
 
 def add_robot(parser: argparse.ArgumentParser) -> None:
     """--robot, --robot-model and --cell."""
-    from ..robot.arm import ALIASES
-
     g = parser.add_argument_group("robot and cell")
     g.add_argument("--robot", choices=sorted(ALIASES), required=True,
                    help="controller: melfa (default model rv-7frl), kuka or robodk (kr6-r900-sixx), abb "

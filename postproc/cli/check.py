@@ -4,11 +4,27 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
+import logging
 import math
 import os
 import sys
 
+import numpy as np
+
+from ..config import SCAN_SPEED_RANGE, load_scanner
+from ..emit.dialects import OUTPUT_PORTS, dialect
 from ..errors import InputError
+from ..export import report_json
+from ..fileio import check_readable, check_targets, write_all
+from ..geometry.mesh import load_mesh
+from ..model import Scanner
+from ..offline.check import CheckSettings, Finding, check_program, collision_findings
+from ..offline.replay import replay_coverage
+from ..pipeline.timed import scan_speed_of
+from ..robot.arm import load_robot
+from ..robot.cell import load_cell
+from ..robot.collision import cell_scene
 from ._common import _number, add_part_file, add_verbosity, input_files
 
 #: --robot choice -> program suffix
@@ -60,9 +76,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def read_program(path: str, robot: str) -> dict[str, str]:
     """The program file and the files it needs beside it, ``{file name: text}``, main first."""
-    from ..emit.dialects import dialect
-    from ..fileio import check_readable
-
     suffix = PROGRAMS[robot]
     if os.path.splitext(path)[1].lower() != suffix:
         raise InputError(f"--robot {robot} reads {suffix} programs: give a {suffix} file", file=path, stage="read")
@@ -121,11 +134,6 @@ def read_program(path: str, robot: str) -> dict[str, str]:
 
 def _settings(args: argparse.Namespace, scanner):
     """The check's settings from --output-port and --scan-speed (or the scanner's)."""
-    from ..config import SCAN_SPEED_RANGE
-    from ..emit.dialects import OUTPUT_PORTS
-    from ..offline.check import CheckSettings
-    from ..pipeline.timed import scan_speed_of
-
     lo, hi = OUTPUT_PORTS
     if not (lo <= args.output_port <= hi or args.output_port == 0):
         raise InputError(f"--output-port {args.output_port} is outside {lo}..{hi} (or 0: not checked)",
@@ -138,21 +146,12 @@ def _settings(args: argparse.Namespace, scanner):
 
 
 def _scanner(args: argparse.Namespace):
-    from ..config import load_scanner
-    from ..model import Scanner
-
     return load_scanner(args.scanner) if args.scanner else Scanner()
 
 
 def _scene(args: argparse.Namespace, robot, scanner):
     """(tool → collision scene, the clearance wanted in mm, the part's mesh, the cell) from
     --part and --cell."""
-    import numpy as np
-
-    from ..geometry.mesh import load_mesh
-    from ..robot.cell import load_cell
-    from ..robot.collision import cell_scene
-
     if not (args.part and args.cell):
         raise InputError("the collision check and the coverage need the part and where it is: give --part "
                          "PART and --cell CELL (with [part] place = \"fixed\"; the main command's "
@@ -180,10 +179,6 @@ class _Replayed:
 
 def _planned(args: argparse.Namespace) -> float | None:
     """The coverage of --plan-report (0..1), or None; --min-coverage's range checked too."""
-    import json
-
-    from ..fileio import check_readable
-
     planned = None
     if args.plan_report:
         check_readable(args.plan_report, what="report")
@@ -205,11 +200,6 @@ def _replay(args: argparse.Namespace, result, program, robot, scanner, settings,
             planned: float | None) -> _Replayed:
     """The coverage the program achieves as written, and the findings where it falls short of
     the plan report's (more than 2 points) or of --min-coverage."""
-    import numpy as np
-
-    from ..offline.check import Finding
-    from ..offline.replay import replay_coverage
-
     if settings.port is None:
         return _Replayed(None, planned, [])
     up = next((u for u in (cell.up, cell.table_up) if u is not None), np.array([0.0, 0.0, 1.0]))
@@ -238,21 +228,11 @@ def _order(program, finding) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    import logging
-
-    from ..emit.dialects import dialect
-    from ..export import report_json
-    from ..fileio import check_targets, write_all
-    from ..offline.check import check_program
-    from ..robot.arm import load_robot
-
     if args.report and os.path.splitext(args.report)[1].lower() != ".json":
         raise InputError("give a .json file name", file=args.report, stage="settings")
     check_targets({"--report": args.report}, input_files(args))
     model = args.robot_model
     if args.cell:  # the cell's robot, where it names one
-        from ..robot.cell import load_cell
-
         named = load_cell(args.cell).robot_model
         if model and named and named != model:
             raise InputError(f"the cell is for the robot {named!r}, not --robot-model {model}",
@@ -278,8 +258,6 @@ def run(args: argparse.Namespace) -> int:
     result = check_program(program, robot, module, settings)
     closest = None
     if scene is not None:
-        from ..offline.check import collision_findings
-
         found, closest = collision_findings(result, program, scene(program.tool), wanted_mm * 1e-3)
         replay = _replay(args, result, program, robot, scanner, settings, mesh, cell, planned)
         found += replay.findings

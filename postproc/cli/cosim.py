@@ -7,6 +7,9 @@ import os
 import sys
 
 from ..errors import CheckError, InputError
+from ..export import report_json
+from ..fileio import check_targets, write_all
+from ..offline.cosim import cosim_report, cosimulate
 from ._common import _number, add_verbosity, check_ranges
 
 
@@ -56,10 +59,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..export import report_json
-    from ..fileio import check_targets, write_all
-    from ..offline.cosim import cosim_report, cosimulate
-
     if args.report and os.path.splitext(args.report)[1].lower() != ".json":
         raise InputError("give a .json file name", file=args.report, stage="settings")
     check_targets({"--report": args.report}, [args.trajectory, args.plant])

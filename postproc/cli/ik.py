@@ -8,8 +8,14 @@ import sys
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import CheckError, InputError
+from ..export import report_json
+from ..fileio import check_targets, write_all
+from ..pipeline import plan_file, plan_report, robot_figures, solve_oriented
+from ..pipeline.report import cad_figures
+from ..pipeline.timed import from_above
 from ..report.text import cad_lines
+from ..robot.cell import load_cell
 from ._common import add_planning, add_robot, add_verbosity, input_files, settings_from_args
 
 COLUMNS = ("pass", "segment", "q1", "q2", "q3", "q4", "q5", "q6", "branch", "laser_flipped")
@@ -41,11 +47,6 @@ def joints_csv(joints) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..export import report_json
-    from ..fileio import check_targets, write_all
-    from ..pipeline import plan_file, plan_report, robot_figures, solve_oriented
-    from ..robot.cell import load_cell
-
     if args.output and os.path.splitext(args.output)[1].lower() != ".csv":
         raise InputError("the joints are written as CSV: give a .csv file name", file=args.output,
                          stage="settings")
@@ -53,8 +54,6 @@ def run(args: argparse.Namespace) -> int:
     cell = load_cell(args.cell) if args.cell else None
     settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
                                   **({} if cell is None else {"clearance": cell.motion.collision}))
-    from ..errors import CheckError
-    from ..pipeline.timed import from_above
 
     plan = plan_file(args.part, settings)
     model = args.robot_model or (cell.robot_model if cell and cell.robot_model else None) or args.robot
@@ -76,8 +75,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def summary(rp, rep: dict) -> str:
-    from ..pipeline.report import cad_figures
-
     j = rp.joints
     margins = ", ".join(f"J{i + 1} {m:.1f}°" for i, m in enumerate(rep["joint_limit_margin_deg"]))
     flips = rep["laser_flipped_passes"]

@@ -9,15 +9,51 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import logging
+import math
 import os
 import sys
 
 import numpy as np
 
 from ..config import SCAN_SPEED_RANGE
-from ..emit.dialects import OUTPUT_PORTS
+from ..emit.dialects import OUTPUT_PORTS, dialect
+from ..emit.dialects.urscript_names import OUTPUTS
+from ..emit.program import ProgramSettings, build_program
 from ..errors import InputError
+from ..export import report_json
+from ..fileio import check_targets, write_all
+from ..geometry.segment import unit_up
+from ..motion.conditioning import Conditioning
+from ..offline.fmu import TrajectorySamples, build_trajectory_fmu, find_compiler
+from ..pipeline import (
+    clearance_figures,
+    compare_orientations,
+    executed_path,
+    plan_file,
+    plan_report,
+    plan_timed,
+    progress,
+    robot_figures,
+    scan_speed_of,
+    simulate_plan,
+    stage,
+    timing_figures,
+)
+from ..pipeline.page import scan_page
+from ..pipeline.plan import plan_mesh
+from ..pipeline.setups import (
+    choose_second_up,
+    describe_up,
+    digitized_samples,
+    merged_report,
+    second_settings,
+    setup_name,
+    whole_surface,
+)
+from ..pipeline.stages import mean_beam
+from ..report import robot_sections, with_coverage
 from ..report.text import (
     cad_lines,
     copy_lines,
@@ -27,6 +63,9 @@ from ..report.text import (
     patch_lines,
     uncovered_line,
 )
+from ..result import Job
+from ..robot.arm import load_robot
+from ..robot.cell import Cell, cell_toml, load_cell, translation
 from ._common import (
     _number,
     _vector,
@@ -37,6 +76,8 @@ from ._common import (
     input_files,
     settings_from_args,
 )
+
+# tqdm is imported where used: heavy to load, and `import postproc` stays fast
 
 log = logging.getLogger("scanpost")
 
@@ -138,8 +179,6 @@ def trajectory_csv(traj) -> str:
 def run(args: argparse.Namespace) -> int:
     """The main job of the command line: checked, run, its files written and its summary
     printed (stdout: the program where no -o is given)."""
-    from ..fileio import write_all
-
     settings, cell, model = prepare(args)
     oriented = args.orientation == "visibility" and args.strategy != "zigzag"
     with _progress_bar(args.quiet > 0, len(STAGES) - (not oriented) - (not args.compare_orientations)
@@ -154,15 +193,11 @@ def run(args: argparse.Namespace) -> int:
 def prepare(args: argparse.Namespace):
     """Every check of the options and the files before any work (InputError): the settings
     of the plan, the cell (or None) and the robot model to use."""
-    from ..fileio import check_targets
-    from ..robot.cell import load_cell
-
     outputs = {"-o": args.output, "--trajectory": args.trajectory, "--report": args.report,
                "--save-cell": args.save_cell, "--fmu": args.fmu, "--html": args.html}
     if args.output and args.robot == "kuka":
         outputs["-o (its .dat)"] = os.path.splitext(args.output)[0] + ".dat"
     check_targets(outputs, input_files(args))
-    from ..emit.dialects import dialect
 
     suffix = dialect(args.robot).SUFFIX
     if args.output and os.path.splitext(args.output)[1].lower() != suffix:
@@ -186,16 +221,12 @@ def prepare(args: argparse.Namespace):
         raise InputError("the cell is written as TOML: give a .toml file name", file=args.save_cell,
                          stage="settings")
     if args.fmu:  # the FMU's binary is compiled at export time: find a compiler before any work
-        from ..offline.fmu import find_compiler
-
         if os.path.splitext(args.fmu)[1].lower() != ".fmu":
             raise InputError("give a .fmu file name", file=args.fmu, stage="settings")
         find_compiler()
     if args.output and args.robot in ("kuka", "melfa", "abb", "fanuc", "ur"):  # names the controller takes
         dialect(args.robot).check_program_name(os.path.splitext(os.path.basename(args.output))[0], args.output)
     if args.robot == "ur":
-        from ..emit.dialects.urscript_names import OUTPUTS
-
         if not OUTPUTS[0] <= args.output_port <= OUTPUTS[1]:
             raise InputError(f"--robot ur switches a standard digital output, {OUTPUTS[0]}..{OUTPUTS[1]}: "
                              f"--output-port {args.output_port} is none", stage="settings")
@@ -203,8 +234,6 @@ def prepare(args: argparse.Namespace):
     settings = settings_from_args(args, up=None if cell is None or cell.up is None else tuple(cell.up),
                                   **({} if cell is None else {"clearance": cell.motion.collision}))
     if args.scan_speed is None:  # derived from the scanner: the same range as --scan-speed
-        from ..pipeline import scan_speed_of
-
         v, (lo, hi) = scan_speed_of(settings.scanner), SCAN_SPEED_RANGE
         if not lo <= v <= hi:
             raise InputError(f"the scan speed, frame rate × line pitch = {v * 1e3:g} mm/s, is outside "
@@ -217,8 +246,6 @@ def prepare(args: argparse.Namespace):
 
 def _check_robot(controller: str, model: str) -> None:
     """Before any work: the model suits the controller language and its program rules."""
-    from ..robot.arm import load_robot
-
     robot = load_robot(model)
     wanted = {"melfa": "melfa", "kuka": "krl", "abb": "rapid", "fanuc": "tp", "ur": "urscript"}.get(controller)
     if wanted and robot.dialect != wanted:
@@ -241,8 +268,6 @@ def _progress_bar(quiet: bool, total: int = len(STAGES)):
     """A progress bar over the stages on stderr (tqdm; shown on a terminal only)."""
     from tqdm import tqdm
 
-    from ..pipeline import progress
-
     bar = tqdm(total=total, file=sys.stderr, disable=True if quiet else None,
                unit="stage", leave=False, bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} {desc}")
     seen: set[str] = set()
@@ -264,10 +289,6 @@ def _progress_bar(quiet: bool, total: int = len(STAGES)):
 def run_args(args: argparse.Namespace, settings, cell, model: str):
     """The main job for options already checked (:func:`prepare`): a
     :class:`~postproc.result.Job`, nothing written."""
-    from ..export import report_json
-    from ..pipeline import plan_file, stage
-    from ..result import Job
-
     one = _one_setup(args, settings, cell, model, plan_file(args.part, settings), args.output)
     report, files, texts = one["report"], one["files"], one["texts"]
     plan = one["plan"]
@@ -277,8 +298,6 @@ def run_args(args: argparse.Namespace, settings, cell, model: str):
     if args.report:
         files[args.report] = report_json(report)
     if args.html:
-        from ..pipeline.page import scan_page
-
         tp, cov = one["tp"], one["cov"]
         with stage("page", plan.timings, args.html):
             files[args.html] = scan_page(plan, cov, report, tp.toolpath.path, tp.toolpath.scanning, tp)
@@ -297,25 +316,6 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
     report; {"plan", "tp", "cov", "report", "files" (path → text, the report and page not
     yet), "texts" (the program's files), "output", "trajectory"}. first: the first set-up
     (it alone writes --save-cell and --fmu); compare: plan the other orientation too."""
-    import dataclasses
-    import math
-
-    from ..emit.dialects import dialect
-    from ..emit.program import ProgramSettings, build_program
-    from ..motion.conditioning import Conditioning
-    from ..pipeline import (
-        clearance_figures,
-        compare_orientations,
-        executed_path,
-        plan_report,
-        plan_timed,
-        robot_figures,
-        simulate_plan,
-        stage,
-        timing_figures,
-    )
-    from ..report import robot_sections, with_coverage
-
     trajectory = args.trajectory if first else trajectory
     cond = dataclasses.replace(Conditioning(), run_in=None,
                                position_tolerance=args.position_tolerance * 1e-3,
@@ -377,9 +377,6 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
     if trajectory:
         files[trajectory] = trajectory_csv(tp.trajectory)
     if args.save_cell and first:
-        from ..pipeline.stages import mean_beam
-        from ..robot.cell import Cell, cell_toml, translation
-
         rp = tp.robot_plan
         table_up = plan.up if plan.up is not None else -mean_beam(plan.path, plan.surface)
         files[args.save_cell] = cell_toml(rp.cell if rp.cell is not None else Cell(), rp.robot.name,
@@ -387,8 +384,6 @@ def _one_setup(args: argparse.Namespace, settings, cell, model: str, plan, outpu
                                           rp.tool @ translation(0.0, 0.0, -plan.settings.scanner.standoff),
                                           plan.up, table_up)
     if args.fmu and first:
-        from ..offline.fmu import TrajectorySamples, build_trajectory_fmu
-
         with stage("fmu", plan.timings):
             files[args.fmu] = build_trajectory_fmu(TrajectorySamples.from_trajectory(
                 tp.trajectory, tp.robot_plan.robot, tp.robot_plan.joints.tool, args.rate))
@@ -416,18 +411,6 @@ def _second_setup(args: argparse.Namespace, cell, model: str, one: dict) -> tupl
     """The second set-up (``--setups 2``): the part turned (``--second-up``, or chosen), planned
     on what the first left, timed, its program beside the first's; the report with the
     ``setups`` list and the coverage merged on the whole part. Returns (report, its files)."""
-    from ..pipeline import stage
-    from ..pipeline.plan import plan_mesh
-    from ..pipeline.setups import (
-        choose_second_up,
-        describe_up,
-        digitized_samples,
-        merged_report,
-        second_settings,
-        setup_name,
-        whole_surface,
-    )
-
     plan1, tp1 = one["plan"], one["tp"]
     if plan1.segmentation is None:
         raise InputError("--setups 2 turns a whole part over; this part is planned as one surface "
@@ -436,8 +419,6 @@ def _second_setup(args: argparse.Namespace, cell, model: str, one: dict) -> tupl
         whole = whole_surface(plan1)
         done1, samples = digitized_samples(plan1, whole, tp1.toolpath.path, tp1.toolpath.scanning)
         if args.second_up is not None:
-            from ..geometry.segment import unit_up
-
             up2, chosen = unit_up(args.second_up), "given (--second-up)"
         else:
             up2, gain = choose_second_up(plan1, whole, done1, samples)

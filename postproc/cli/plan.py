@@ -8,6 +8,9 @@ import os
 import sys
 
 from ..errors import InputError
+from ..export import path_csv, path_json, report_json, uv_obj
+from ..fileio import check_targets, write_all
+from ..pipeline import plan_file, plan_report
 from ..report.text import cad_lines, copy_lines, patch_lines
 from ._common import add_planning, add_verbosity, input_files, settings_from_args
 
@@ -31,10 +34,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..export import path_csv, path_json, report_json, uv_obj
-    from ..fileio import check_targets, write_all
-    from ..pipeline import plan_file, plan_report
-
     fmt = ".csv"
     if args.output:
         fmt = os.path.splitext(args.output)[1].lower()

@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 
+from ..fileio import write_stdout
+from ..robot.arm import ALIASES, list_robots, load_robot
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("robots", help="list the robot models with reach and limits",
@@ -15,9 +18,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..fileio import write_stdout
-    from ..robot.arm import ALIASES, list_robots, load_robot
-
     rows = [load_robot(name).describe() for name in list_robots()]
     if args.json:
         write_stdout(json.dumps(rows, indent=1) + "\n")

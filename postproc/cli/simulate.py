@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 
 from ..errors import InputError
+from ..export import coverage_ply, report_json
+from ..fileio import check_targets, write_all
+from ..pipeline import compare_orientations, plan_figure, plan_file, plan_report, simulate_plan, stage
+from ..pipeline.page import scan_page
+from ..report import with_coverage
 from ..report.text import (
     cad_lines,
     copy_lines,
@@ -37,13 +43,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import math
-
-    from ..export import coverage_ply, report_json
-    from ..fileio import check_targets, write_all
-    from ..pipeline import compare_orientations, plan_figure, plan_file, plan_report, simulate_plan, stage
-    from ..report import with_coverage
-
     for name, suffix in ((args.report, ".json"), (args.coverage_mesh, ".ply"), (args.figure, ".png"),
                          (args.html, ".html")):
         if name and os.path.splitext(name)[1].lower() not in (suffix, ".htm" if suffix == ".html" else suffix):
@@ -68,8 +67,6 @@ def run(args: argparse.Namespace) -> int:
     if args.figure:
         files[args.figure] = plan_figure(plan, cov, f"{report['part']}: {report['strategy']}")
     if args.html:
-        from ..pipeline.page import scan_page
-
         with stage("page", plan.timings, args.html):
             files[args.html] = scan_page(plan, cov, report)
     write_all(files)

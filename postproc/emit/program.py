@@ -29,7 +29,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import __version__
+from ..errors import InputError
 from ..model import runs_of
+from ..robot.cell import pose
+
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
 
 
 @dataclass(frozen=True)
@@ -211,8 +216,6 @@ def _switch_targets(line: list[Target], on_at: int, off_at: int, switches: list[
     where the timed trajectory is at the switching times) put in, each where it falls along
     the line (the segment it is nearest): (the targets, the index of the switch-on point, of
     the switch-off point)."""
-    from ..errors import InputError
-
     out = list(line)
     at = []
     for target in switches:
@@ -241,9 +244,6 @@ def build_program(tp, part_file: str, settings: ProgramSettings = ProgramSetting
     name: the program's file name, whose stem (sanitised) becomes the program name (KRL needs
     DEF and the file to agree); by default the part's file name.
     """
-    from .. import __version__
-    from ..errors import InputError
-
     rp = tp.robot_plan
     joints = rp.joints
     scanning = tp.toolpath.scanning
@@ -327,6 +327,4 @@ def zyx_angles(rot: np.ndarray) -> np.ndarray:
 
 def zyx_matrix(roll_deg: float, pitch_deg: float, yaw_deg: float) -> np.ndarray:
     """(3, 3) R = Rz(yaw)·Ry(pitch)·Rx(roll), angles in degrees (inverse of zyx_angles)."""
-    from ..robot.cell import pose
-
     return pose((0, 0, 0), np.radians([roll_deg, pitch_deg, yaw_deg]))[:3, :3]

@@ -29,8 +29,10 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+import multiprocessing
 import os
 import re
+import signal
 import sys
 import tempfile
 import time
@@ -38,8 +40,13 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from .. import signals
 from ..errors import InputError
+from ..fileio import check_readable
 from ..model import CadInfo, Mesh
+from .units import SIZE_RANGE
+
+# gmsh is imported where used: heavy to load, and `import postproc` stays fast
 
 log = logging.getLogger("scanpost")
 
@@ -150,9 +157,6 @@ def _in_child(work, name: str, *args):
     """``work(name, *args)`` in a forked child process where fork is available: OpenCASCADE
     can crash on a broken file (a segmentation fault), and the child's crash becomes an
     InputError here. The child's exceptions (InputError, an interrupt) are raised again here."""
-    import multiprocessing
-    import signal
-
     if "fork" not in multiprocessing.get_all_start_methods():  # pragma: no cover - Windows
         return work(name, *args)
     ctx = multiprocessing.get_context("fork")
@@ -162,7 +166,6 @@ def _in_child(work, name: str, *args):
     proc = ctx.Process(target=_child, args=(theirs, work, name, args))
     proc.start()
     theirs.close()
-    import time
 
     deadline = time.monotonic() + CAD_TIME_LIMIT
     try:
@@ -205,8 +208,6 @@ def _child(conn, work, name: str, args: tuple) -> None:  # pragma: no cover - ru
 
 def _check_file(name: str, fmt: str) -> None:
     """Refuse, before OpenCASCADE sees it, a file that is not what its name says or is cut short."""
-    from ..fileio import check_readable
-
     check_readable(name, what=f"{fmt} file")
     size = os.path.getsize(name)
     if size == 0:
@@ -383,12 +384,9 @@ def _solid_name(label: str, index: int) -> str:
 def _tessellate(gmsh, name: str, tol: float):
     """Mesh every surface (module docstring). Returns (vertices m, faces, cad_face, solid names,
     sheets, CAD faces, h_max m, faces that could not be meshed)."""
-    from .. import signals
-
     surfaces = sorted(t for _, t in gmsh.model.getEntities(2))
     boxes = np.array([gmsh.model.getBoundingBox(2, s) for s in surfaces]) * 1e-3
     diag = float(np.linalg.norm(boxes[:, 3:].max(axis=0) - boxes[:, :3].min(axis=0)))
-    from .units import SIZE_RANGE
 
     if not SIZE_RANGE[0] <= diag <= SIZE_RANGE[1]:
         raise InputError(f"the part measures {diag * 1e3:.4g} mm across (in the file's own units), outside "

@@ -25,6 +25,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import Flattening, Surface, bounds
+from .mesh import edge_topology, used_vertices
+
+# scipy and threadpoolctl are imported where used: heavy to load, and `import postproc` stays fast
 
 log = logging.getLogger("scanpost")
 
@@ -58,8 +61,6 @@ def conformal_energy(vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray) ->
 def far_boundary_pair(vertices: np.ndarray, faces: np.ndarray, topo=None) -> np.ndarray:
     """(2,) ids of two boundary vertices far apart (two farthest-point sweeps); ``topo`` the
     faces' :class:`~postproc.model.EdgeTopology`, if known."""
-    from .mesh import edge_topology, used_vertices
-
     topo = edge_topology(faces) if topo is None else topo
     boundary = np.flatnonzero(used_vertices(topo.edges[topo.edge_face_count == 1], len(vertices)))
     if len(boundary) < 2:
@@ -95,8 +96,6 @@ def lscm(vertices: np.ndarray, faces: np.ndarray, pinned: np.ndarray | None = No
     faces = np.asarray(faces, dtype=np.int64)
     n_vert = len(vertices)
     if pinned is None:
-        from .mesh import edge_topology
-
         topo = edge_topology(faces) if topo is None else topo
         pinned = far_boundary_pair(vertices, faces, topo)
     pinned = np.asarray(pinned, dtype=np.int64)
@@ -120,8 +119,6 @@ def lscm(vertices: np.ndarray, faces: np.ndarray, pinned: np.ndarray | None = No
     # the unknowns in a nested-dissection order (any order gives the same solution; an edge
     # missed would only cost fill)
     if n_free > DISSECTION_ABOVE:
-        from .mesh import edge_topology
-
         edges = (edge_topology(faces) if topo is None else topo).edges  # each once
         order = dissection_order(vertices[free], index[edges[free[edges[:, 0]] & free[edges[:, 1]]]])
     else:  # SuperLU's minimum degree is as good on small meshes

@@ -17,8 +17,13 @@ import os
 import numpy as np
 
 from ..errors import InputError
+from ..fileio import check_readable
 from ..model import EdgeTopology, Mesh, Part, Surface, bounds, edge_topology, used_vertices
+from .cad import is_cad, load_cad
+from .formats import check_obj, check_ply
 from .units import _UNIT_NAMES, SCALE_RANGE, SIZE_RANGE, UNITS  # noqa: F401 - UNITS, SCALE_RANGE: the API's
+
+# trimesh and scipy are imported where used: heavy to load, and `import postproc` stays fast
 
 log = logging.getLogger("scanpost")
 
@@ -45,9 +50,6 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
     InputError: the file is missing, unreadable, empty, not a triangle mesh, holds NaN or
     infinite coordinates, or has a size that the units make absurd.
     """
-    from ..fileio import check_readable
-    from .cad import is_cad, load_cad
-
     name = os.fspath(path)
     if not (math.isfinite(scale) and SCALE_RANGE[0] <= scale <= SCALE_RANGE[1]):
         raise InputError(f"--scale must be {SCALE_RANGE[0]:g} to {SCALE_RANGE[1]:g}, not {scale:g}", stage="settings")
@@ -77,8 +79,6 @@ def load_mesh(path: str | os.PathLike, units: str | None = None, tessellation: f
     single = _check_stl(name) == "binary" if suffix == ".stl" else suffix == ".ply" and _ply_float32(name)
 
     if suffix in (".ply", ".obj"):
-        from .formats import check_obj, check_ply
-
         (check_ply if suffix == ".ply" else check_obj)(name)
     if suffix == ".stl" and single:  # binary STL: its records read as they are (a corner a vertex)
         vertices, faces = _read_binary_stl(name)

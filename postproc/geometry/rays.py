@@ -8,6 +8,8 @@ import numpy as np
 
 from ..model import Mesh
 
+# trimesh is imported where used: heavy to load, and `import postproc` stays fast
+
 #: id(mesh) -> (weak reference to the mesh, its ray caster): one BVH per mesh
 _CASTERS: dict[int, tuple[weakref.ref, object]] = {}
 

@@ -18,14 +18,18 @@ further by :func:`split_by_normals` (the planner decides).
 
 from __future__ import annotations
 
+import dataclasses
+import heapq
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError
-from ..model import Part, bounds, used_vertices
+from ..model import Mesh, Part, bounds, edge_topology, face_pairs, used_vertices
+from ..planning.views import choose_views
 from .mesh import face_components
+from .rays import first_hits
 
 
 @dataclass(frozen=True)
@@ -67,8 +71,6 @@ def unit_up(up) -> np.ndarray:
 def facing_up(part: Part, up) -> Part:
     """The part with each open sheet among its pieces turned to face ``up`` (most of its area
     looking up; solids keep their outward normals)."""
-    import dataclasses
-
     up = unit_up(up)
     faces, normals = part.faces.copy(), part.normals.copy()
     turned = False
@@ -96,9 +98,6 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0)) -> Segmentati
 
     max_angle: the view cone, rad.
     """
-    from ..model import Mesh
-    from .rays import first_hits
-
     up = unit_up(up)
     height, rest, top = _heights(part, up)
     scannable = part.normals @ up >= math.cos(max_angle) - 1e-12
@@ -135,8 +134,6 @@ def segment_views(part: Part, mesh, up, scanner, keep: float, merge: float = 0.0
     first. mesh: the part wound outwards; keep: how far the housing keeps above the table, m;
     merge: pieces smaller than this (m²) join a neighbour's view where it sees them; skip: (F,)
     bool, faces not to plan (digitized in an earlier set-up)."""
-    from ..planning.views import choose_views
-
     up = unit_up(up)
     height, rest, top = _heights(part, up)
     views = choose_views(part, mesh, up, scanner, keep, merge, skip)
@@ -171,8 +168,6 @@ def split_by_normals(part: Part, faces: np.ndarray, k: int = 2, iterations: int 
     Returns the face index arrays (into the part's faces) of the regions, largest first; the
     patch itself when it cannot be split.
     """
-    from ..model import edge_topology, face_pairs
-
     n, a = part.normals[faces], part.areas[faces]
     if len(faces) < 2 * k:
         return [faces]
@@ -202,8 +197,6 @@ def _grow_regions(area: np.ndarray, normal: np.ndarray, spread: np.ndarray, u: n
     adjacent in pairs (u, v). An element's distortion against a proxy N is
     area·|normal − N|² + spread. Returns the region of each element, or None where an element
     is not reached (the elements are not connected)."""
-    import heapq
-
     nbr: list[list[int]] = [[] for _ in range(len(area))]
     for x, y in zip(u.tolist(), v.tolist()):
         nbr[x].append(y)

@@ -26,6 +26,9 @@ import math
 import numpy as np
 
 from ..model import Mesh, Part, used_vertices
+from .rays import first_hit_faces
+
+# pyfqmr, trimesh and scipy are imported where used: heavy to load, and `import postproc` stays fast
 
 log = logging.getLogger("scanpost")
 
@@ -105,8 +108,6 @@ def _near_faces(copy: Mesh, points: np.ndarray, k: int = 12) -> tuple[np.ndarray
 def deviation(part: Part, copy: Mesh, longest: np.ndarray | None = None) -> float:
     """An upper bound on the distance from any point of ``part``'s surface to ``copy``'s, m
     (module docstring). longest: (F,) the part's triangles' longest edges, if known."""
-    from .rays import first_hit_faces
-
     n_v = len(part.vertices)
     used = np.flatnonzero(used_vertices(part.faces, n_v))
     p = part.vertices[used]

@@ -28,6 +28,8 @@ import numpy as np
 from ..errors import InputError
 from ..model import ScanPath
 
+# splipy is imported where used: heavy to load, and `import postproc` stays fast
+
 log = logging.getLogger("scanpost")
 
 

@@ -24,6 +24,10 @@ import numpy as np
 
 from ..errors import CheckError
 from ..model import JointPath, runs_of
+from ..robot.branches import via_poses
+from ..robot.links import RunLinks
+
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
 
 #: how far the scanner origin may sink below the lower end of a crossing, m
 SAG = 0.005
@@ -79,9 +83,6 @@ def _between(robot, flange: np.ndarray, qa: np.ndarray, qb: np.ndarray) -> np.nd
 
 def _run_vias(robot, joints: JointPath, rows: np.ndarray, links, approach: float) -> tuple[list[Via], list[Via]]:
     """The via poses of one run before its start and after its end, in its configuration."""
-    from ..robot.branches import via_poses
-    from ..robot.links import RunLinks
-
     tool_inv = np.linalg.inv(joints.tool)
     if links is None:
         links = RunLinks(((approach, 0.0),), ((approach, 0.0),))

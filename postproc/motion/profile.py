@@ -35,6 +35,8 @@ import numpy as np
 
 from ..errors import CheckError
 
+# ruckig and scipy are imported where used: heavy to load, and `import postproc` stays fast
+
 #: ratio of consecutive plateau speeds below the scan speed
 LEVEL = 0.95
 #: a plateau's speed at most these fractions of the speeds at which q″ṡ² alone reaches an

@@ -34,6 +34,10 @@ import numpy as np
 
 from ..errors import CheckError, InputError
 from ..model import JointPath, runs_of
+from .linking import plan_links
+from .profile import PathLaw, time_scan_run
+
+# toppra and ruckig are imported where used: heavy to load, and `import postproc` stays fast
 
 log = logging.getLogger("scanpost")
 
@@ -171,8 +175,6 @@ def _eval_ruckig(traj):
     """(t → q, qd, qdd) of a ruckig trajectory: each joint's seven constant-jerk phases as a
     :class:`~postproc.motion.profile.PathLaw`, vectorised (a move from rest has no brake
     phase; ruckig's own ``at_time``, one time at a time, for a profile that has one)."""
-    from .profile import PathLaw
-
     profiles = [traj.profiles[0][k] for k in range(6)]
     if any(p.brake.duration > 0 or p.accel.duration > 0 for p in profiles):
         def evaluate(t: np.ndarray):
@@ -201,9 +203,6 @@ def time_path(robot, joints: JointPath, arc: np.ndarray, scanning: np.ndarray,
     leaves the samples (t, q, ...) empty, for a first look at the moves; :func:`sampled`
     fills them in.
     """
-    from .linking import plan_links
-    from .profile import time_scan_run
-
     lim = robot.limits
     k = settings.override
     vmax, amax, jmax = lim.velocity * k, lim.acceleration * k, lim.jerk * k

@@ -26,7 +26,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import CheckError, InputError
+from ..motion.profile import time_scan_run
+from ..motion.timing import _ruckig_move, time_run
+from ..robot.collision import check_samples
+
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
 
 
 @dataclass(frozen=True)
@@ -490,10 +495,6 @@ def _cycle_time(robot, pieces: list, wait_end: float, notes: list[str]) -> float
     """Joint moves with ruckig, linear chains with TOPP-RA (see the module docstring). Where
     the timing of a chain (its path follows the programmed corners) cannot be held within the
     limits between its gridpoints, the estimate stands and ``notes`` says by how much."""
-    from ..errors import CheckError
-    from ..motion.profile import time_scan_run
-    from ..motion.timing import _ruckig_move, time_run
-
     lim = robot.limits
     total = wait_end
     chain: list[_LinearMove] = []
@@ -564,8 +565,6 @@ def collision_findings(result: CheckResult, program, scene, clearance: float):
     comes nearer than ``clearance`` (m) to the part, the table or the arm — the nearest
     approach on it —, and the closest contact of all (its index that of its move), or None
     where nothing was solved."""
-    from ..robot.collision import check_samples
-
     if not len(result.samples):
         return [], None
     found = check_samples(scene, result.samples, clearance)

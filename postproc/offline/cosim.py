@@ -16,13 +16,18 @@ import math
 import os
 import shutil
 import zipfile
+from ctypes import byref
 from dataclasses import dataclass
 from xml.etree import ElementTree
 
 import numpy as np
 
 from ..errors import InputError
+from ..planning.metrics import densify
+from ..robot.arm import load_robot
 from .fmu import META_FILE, SCAN_OUTPUT
+
+# fmpy and scipy are imported where used: heavy to load, and `import postproc` stays fast
 
 log = logging.getLogger("scanpost")
 
@@ -68,8 +73,6 @@ class CosimResult:
         run-in and run-out, as a polyline sampled every 0.01 mm), m: the deviation from the
         path whatever the lag."""
         from scipy.spatial import cKDTree
-
-        from ..planning.metrics import densify
 
         on = np.flatnonzero(self.scan)
         if len(on) == 0:
@@ -203,8 +206,6 @@ def _callbacks(sink: list[str]):
     target; so all FMUs share one permanent Python logger, which files each message by the
     componentEnvironment of its instance and passes the others on to fmpy's default printer.
     """
-    from ctypes import byref
-
     import fmpy
     from fmpy.fmi2 import (
         fmi2CallbackAllocateMemoryTYPE,
@@ -292,8 +293,6 @@ def cosimulate(trajectory_fmu: str, plant_fmu: str, connect: dict[str, str] | No
                measured: list[str] | None = None, step: float | None = None) -> CosimResult:
     """Run the trajectory FMU against the plant FMU with a fixed step (default: the
     trajectory's sample period) from 0 to its cycle time; see :class:`CosimResult`."""
-    from ..robot.arm import load_robot
-
     traj = open_fmu(trajectory_fmu, "trajectory")
     meta = read_meta(trajectory_fmu)
     plant = open_fmu(plant_fmu, "plant")

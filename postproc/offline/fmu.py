@@ -34,7 +34,12 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from .. import __version__
+from ..emit.dialects import template
 from ..errors import InputError
+from ..robot.arm import robots_dir
+
+# fmpy is imported where used: heavy to load, and `import postproc` stays fast
 
 MODEL_IDENTIFIER = "scanpost_trajectory"
 TABLE_FILE = "trajectory.txt"   # the name the C source reads (TABLE_FILE there too)
@@ -86,8 +91,6 @@ class TrajectorySamples:
         """The samples of a :class:`postproc.motion.timing.Trajectory` on ``robot``
         (:class:`postproc.robot.arm.Robot`) with the flange → TCP ``tool`` (4, 4), sampled at
         ``rate`` Hz. The TCP is FK(q)·tool."""
-        from ..robot.arm import robots_dir
-
         tool = np.asarray(tool, float)
         tcp = (robot.fk_fast(traj.q) @ tool)[:, :3, 3]
         shipped = robot.folder.resolve() == (robots_dir() / robot.name).resolve()
@@ -109,8 +112,6 @@ def trajectory_table(samples: TrajectorySamples) -> str:
 def trajectory_meta(samples: TrajectorySamples) -> str:
     """``resources/scanpost.json``: robot model, tool (4×4, m), sample rate, cycle time and
     the scanpost version, for the co-simulation."""
-    from .. import __version__
-
     return json.dumps({
         "format": "scanpost trajectory FMU", "scanpost_version": __version__,
         "robot_model": samples.robot_model, "tool": samples.tool.tolist(), "tool_units": "m",
@@ -132,15 +133,11 @@ def trajectory_guid(table: str, meta: str) -> str:
 
 def trajectory_c_source(guid: str) -> str:
     """The C source of the player (the shipped template ``fmu_trajectory.c``)."""
-    from ..emit.dialects import template
-
     return Template(template("fmu_trajectory.c")).substitute(guid=guid)
 
 
 def trajectory_model_description(guid: str, samples: TrajectorySamples) -> str:
     """The modelDescription.xml of the trajectory FMU."""
-    from .. import __version__
-
     variables, unknowns = [], []
     for index, (name, vr, unit, text) in enumerate(REAL_OUTPUTS, 1):
         variables.append(f'    <ScalarVariable name="{name}" valueReference="{vr}" causality="output" '

@@ -26,6 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..geometry.mesh import is_sheet, prepare, select_surface
+from ..model import Mesh, ScanPath, Surface
+from ..planning.views import TABLE_FACING
+from ..scanner.simulate import SimSettings, simulate
+from .check import _LinearMove
 
 
 @dataclass(frozen=True)
@@ -57,12 +62,6 @@ def replay_coverage(result, program, robot, mesh, part_in_base: np.ndarray, up: 
                     port: int) -> Replay:
     """Simulate the digitizing of the checked program ``result`` (its followed moves) on the part
     ``mesh`` (part frame, m) placed at ``part_in_base`` (4, 4) with ``up`` (3,) its up."""
-    from ..geometry.mesh import is_sheet, prepare, select_surface
-    from ..model import Mesh, ScanPath, Surface
-    from ..planning.views import TABLE_FACING
-    from ..scanner.simulate import SimSettings, simulate
-    from .check import _LinearMove
-
     on = scanning_moves(program, port)
     index = {id(m): k for k, m in enumerate(program.moves)}
     pieces = [p for p in result.pieces if isinstance(p, _LinearMove) and on[index[id(p.move)]]]

@@ -11,8 +11,12 @@ import math
 import numpy as np
 
 from ..errors import CheckError
-from ..model import ScanPath
+from ..model import ScanPath, Surface, bounds, used_vertices
+from ..planning.views import TABLE_FACING, accessible
 from ..report.coverage import AreaCoverage, CoverageFigures, OrientationFigures
+from ..scanner.simulate import NOT_SWEPT, REASONS, SimSettings, coverage_metrics, simulate
+from .plan import plan_mesh
+from .setups import whole_surface
 from .stages import Plan
 
 
@@ -28,8 +32,6 @@ def simulate_plan(plan: Plan, path: ScanPath | None = None, scanning: np.ndarray
     a whole-part plan (``up``, ``sides``, ``accessible``; :func:`denominators`; simulated on
     every side where the plan's surface is the up-facing faces only); ``coverage_of`` names
     the area ``coverage`` is a share of."""
-    from ..scanner.simulate import NOT_SWEPT, REASONS, SimSettings, coverage_metrics, simulate
-
     path = plan.path if path is None else path
     cov = simulate(plan.mesh, plan.surface, path, plan.settings.scanner,
                    SimSettings(max_view_angle=max_view_angle, frame_spacing=frame_spacing), scanning)
@@ -113,10 +115,6 @@ COVERAGE_OF = "every face not facing the table (n·up > -0.2)"
 def sides_surface(plan: Plan):
     """Every face of a whole-part plan's part not facing the table (n·up > −0.2), as a
     surface for the simulator."""
-    from ..model import Surface
-    from ..planning.views import TABLE_FACING
-    from .setups import whole_surface
-
     whole = whole_surface(plan)
     keep = whole.normals @ plan.segmentation.up > TABLE_FACING
     return Surface(vertices=whole.vertices, faces=whole.faces[keep], normals=whole.normals[keep],
@@ -132,9 +130,6 @@ def denominators(plan: Plan, cov, surface=None) -> dict:
     "_accessible": that mask, "_no_view": on a face that no chosen view sees (all False
     without view planning)}. surface: the surface ``cov`` was simulated on (default the
     plan's)."""
-    from ..model import bounds, used_vertices
-    from ..planning.views import accessible
-
     seg = plan.segmentation
     solid = plan.solid if plan.solid is not None else plan.mesh
     smp = cov.samples
@@ -158,8 +153,6 @@ def compare_orientations(plan: Plan, max_view_angle: float = math.radians(60.0))
     (``PlanSettings.orientation``; not where the whole-line orientation kept the paper's plan
     and the robot changed nothing), each plan's path simulated as planned (before the robot):
     {"visibility": figures, "normal": figures}."""
-    from .plan import plan_mesh
-
     other = "normal" if plan.settings.orientation == "visibility" else "visibility"
     as_planned = plan.tilt_cap is None and (plan.dropped is None or not len(plan.dropped.position))
     if other == "normal" and plan.paper and as_planned:  # the paper's plan itself: not planned again

@@ -9,7 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..geometry.simplify import simplified
 from ..report.page import FRAMES, ClosestPose, PageData, PartView, RobotReplay, render_page
+from ..robot.bodies import tool_bodies
+from ..robot.cell import translation
+from .solve import collision_scene
+
+# scipy and pinocchio are imported where used: heavy to load, and `import postproc` stays fast
 
 #: a part with more faces than this is shown simplified to this many (said on the page)
 DISPLAY_FACES = 60_000
@@ -56,8 +62,6 @@ def part_view(plan, cov, to_world: np.ndarray) -> PartView:
     if n > DISPLAY_FACES:
         from scipy.spatial import cKDTree
 
-        from ..geometry.simplify import simplified
-
         v, f = simplified(mesh.vertices, mesh.faces, DISPLAY_FACES)
         _, near = cKDTree(mesh.vertices[mesh.faces].mean(axis=1)).query(v[f].mean(axis=1), k=8)
         agree = np.einsum("nkj,nj->nk", _face_normals(mesh.vertices, mesh.faces)[near], _face_normals(v, f)) > 0
@@ -103,9 +107,6 @@ class _Kinematics:
     """Forward kinematics of the robot's links, the scanner housing and the beam at joint values."""
 
     def __init__(self, tp) -> None:
-        from ..robot.bodies import tool_bodies
-        from ..robot.cell import translation
-
         rp = tp.robot_plan
         scanner = rp.plan.settings.scanner
         self.tool = rp.tool
@@ -142,8 +143,6 @@ def robot_replay(tp) -> RobotReplay:
     arm, edges, beam = zip(*(kin.at(traj.q[i], bool(traj.scan[i])) for i in index))
     closest = None
     if tp.clearance is not None:
-        from .solve import collision_scene
-
         c = tp.clearance.smallest
         q = traj.q[c.index]
         exact, p1, p2 = collision_scene(tp.robot_plan).nearest_points(q, c.first, c.second)

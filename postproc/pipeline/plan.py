@@ -8,6 +8,8 @@ import os
 import numpy as np
 
 from ..errors import InputError
+from ..geometry.mesh import is_sheet, load_mesh, prepare, select_surface
+from ..geometry.simplify import planning_copy
 from ..model import Mesh, Patch
 from .stages import Plan, PlanSettings, mean_beam, plan_surface, stage
 from .whole import plan_part
@@ -15,8 +17,6 @@ from .whole import plan_part
 
 def plan_file(part: str | os.PathLike, settings: PlanSettings = PlanSettings()) -> Plan:
     """Read ``part`` and plan its scan path (see :func:`plan_mesh`)."""
-    from ..geometry.mesh import load_mesh
-
     settings.validate()  # before reading a large file for nothing
     timings: dict[str, float] = {}
     read: dict[str, float] = {}
@@ -33,9 +33,6 @@ def plan_mesh(mesh: Mesh, settings: PlanSettings = PlanSettings(),
     from one side), or else the whole part in patches (:func:`plan_part`). A part of more
     than ``settings.plan_faces`` faces is planned on its simplified copy
     (:mod:`~postproc.geometry.simplify`), which becomes the plan's ``mesh``."""
-    from ..geometry.mesh import is_sheet, prepare, select_surface
-    from ..geometry.simplify import planning_copy
-
     settings.validate()
     timings = {} if timings is None else timings
     src = mesh.source

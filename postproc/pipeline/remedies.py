@@ -13,8 +13,13 @@ import numpy as np
 
 from ..errors import CheckError
 from ..model import ScanPath, used_vertices
+from ..planning.clearance import tilt_towards
+from ..planning.ordering import concatenate
+from ..robot.cell import Cell
+from ..robot.placement import PlacementError
+from .plan import plan_mesh
 from .solve import plan_robot
-from .stages import Plan, mean_beam
+from .stages import Plan, best_of, digitized, mean_beam
 
 log = logging.getLogger("scanpost")
 
@@ -36,9 +41,6 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
     (default: the plan's own path). warn: log the passes left out as a warning (else at info
     level). Returns (plan as solved, to_path's second value, RobotPlan).
     """
-    from ..planning.clearance import tilt_towards
-    from ..robot.placement import PlacementError
-
     to_path = to_path or (lambda p: (p.path, None))
     up = plan.up if plan.up is not None else -mean_beam(plan.path, plan.surface)
     failure = None
@@ -147,8 +149,6 @@ def _from(cell, failed):
     """The cell with the automatic placement trying first where the failed search ``failed``
     (a PlacementError) came nearest: there the passes it named fail and the others are
     reached, so that with those passes left out it may be taken at once."""
-    from ..robot.cell import Cell
-
     cell = cell if cell is not None else Cell()
     if cell.part is not None or getattr(failed, "placed", None) is None:
         return cell
@@ -179,8 +179,6 @@ def _lost_patches(before: Plan, after: Plan) -> list[str]:
 def paper_plan(plan: Plan) -> Plan | None:
     """The part planned again with the paper's orientation (``orientation="normal"``), or
     None where that is the plan itself (its passes kept the paper's beam axes)."""
-    from .plan import plan_mesh
-
     if plan.paper:
         return None
     paper = plan_mesh(plan.mesh, dataclasses.replace(plan.settings, orientation="normal"), plan.timings)
@@ -194,8 +192,6 @@ def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
     to the robot's reach, or no placement reaches it, the paper's orientation's plan solved
     too: the one whose reachable path digitizes more of the surface (the turned beams and
     the passes run twice ask more of the wrist). Returns as :func:`solve_reachable`."""
-    from .stages import best_of, digitized
-
     s = plan.settings
     if s.orientation != "visibility" or s.strategy == "zigzag" or plan.mesh is None:
         return solve_reachable(plan, robot_model, cell, to_path, timings)
@@ -267,8 +263,6 @@ def _numbers(passes: list[int]) -> str:
 def _drop_passes(plan: Plan, passes: list[int], collided: bool = False) -> Plan:
     """The plan without ``passes`` (0-based), the others renumbered; they go to ``dropped``
     (out of reach), or to ``collided`` (kept clear of a collision), with those left out before."""
-    from ..planning.ordering import concatenate
-
     path = plan.path
     out = np.isin(path.pass_index, passes)
 

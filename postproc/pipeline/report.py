@@ -6,6 +6,12 @@ import os
 
 import numpy as np
 
+from .. import __version__
+from ..export import coverage_figure
+from ..geometry.rays import first_hit_faces
+from ..planning.bridging import bridge_gaps
+from ..planning.metrics import link_length, pass_spacing, scan_length
+from ..planning.passes import isovscan
 from ..report.plan import CadFigures, PatchFigures, PlanFigures, ViewFigures
 from .stages import Plan, fov_clear
 
@@ -18,9 +24,6 @@ def plan_report(plan: Plan) -> dict:
 
 def plan_figures(plan: Plan) -> PlanFigures:
     """The plan's figures before the robot (:class:`~postproc.report.plan.PlanFigures`)."""
-    from .. import __version__
-    from ..planning.metrics import link_length, pass_spacing, scan_length
-
     s, flat, path = plan.settings, plan.flattening, plan.path
     spacing = pass_spacing(path)
     cad = cad_of(plan)
@@ -72,8 +75,6 @@ def standoff_range(plan: Plan) -> tuple[float, float] | None:
     """(least, largest) distance from the scanner origin to the part along the beam at the
     driven points on the part, m (the standoff d* everywhere but where the whole-line
     orientation moved the scanner within its range); None without such points."""
-    from ..geometry.rays import first_hit_faces
-
     path = plan.path
     rows = np.arange(len(path.position)) if path.on_part is None else np.flatnonzero(path.on_part)
     if not len(rows) or plan.mesh is None:
@@ -107,10 +108,6 @@ def _isovscan_beside(plan: Plan) -> tuple[float | None, float | None]:
     """Plain ISOvScan's pass spacing (mean m, cv) on the same surface (gaps bridged the same
     way), to show beside the adaptive one (plans of one flattened patch; (None, None)
     otherwise)."""
-    from ..planning.bridging import bridge_gaps
-    from ..planning.metrics import pass_spacing
-    from ..planning.passes import isovscan
-
     if plan.flattening is None or len(plan.patches) > 1:
         return None, None
     s = plan.settings
@@ -123,8 +120,6 @@ def plan_figure(plan: Plan, cov, title: str = "") -> bytes:
     """The plan's figure (:func:`~postproc.export.coverage_figure`): seen along the part's up
     for whole-part plans, faces coloured by patch, fill passes dashed; the predicted noise
     beside the coverage."""
-    from ..export import coverage_figure
-
     patch_of = np.full(len(plan.mesh.faces), -1, dtype=np.int64)
     fills = []
     for i, p in enumerate(plan.patches):

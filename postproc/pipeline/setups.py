@@ -14,7 +14,11 @@ import dataclasses
 
 import numpy as np
 
-from ..model import Surface
+from ..emit.dialects import krl, melfa, rapid, tp, urscript
+from ..model import Surface, bounds, used_vertices
+from ..planning.views import accessible
+from ..robot.placement import align
+from ..scanner.simulate import SimSettings, simulate
 from .stages import Plan
 
 
@@ -34,8 +38,6 @@ def digitized_samples(plan: Plan, surface: Surface, path, scanning, frame_spacin
     """((S,) bool, the :class:`~postproc.scanner.simulate.Samples`): the samples of
     ``surface`` (:func:`whole_surface` of the first set-up) that ``path`` digitizes with the
     laser on where ``scanning``."""
-    from ..scanner.simulate import SimSettings, simulate
-
     cov = simulate(plan.solid or plan.mesh, surface, path, plan.settings.scanner,
                    SimSettings(frame_spacing=frame_spacing), scanning)
     return cov.sample_passes > 0, cov.samples
@@ -44,9 +46,6 @@ def digitized_samples(plan: Plan, surface: Surface, path, scanning, frame_spacin
 def candidate_ups(plan: Plan) -> list[np.ndarray]:
     """The second set-up's candidate ups (part frame): −up, then ± the two axes of the part's
     box across up (the bounding box of its vertices turned with up to +z)."""
-    from ..model import used_vertices
-    from ..robot.placement import align
-
     up = np.asarray(plan.up, float)
     solid = plan.solid if plan.solid is not None else plan.mesh
     pts = solid.vertices[used_vertices(solid.faces, len(solid.vertices))]
@@ -61,9 +60,6 @@ def candidate_ups(plan: Plan) -> list[np.ndarray]:
 def choose_second_up(plan: Plan, surface: Surface, done: np.ndarray, samples) -> tuple[np.ndarray, float]:
     """(up, area m²): of :func:`candidate_ups`, the one under which the most of the area the
     first set-up left undigitized (``done``: per sample of ``surface``) is accessible."""
-    from ..model import bounds, used_vertices
-    from ..planning.views import accessible
-
     solid = plan.solid if plan.solid is not None else plan.mesh
     pts = solid.vertices[used_vertices(solid.faces, len(solid.vertices))]
     lo, hi = bounds(pts)
@@ -109,25 +105,15 @@ def setup_name(robot: str, base: str, k: int) -> str:
     if k == 1:
         return base
     if robot == "melfa":
-        from ..emit.dialects.melfa import NAME_LIMIT
-
-        return base[:NAME_LIMIT - 2] + f"S{k}"
+        return base[:melfa.NAME_LIMIT - 2] + f"S{k}"
     if robot == "kuka":
-        from ..emit.dialects.krl import NAME_LIMIT
-
-        return base[:NAME_LIMIT - 3] + f"_s{k}"
+        return base[:krl.NAME_LIMIT - 3] + f"_s{k}"
     if robot == "abb":
-        from ..emit.dialects.rapid import NAME_LIMIT
-
-        return base[:NAME_LIMIT - 3] + f"_s{k}"
+        return base[:rapid.NAME_LIMIT - 3] + f"_s{k}"
     if robot == "fanuc":
-        from ..emit.dialects.tp import NAME_LIMIT
-
-        return base[:NAME_LIMIT - 3] + f"_S{k}"
+        return base[:tp.NAME_LIMIT - 3] + f"_S{k}"
     if robot == "ur":
-        from ..emit.dialects.urscript import NAME_LIMIT
-
-        return base[:NAME_LIMIT - 3] + f"_s{k}"
+        return base[:urscript.NAME_LIMIT - 3] + f"_s{k}"
     return f"{base}_s{k}"
 
 

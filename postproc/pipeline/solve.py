@@ -14,7 +14,16 @@ import numpy as np
 from ..errors import InputError
 from ..model import JointPath, ScanPath, used_vertices
 from ..report.robot import RobotFigures
+from ..robot.arm import load_robot
+from ..robot.bodies import robot_bodies, tool_bodies
+from ..robot.branches import solve_path
+from ..robot.cell import Cell, default_mount, translation
+from ..robot.collision import TABLE_MARGIN, cell_scene, check_samples
+from ..robot.links import backoffs
+from ..robot.placement import Keepout, PlacementError, place_part
 from .stages import PLAN_MARGIN, Plan, mean_beam, stage
+
+# pinocchio and scipy are imported where used: heavy to load, and `import postproc` stays fast
 
 if TYPE_CHECKING:  # for the annotations only: the robot's module imports Pinocchio
     from ..robot.arm import Robot
@@ -46,12 +55,6 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
 
     path: the path to solve, by default the plan's own (the conditioned path for timing).
     """
-    from ..robot.arm import load_robot
-    from ..robot.branches import solve_path
-    from ..robot.cell import Cell, default_mount, translation
-    from ..robot.links import backoffs
-    from ..robot.placement import place_part
-
     timings = plan.timings if timings is None else timings
     cell = Cell() if cell is None else cell
     with stage("robot", timings):
@@ -96,11 +99,6 @@ def _keepout(robot, tool: np.ndarray, plan: Plan, solid, up: np.ndarray, clearan
     zero joints), the scanner's corners and the arm above the table. Proxies, not bounds: the
     exact check follows on the placements they let through."""
     import pinocchio as pin
-
-    from ..robot.bodies import robot_bodies, tool_bodies
-    from ..robot.cell import translation
-    from ..robot.collision import TABLE_MARGIN
-    from ..robot.placement import Keepout
 
     frames = robot.model.createData()
     pin.framesForwardKinematics(robot.model, frames, np.zeros(6))
@@ -148,8 +146,6 @@ def _arm_corners(robot) -> tuple[np.ndarray, np.ndarray]:
     a robot without OPW parameters or bodies."""
     import pinocchio as pin
 
-    from ..robot.bodies import robot_bodies
-
     opw = robot.opw
     if opw is None:
         return np.zeros((0, 3)), np.zeros((0, 3))
@@ -191,9 +187,6 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float):
     """For the placement search: (part pose, joint path) → None, or a CheckError naming what
     comes nearer than ``clearance`` to what at the path's points (every fifth; the linking
     moves are checked on the timed trajectory)."""
-    from ..robot.collision import check_samples
-    from ..robot.placement import PlacementError
-
     def collides(part_pose: np.ndarray, jp: JointPath):
         scene = collision_scene(None, robot=robot, tool=tool, plan=plan, part_pose=part_pose)
         found = check_samples(scene, jp.q[::5], clearance)
@@ -229,8 +222,6 @@ def collision_scene(rp: RobotPlan | None, robot=None, tool=None, plan: Plan | No
     robot's links and the scanner (housing and mount) against the part where the plan put it,
     the table under it and the arm itself. Without a robot plan: of ``robot`` with ``tool``
     (flange → TCP), ``plan``'s part at ``part_pose``."""
-    from ..robot.collision import cell_scene
-
     if rp is not None:
         robot, tool, plan, part_pose = rp.robot, rp.tool, rp.plan, rp.joints.part_pose
     solid = plan.solid if plan.solid is not None else plan.mesh

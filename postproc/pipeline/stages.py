@@ -15,8 +15,20 @@ import numpy as np
 from .. import signals
 from ..config import validate_scanner
 from ..errors import InputError, ScanpostError
-from ..geometry.simplify import PLAN_FACES
+from ..geometry.cad import TESSELLATION_RANGE
+from ..geometry.flatten import flatten
+from ..geometry.rays import first_hit_faces
+from ..geometry.segment import unit_up
+from ..geometry.simplify import PLAN_FACES, PLAN_FACES_RANGE
+from ..geometry.units import SCALE_RANGE, UNITS
 from ..model import Flattening, Mesh, Patch, Scanner, ScanPath, Surface
+from ..planning.adaptive import adaptive
+from ..planning.bridging import bridge_gaps, overscan
+from ..planning.clearance import clear_housing, keep_clear, tilt_towards
+from ..planning.orientation import MODES, orient
+from ..planning.passes import isovscan, zigzag
+from ..robot.housing import PLAN_TABLE_MARGIN, housing_clear, with_table
+from ..scanner.simulate import SimSettings, overlap_obtained, sample_spacing, simulate
 
 STRATEGIES = ("isovscan", "zigzag", "adaptive")
 VIEWS = ("all", "up")
@@ -95,9 +107,6 @@ class PlanSettings:
     choose_rest: bool = True
 
     def validate(self) -> PlanSettings:
-        from ..geometry.cad import TESSELLATION_RANGE
-        from ..geometry.units import SCALE_RANGE, UNITS
-
         validate_scanner(self.scanner)
         if self.units is not None and self.units not in UNITS:
             raise InputError(f"unknown units {self.units!r}; choose one of {', '.join(UNITS)}", stage="settings")
@@ -108,7 +117,6 @@ class PlanSettings:
         if self.tessellation is not None and not (math.isfinite(self.tessellation) and lo <= self.tessellation <= hi):
             raise InputError(f"--tessellation must be {lo * 1e3:g} to {hi * 1e3:g} mm, not "
                              f"{self.tessellation * 1e3:g} mm", stage="settings")
-        from ..planning.orientation import MODES
 
         if self.orientation not in MODES:
             raise InputError(f"unknown orientation {self.orientation!r}; choose one of {', '.join(MODES)}",
@@ -130,8 +138,6 @@ class PlanSettings:
             raise InputError(f"--max-angle must be in (0, 180] degrees, not "
                              f"{math.degrees(self.max_angle):g}", stage="settings")
         if self.up is not None:
-            from ..geometry.segment import unit_up
-
             unit_up(self.up)
         for name, value in (("", self.margin), (" from the table", self.table_margin),
                             *((f" of patch {i + 1}", m) for i, m in self.patch_margins)):
@@ -141,7 +147,6 @@ class PlanSettings:
         if not (0.0 <= self.clearance <= 0.1):
             raise InputError(f"the clearance ([collision] clearance_mm) must be 0 to 100 mm, not "
                              f"{self.clearance * 1e3:g} mm", stage="settings")
-        from ..geometry.simplify import PLAN_FACES_RANGE
 
         lo, hi = PLAN_FACES_RANGE
         if self.plan_faces != 0 and not lo <= self.plan_faces <= hi:
@@ -248,11 +253,6 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     (:func:`~postproc.scanner.simulate.overlap_obtained`), the same plan with the interval
     narrowed to give it (:func:`corrected_intervals`), where that digitizes as much. The
     fourth value is True where the plan returned is the paper's orientation's plan."""
-    from ..geometry.flatten import flatten
-    from ..planning.adaptive import adaptive
-    from ..planning.bridging import bridge_gaps, overscan
-    from ..planning.clearance import clear_housing, keep_clear, tilt_towards
-    from ..planning.passes import isovscan, zigzag
     src = mesh.source
     flat = None
     if settings.strategy in ("isovscan", "adaptive") or settings.flatten_always:
@@ -293,8 +293,6 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
         """The passes along (or across) the outline's long side, turned or not."""
         path = passes(across, interval, band)
         if turned:
-            from ..planning.orientation import orient
-
             with stage("orient", timings, src):
                 path = orient(path, mesh, settings.scanner, clear=clear, housing=housing).path
         return housed(path)
@@ -319,7 +317,6 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
         return (flat, *options[best], best == 0)
     # where the strips overlap less than asked for, a narrower interval (with a pass more, or
     # halfway, where that digitizes less); else the interval stays
-    from ..scanner.simulate import overlap_obtained
 
     got = overlap_obtained(options[best][0], cov[best])
     for interval, band in corrected_intervals(settings.interval, settings.scanner.overlap, got):
@@ -370,8 +367,6 @@ def digitized(mesh: Mesh, surface: Surface, paths: list[ScanPath], scanner: Scan
     """The area of ``surface`` each of ``paths`` digitizes in the simulator, m² (samples and
     laser lines ``CHOICE_SPACING`` apart: to compare plans), and each one's
     :class:`~postproc.scanner.simulate.Coverage` (None for an empty path)."""
-    from ..scanner.simulate import SimSettings, sample_spacing, simulate
-
     spacing = max(CHOICE_SPACING, sample_spacing(surface, SimSettings(max_samples=100_000)))
     area = np.zeros(len(paths))
     covs = []
@@ -423,8 +418,6 @@ def fov_clear(mesh: Mesh, scanner: Scanner):
     normals = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
 
     def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:
-        from ..geometry.rays import first_hit_faces
-
         origin = points - scanner.standoff * beam
         ok = np.ones(len(points), dtype=bool)
         for sign in (1.0, -1.0):  # ahead along the beam, and back from the scanner
@@ -446,8 +439,6 @@ def housing_check(mesh: Mesh, up: np.ndarray | None, settings: PlanSettings):
     on the part (``mesh``) and, where ``up`` is given, the table under it: the housing kept
     ``clearance + margin`` from the part and ``clearance + table_margin`` from the table (raised
     by the planner's ``PLAN_TABLE_MARGIN``), both plus the mesh's deviation."""
-    from ..robot.housing import PLAN_TABLE_MARGIN, housing_clear, with_table
-
     keep = settings.clearance + settings.margin + mesh.deviation
     obstacles = (mesh.vertices, mesh.faces) if up is None else with_table(
         mesh.vertices, mesh.faces, up, PLAN_TABLE_MARGIN + (settings.table_margin - settings.margin))

@@ -13,11 +13,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import CheckError
-from ..model import Scanner, ScanPath
+from ..model import Scanner, ScanPath, runs_of
+from ..motion.conditioning import Conditioning, condition
+from ..motion.timing import TimingSettings, sampled, time_path
 from ..report.robot import ClearanceFigures, TimingFigures
-from .remedies import paper_plan, solve_oriented, solve_reachable
+from ..robot.cell import Cell
+from ..robot.collision import check_samples
+from .plan import plan_mesh
+from .remedies import _drop_passes, _lost_patches, _numbers, paper_plan, solve_oriented, solve_reachable
 from .solve import RobotPlan, collision_scene, plan_robot
-from .stages import Plan, PlanSettings, mean_beam, stage
+from .stages import Plan, PlanSettings, digitized, mean_beam, stage
 
 if TYPE_CHECKING:  # for the annotations only: these modules import scipy, toppra, coal
     from ..motion.conditioning import ToolPath
@@ -76,7 +81,6 @@ def from_above(plan: Plan, exc: CheckError) -> Plan:
     if plan.settings.views != "all" or plan.segmentation is None or plan.mesh is None \
             or getattr(exc, "nothing", False):  # no pass reached: the tops are not either
         raise exc
-    from .plan import plan_mesh
 
     log.warning("%s: the plan of every side fails on the robot (%s); only the faces within %.0f° of up are "
                 "scanned (as --views up)", os.path.basename(plan.surface.source), exc.problem,
@@ -113,8 +117,6 @@ def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
             return got
         # where the paper's plan digitizes clearly less than the whole-line plan would, that
         # plan with the passes too near left out may digitize more: the one that does is kept
-        from .stages import digitized
-
         solid = plan.solid or plan.mesh
         area = digitized(solid, plan.surface, [got.robot_plan.plan.path, plan.path], s.scanner)[0]
         if area[1] < area[0] + LEAVE_GAIN * plan.surface.area:
@@ -144,10 +146,6 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
     are left out (reported as lost to a collision), ``LEAVE_ROUNDS`` times at most
     (``leave``); any other collision is a CheckError naming where. The plan as solved is
     ``TimedPlan.robot_plan.plan``."""
-    from ..motion.conditioning import Conditioning, condition
-    from ..motion.timing import TimingSettings, sampled, time_path
-    from ..robot.collision import check_samples
-
     original = plan
     timings = plan.timings
     settings = TimingSettings(scan_speed=scan_speed or scan_speed_of(plan.settings.scanner),
@@ -220,9 +218,6 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
                           replan, leave)
     if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj) \
             and _scanner_near(clearance):
-        from ..robot.cell import Cell
-        from .plan import plan_mesh
-
         s = dataclasses.replace(original.settings, orientation=plan.settings.orientation)  # the one solved
         wider, what = _wider(s, plan, clearance, traj)
         log.info("collision: %s; planning again with the housing %.0f mm farther from %s",
@@ -236,7 +231,6 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
         kept = _without_collisions(plan, clearance, traj, problem) if leave < LEAVE_ROUNDS else None
         if kept is None:
             raise CheckError(problem, stage="collision")
-        from ..robot.cell import Cell
 
         start = dataclasses.replace(cell if cell is not None else Cell(), start=rp.placed)  # placed where it was
         return timed_plan(kept, robot_model, start, conditioning, scan_speed, override, rate, rise, replan,
@@ -264,8 +258,6 @@ def _worse(near, again, clearance, traj) -> bool:
 def _parked(clearance, traj, joints) -> tuple[int, ...]:
     """The runs (from 0) parked so far and those whose crossing, or the moves down to the run
     after it, came too near (``clearance.below``); the first run's (from home) is never."""
-    from ..model import runs_of
-
     runs = runs_of(joints.pass_index, joints.segment_index)
     index = {(int(joints.pass_index[r[0]]) + 1, int(joints.segment_index[r[0]]) + 1): k for k, r in enumerate(runs)}
     hit = set(joints.parked)
@@ -285,8 +277,6 @@ def _without_collisions(plan: Plan, clearance, traj, problem: str) -> Plan | Non
     moves to and from them) came too near (``clearance.below``), with a warning naming them
     and the patches that lose them; None for any other plan, where a move to or from home
     came too near, or where no pass would be left."""
-    from .remedies import _drop_passes, _lost_patches, _numbers
-
     viewed = plan.segmentation is not None and getattr(plan.segmentation, "views", None) is not None
     moves = [_move_at(traj, i) for i, _ in clearance.below]
     if not viewed or any(m.pass_no == 0 for m in moves):

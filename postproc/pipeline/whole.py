@@ -9,7 +9,14 @@ import math
 import numpy as np
 
 from ..errors import InputError, ScanpostError
+from ..geometry.mesh import surface_of
+from ..geometry.segment import facing_up, segment, segment_views, split_by_normals, unit_up
 from ..model import Flattening, Mesh, Patch, ScanPath, Surface
+from ..planning.fill import groups, plan_fills
+from ..planning.lines import refine
+from ..planning.ordering import concatenate, order_patches, travel
+from ..planning.views import ACCESS_ANGLE, choose_rest
+from ..scanner.simulate import sample_spacing, simulate
 from .stages import Plan, PlanSettings, fov_clear, housing_check, mean_beam, plan_surface, stage
 
 #: a patch smaller than this many laser footprints (Lopt × I3D) gets passes of its own only
@@ -35,10 +42,6 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
     others' leave them undigitized, the largest first; the patches are ordered to shorten the
     linking moves (:mod:`postproc.planning.ordering`). mesh: the part as read; solid: the
     part with its faces wound outwards (where the scanner may be is judged on it)."""
-    from ..geometry.mesh import surface_of
-    from ..geometry.segment import facing_up, segment, segment_views, unit_up
-    from ..planning.ordering import concatenate, order_patches, travel
-
     src, read = mesh.source, mesh
     s = settings
     if s.max_angle > MAX_CONE:
@@ -49,8 +52,6 @@ def plan_part(part, mesh: Mesh, settings: PlanSettings, timings: dict[str, float
         rest, scored = s.rest or ("as given (--up, or the cell's [part] up)" if s.up is not None else
                                   "as the file has it (+z up)"), []
         if s.up is None and s.choose_rest:  # the resting pose that lets the scanner reach the most
-            from ..planning.views import choose_rest
-
             up, rest, scored = choose_rest(part, Mesh(part.vertices, part.faces, src))
             s = dataclasses.replace(s, up=tuple(float(x) for x in up), rest=rest)
         up = unit_up(s.up if s.up is not None else (0.0, 0.0, 1.0))
@@ -113,8 +114,6 @@ def _view_of(seg, i: int, part) -> tuple[np.ndarray, float] | None:
     """(view direction, cap) of patch ``i`` for :func:`~.stages.plan_surface`: the beam held
     along the view where the patch's normals are not open (0), else within the view angle of
     it; None without view planning."""
-    from ..planning.views import ACCESS_ANGLE
-
     if seg.views is None:
         return None
     faces = seg.patches[i]
@@ -130,10 +129,6 @@ def _plan_patch(part, faces: np.ndarray, mesh: Mesh, s: PlanSettings, timings: d
     planned goes to ``notes`` with the reason, the points left out for the housing to ``hits``,
     True to ``turned`` where the whole-line orientation changed the paper's plan. view: the
     patch's view and beam cap (:func:`_view_of`). True if anything was planned."""
-    from ..geometry.mesh import surface_of
-    from ..geometry.segment import split_by_normals
-    from ..planning.lines import refine
-
     surf = surface_of(part, faces)
     # coarse CAD faces: finer, so that driven points (where the lines cross edges) are close
     # enough for the beam axis between them to follow the surface
@@ -181,11 +176,6 @@ def _plan_fills(part, seg, scannable: Surface, mesh: Mesh, paths: list[ScanPath]
     the scannable surface (faces open to the scanner only), each kept if it digitizes at least
     ``FILL_GAIN`` of its groups and ``FILL_WORTH`` of the scannable area: (the faces of its
     groups, None, its path)."""
-    from ..geometry.mesh import surface_of
-    from ..planning.fill import groups, plan_fills
-    from ..planning.ordering import concatenate
-    from ..scanner.simulate import sample_spacing, simulate
-
     cov = simulate(mesh, scannable, concatenate(paths, list(range(len(paths)))), s.scanner)
     smp = cov.samples
     part_face = np.flatnonzero(seg.scannable)[smp.face]  # sample → face of the part
@@ -227,10 +217,6 @@ def _plan_small(part, small_views: list, mesh: Mesh, s: PlanSettings, timings: d
     planned (at least ``min_area``, m²) and the rest judged again with its passes. origin:
     the segmentation's patch of each entry of ``planned``, extended here; first: the
     segmentation's index of the first small patch."""
-    from ..geometry.mesh import surface_of
-    from ..planning.ordering import concatenate
-    from ..scanner.simulate import simulate
-
     small = [f for f, _ in small_views]
     union = surface_of(part, np.concatenate(small))
     which = np.repeat(np.arange(len(small)), [len(f) for f in small])

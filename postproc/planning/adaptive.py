@@ -18,6 +18,9 @@ from .lines import (
     long_axis_frame,
     refine,
 )
+from .metrics import densify
+
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
 
 
 def adaptive(surface: Surface, flat: Flattening, scanner: Scanner, i3d: float,
@@ -168,8 +171,6 @@ def _offset_field(surface: Surface, height: np.ndarray, current: _Driven, i3d: f
     field is the height difference instead: there the passes carry on straight as ISOvScan's
     do, rather than curling round the run's end (concave outlines, slots)."""
     from scipy.spatial import cKDTree
-
-    from .metrics import densify
 
     step = i3d / 50.0  # nearest-sample error ≤ step² / (8 d): 6e-5 I3D at d = I3D
     h_pts = current.values(height, surface)

@@ -12,6 +12,8 @@ import numpy as np
 from ..model import ScanPath, Surface
 from .lines import _normalize, refine
 
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
+
 
 def overscan(path: ScanPath, surface: Surface, clear=None) -> ScanPath:
     """Prolong each run past its ends along its end tangent, keeping the end's orientation,

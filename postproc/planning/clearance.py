@@ -12,6 +12,8 @@ import numpy as np
 from ..model import ScanPath
 from .lines import _normalize
 
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
+
 #: the scanner leans away from what its housing would hit by at most this much, in these steps,
 #: rad, and its lean changes by at most ``LEAN_RATE`` (rad per m along the run) in and out
 LEAN_MAX = math.radians(30.0)

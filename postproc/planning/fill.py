@@ -26,6 +26,8 @@ import numpy as np
 
 from ..model import Scanner, ScanPath
 
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
+
 #: samples closer than this many sample spacings belong to one group
 _LINK = 2.5
 #: groups whose levels differ by more than this are not scanned by one pass, m

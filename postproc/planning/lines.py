@@ -13,7 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..geometry.mesh import edge_topology
 from ..model import EdgeTopology, Scanner, ScanPath, Surface
+
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
 
 #: more passes than this is taken for a unit mistake in the settings
 MAX_PASSES = 2000
@@ -378,8 +381,6 @@ def refine(surface: Surface, uv: np.ndarray, max_edge: float,
     neighbours split the same edges), with the flattening ``uv`` (V, 2) carried along
     linearly. The geometry is unchanged: coarse CAD meshes get faces small enough for a
     distance field interpolated linearly over them to be one. Returns (surface, uv)."""
-    from ..geometry.mesh import edge_topology
-
     v, f, n, ids, uv = surface.vertices, surface.faces, surface.normals, surface.face_ids, uv
     for _ in range(64):
         topo = edge_topology(f)

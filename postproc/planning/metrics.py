@@ -8,6 +8,8 @@ import numpy as np
 
 from ..model import ScanPath
 
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
+
 
 @dataclass(frozen=True)
 class PassSpacing:

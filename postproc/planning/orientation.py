@@ -42,6 +42,7 @@ import math
 
 import numpy as np
 
+from ..geometry.rays import first_hit_faces
 from ..model import Mesh, Scanner, ScanPath
 
 TILT_STEP = math.radians(7.5)
@@ -133,8 +134,6 @@ def _cast(mesh: Mesh, scanner: Scanner, ce: np.ndarray, vc: np.ndarray, vl: np.n
     (where the scanner may be there or not), length (E, C, B) the surface length met and along
     (E, C, B) its length along the paper's line; and the :class:`_Room`, where the scanner may
     be (``clear``, ``housing``, and no part nearer than the field of view)."""
-    from ..geometry.rays import first_hit_faces
-
     e_n = len(ce)
     d, apex = scanner.standoff, scanner.fan_apex
     lat = np.linspace(-0.5, 0.5, RAYS) * scanner.laser_width

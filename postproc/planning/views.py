@@ -34,7 +34,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import Mesh, Part, Scanner
+from ..geometry.rays import first_hits
+from ..model import Mesh, Part, Scanner, bounds, edge_topology, face_pairs, used_vertices
+
+# scipy and trimesh are imported where used: heavy to load, and `import postproc` stays fast
 
 #: accessible: a direction within this of the normal ...
 ACCESS_ANGLE = math.radians(60.0)
@@ -177,8 +180,6 @@ def housing_low(scanner: Scanner, views: np.ndarray, up: np.ndarray) -> np.ndarr
 def _free(mesh: Mesh, points: np.ndarray, normals: np.ndarray, dirs: np.ndarray, scale: float) -> np.ndarray:
     """(n,) True where the ray from each point (just off its face) along ``dirs`` meets no
     face within ``ACCESS_LENGTH``."""
-    from ..geometry.rays import first_hits
-
     start = points + 1e-6 * scale * normals + 1e-6 * scale * dirs
     return first_hits(mesh, start, dirs) > ACCESS_LENGTH
 
@@ -226,8 +227,6 @@ def choose_views(part: Part, mesh: Mesh, up: np.ndarray, scanner: Scanner, keep:
     smaller than this (m²) goes to a neighbouring piece's view where that view sees all its
     faces (fewer, larger patches); skip: (F,) bool, faces no view is chosen for or planned on
     (digitized in an earlier set-up)."""
-    from ..model import bounds, used_vertices
-
     up = _unit(np.asarray(up, float))
     verts = part.vertices[used_vertices(part.faces, len(part.vertices))]
     lo, hi = bounds(verts)
@@ -310,8 +309,6 @@ def choose_rest(part: Part, mesh: Mesh) -> tuple[np.ndarray, str, list[dict]]:
     on an edge or an end would not rest so on a table, and is laid on its best stable pose."""
     import trimesh
 
-    from ..model import bounds, used_vertices
-
     z = np.array([0.0, 0.0, 1.0])
     ups, probs = [z], [None]
     try:
@@ -383,8 +380,6 @@ def _labels(part: Part, mesh: Mesh, dirs: np.ndarray, room: np.ndarray, sides: n
     ``merge`` (m²) are relabelled as in :func:`choose_views`."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
-
-    from ..model import edge_topology, face_pairs
 
     label = np.full(len(part.faces), -1, dtype=np.int64)
     rows = np.flatnonzero(sides)

@@ -28,6 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..resources import data_dir
+
+# plotly is imported where used: heavy to load, and `import postproc` stays fast
+
 #: the laser line and the beam axis are drawn every LASER_STEP of each pass, m
 LASER_STEP = 0.03
 #: the robot replay's frames, and the most samples a time plot keeps (its peaks kept)
@@ -489,8 +493,6 @@ def warnings_of(report: dict) -> list[str]:
 
 def _asset(name: str) -> str:
     """The page's stylesheet or script, shipped in templates/ (``page.css``, ``page.js``)."""
-    from ..resources import data_dir
-
     return (data_dir("templates") / name).read_text().rstrip("\n")
 
 

@@ -21,7 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..resources import data_dir
+from . import opw
+from .closed import derive
 from .opw import N_BRANCHES, NotOPW, OPWParams
+from .ur import URParams
+
+# yaml and pinocchio are imported where used: heavy to load, and `import postproc` stays fast
 
 #: the controller names of the CLI and their default model
 ALIASES = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "abb": "irb120", "fanuc": "lrmate200id",
@@ -29,8 +35,6 @@ ALIASES = {"melfa": "rv-7frl", "kuka": "kr6-r900-sixx", "abb": "irb120", "fanuc"
 
 
 def robots_dir() -> Path:
-    from ..resources import data_dir
-
     return data_dir("robots")
 
 
@@ -191,8 +195,6 @@ class Robot:
     def _derive_opw(self) -> OPWParams | None:
         import pinocchio as pin
 
-        from . import opw
-
         model, data = self.model, self.model.createData()
         q0 = np.zeros(6)
         pin.computeJointJacobians(model, data, q0)
@@ -217,9 +219,6 @@ class Robot:
     def _derive_closed(self, table, file: Path):
         """The closed form (:mod:`.closed`): OPW, or UR from limits.yaml's ``ur_dh`` (UR's DH
         table: d1, a2, a3, d4, d5, d6 in m), which must then match the URDF."""
-        from .closed import derive
-        from .ur import URParams
-
         if table is None or self.opw is not None:
             return derive(self)
         try:

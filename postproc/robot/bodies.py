@@ -16,6 +16,8 @@ import numpy as np
 
 from ..errors import InputError
 
+# yaml is imported where used: heavy to load, and `import postproc` stays fast
+
 log = logging.getLogger("scanpost")
 _WARNED: set[str] = set()  # the robot models warned of having no collision model, once a process
 

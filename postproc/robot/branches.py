@@ -28,6 +28,7 @@ from ..errors import CheckError
 from ..model import JointPath, ScanPath
 from .arm import Robot
 from .cell import Motion
+from .links import RunLinks
 
 SOFT_LIMIT = math.radians(15.0)
 SOFT_WRIST = math.radians(20.0)
@@ -183,8 +184,6 @@ def solve_path(robot: Robot, path: ScanPath, part_pose: np.ndarray, tool: np.nda
     planned (a scanner with one camera: turning it puts the camera on the other side).
     Raises CheckError naming the pass, point and joint that no choice can satisfy.
     """
-    from .links import RunLinks
-
     home = robot.home if home is None else np.asarray(home, float)
     flips = (False, True) if motion.flip_laser else (False,)
     tool_inv = np.linalg.inv(tool)

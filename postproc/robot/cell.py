@@ -46,6 +46,7 @@ import os
 
 import numpy as np
 
+from ..config import read_toml
 from ..errors import InputError
 
 
@@ -201,8 +202,6 @@ _VECTOR_BOUNDS = {
 
 def load_cell(path: str | os.PathLike) -> Cell:
     """Read a cell TOML file (see the module docstring)."""
-    from ..config import read_toml
-
     name = os.fspath(path)
     data = read_toml(name, "cell")
 

@@ -17,8 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import opw, ur
 from .opw import OPWParams
-from .ur import URParams
+from .ur import URParams, _dh
 
 
 @dataclass(frozen=True)
@@ -31,14 +32,10 @@ class ClosedForm:
     def ik(self, poses: np.ndarray) -> np.ndarray:
         """Every solution (N, 8, 6) in (−π, π] of the flange poses (N, 4, 4), limits aside;
         NaN where a branch does not exist."""
-        from . import opw, ur
-
         return (opw if self.family == "OPW" else ur).ik(self.params, poses)
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """Flange poses (N, 4, 4) of joints q (N, 6), vectorised."""
-        from . import opw, ur
-
         return (opw if self.family == "OPW" else ur).fk(self.params, q)
 
     @property
@@ -83,8 +80,6 @@ class ClosedForm:
                           p.c1 + p.c2 * np.cos(t[..., 1]) + k * np.cos(t[..., 1] + t[..., 2] + psi)], -1)
             pts = np.stack([c1[..., None] * x - s1[..., None] * p.b, s1[..., None] * x + c1[..., None] * p.b, z], -1)
         else:
-            from .ur import _dh
-
             shape = q.shape[:-1]
             flat = q.reshape(-1, 6)
             frame = np.broadcast_to(np.eye(4), (len(flat), 4, 4))

@@ -27,6 +27,7 @@ distance query where it is not confirmed. A part planned on its simplified copy
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
 from dataclasses import dataclass
@@ -35,6 +36,8 @@ import numpy as np
 
 from ..model import bounds, used_vertices
 from .bodies import Body, _translation, robot_bodies, tool_bodies
+
+# scipy, coal and pinocchio are imported where used: heavy to load, and `import postproc` stays fast
 
 log = logging.getLogger("scanpost")
 
@@ -553,8 +556,6 @@ _BVHS_KEPT = 4
 
 def _part_bvh(vertices: np.ndarray, faces: np.ndarray):
     """A coal BVH of a mesh, kept for meshes of the same contents (``_BVHS``)."""
-    import hashlib
-
     import coal
 
     vertices = np.ascontiguousarray(vertices, dtype=float)

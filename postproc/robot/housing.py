@@ -8,6 +8,8 @@ import numpy as np
 from ..model import used_vertices
 from .collision import _part_bvh, table_box
 
+# coal is imported where used: heavy to load, and `import postproc` stays fast
+
 #: the planner keeps the scanner's housing this much farther from the table than from the
 #: part, m: where the beam turns fast (a pass running onto a fillet or a slope at its ends)
 #: the smoothing turns the scanner by a few degrees, and the housing is long

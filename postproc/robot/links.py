@@ -16,7 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry.rays import first_hits
 from ..model import ScanPath, runs_of
+from .housing import housing_clear, with_table
 
 
 @dataclass(frozen=True)
@@ -71,8 +73,6 @@ def backoffs(path: ScanPath, up: np.ndarray, top: float, approach: float, cleara
     if mesh is not None:
         housing = None
         if body:
-            from .housing import housing_clear, with_table
-
             housing = housing_clear(*with_table(mesh.vertices, mesh.faces, up), body, path.standoff,
                                     keep + mesh.deviation)
         for k in range(1, len(runs)):
@@ -92,8 +92,6 @@ def backoffs(path: ScanPath, up: np.ndarray, top: float, approach: float, cleara
 def _low_crossing(mesh, a: np.ndarray, b: np.ndarray, up: np.ndarray, clearance: float, step: float = 0.01) -> bool:
     """True where the straight line from a to b (scanner origins, m) passes nearer than
     ``clearance`` above the part: rays cast straight down from above each point of it."""
-    from ..geometry.rays import first_hits
-
     n = max(2, int(np.ceil(np.linalg.norm(b - a) / step)) + 1)
     pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
     high = float((mesh.vertices @ up).max()) + 1.0

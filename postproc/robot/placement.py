@@ -29,8 +29,10 @@ import numpy as np
 from ..errors import CheckError
 from ..model import JointPath, ScanPath
 from .arm import Robot
+from .branches import solve_path, tcp_poses, via_poses, via_rows
 from .cell import Motion, pose
-from .keepout import Keepout
+from .keepout import Keepout, mark
+from .sobol import sobol3
 
 log = logging.getLogger("scanpost")
 
@@ -122,8 +124,6 @@ class _Scorer:
     def __init__(self, robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion, links, up,
                  keepout: Keepout | None = None, step: float = SAMPLE_STEP, keep_side: bool = False,
                  centre: np.ndarray | None = None):
-        from .branches import tcp_poses, via_poses, via_rows
-
         self.robot, self.motion, self.keepout, self.keep_side = robot, motion, keepout, keep_side
         scale = max(1.0, step / SAMPLE_STEP)
         rows = np.concatenate([_samples(path, r, step, SAMPLE_TURN * scale) for r in path.runs()])
@@ -186,8 +186,6 @@ class _Scorer:
     def _keep_out(self, batch: np.ndarray, flanges: list[np.ndarray], q: np.ndarray) -> None:
         """Mark as out of reach (NaN) the IK branches (b, F, n, 8) of placements ``batch`` that
         break the :class:`~postproc.robot.keepout.Keepout` proxies."""
-        from .keepout import mark
-
         mark(self.keepout, self.robot.closed, self.footprint, self.centre, batch, flanges, q)
 
     def _pass_scores(self, q: np.ndarray) -> np.ndarray:
@@ -276,9 +274,6 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     every pass; where it leaves a few out of reach, those are named at once).
     Raises PlacementError naming the passes that no placement reaches.
     """
-    from .branches import solve_path
-    from .sobol import sobol3
-
     if robot.closed is None:
         return _place_on_grid(robot, path, tool, motion, home, links, up)
     failure: CheckError | None = None
@@ -478,8 +473,6 @@ def _place_on_grid(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motio
     """Placement for arms without a closed-form IK: a few positions in front of the robot,
     solved in full with the numeric IK; the one farthest from the limits wins (collisions are
     judged on the timed trajectory only)."""
-    from .branches import solve_path
-
     if up is None:
         beam = path.beam_axis.mean(axis=0)
         up = -beam / np.linalg.norm(beam)

@@ -37,6 +37,9 @@ import numpy as np
 
 from ..geometry.rays import first_hits
 from ..model import Mesh, Scanner, ScanPath, Surface, bounds
+from ..planning.metrics import pass_strips
+
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
 
 MISSED, ONCE, OVERLAP = 0, 1, 2
 #: why a sample was not digitized (index 0: it was)
@@ -383,8 +386,6 @@ def _strip_bins(path: ScanPath, cov: Coverage, bin_length: float):
     (S − 1, each (n,)) the width it and the next strip both digitize, m — none where the next
     strip is in another patch (whole-part plans): passes of two patches are not neighbours."""
     from scipy.spatial import cKDTree
-
-    from ..planning.metrics import pass_strips
 
     w = cov.samples.weight
     pairs = cov.sample_pass_pairs

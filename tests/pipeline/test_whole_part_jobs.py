@@ -131,15 +131,15 @@ def test_a_near_miss_while_scanning_plans_again_with_a_wider_margin(monkeypatch,
                 got.smallest, distance=wanted - 1e-3))])
         return got
 
-    import postproc.pipeline.plan as plan_module
-    real_plan = plan_module.plan_mesh
+    import postproc.pipeline.timed as timed_module
+    real_plan = timed_module.plan_mesh
 
     def recorded(m, s, *a, **kw):
         margins.append(s.margin)
         return real_plan(m, s, *a, **kw)
 
-    monkeypatch.setattr(collision, "check_samples", once_too_near)
-    monkeypatch.setattr(plan_module, "plan_mesh", recorded)
+    monkeypatch.setattr(timed_module, "check_samples", once_too_near)  # where the timed stage uses them
+    monkeypatch.setattr(timed_module, "plan_mesh", recorded)
     with caplog.at_level("INFO", logger="scanpost"):
         tp = plan_timed(plan, "rv-7frl")
     assert len(calls) == 2 and margins == [pytest.approx(plan.settings.margin + REPLAN_MARGIN)]

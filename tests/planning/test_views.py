@@ -226,11 +226,10 @@ def _fake_link_collision(monkeypatch, times: int) -> list:
     of the first ``times`` trajectories checked in full; the list of their checks' lengths."""
     import dataclasses
 
-    import postproc.motion.timing as timing
-    import postproc.robot.collision as collision
+    import postproc.pipeline.timed as timed
     from postproc.robot.collision import Contact
 
-    real_sampled, real_check = timing.sampled, collision.check_samples
+    real_sampled, real_check = timed.sampled, timed.check_samples
     trajs, checks = [], []
 
     def recorded(traj, *a, **kw):
@@ -249,8 +248,8 @@ def _fake_link_collision(monkeypatch, times: int) -> list:
         i = int(np.searchsorted(traj.t, link.start + 0.5 * link.duration))
         return dataclasses.replace(got, below=[(i, Contact(0.002, i, "link_4", "base"))])
 
-    monkeypatch.setattr(timing, "sampled", recorded)
-    monkeypatch.setattr(collision, "check_samples", faked)
+    monkeypatch.setattr(timed, "sampled", recorded)  # where the timed stage uses them
+    monkeypatch.setattr(timed, "check_samples", faked)
     return checks
 
 
@@ -332,7 +331,6 @@ def test_passes_are_left_out_to_a_collision_only_in_the_last_plan_tried(monkeypa
     is not retried so."""
     from types import SimpleNamespace
 
-    import postproc.pipeline.stages as stages
     import postproc.pipeline.timed as timed
     from postproc.errors import CheckError
     from postproc.pipeline import PlanSettings, plan_mesh
@@ -353,7 +351,7 @@ def test_passes_are_left_out_to_a_collision_only_in_the_last_plan_tried(monkeypa
         return digitized["planned" if path is plan.path else path]
 
     monkeypatch.setattr(timed, "timed_plan", fake)
-    monkeypatch.setattr(stages, "digitized", lambda m, s, paths, sc: (np.array([area_of(p) for p in paths]), None))
+    monkeypatch.setattr(timed, "digitized", lambda m, s, paths, sc: (np.array([area_of(p) for p in paths]), None))
     stage = "collision"
     for whole, left_out, want in ((0.9, 0.0, [(paper, 0)]),  # the paper's digitizes as much: kept
                                   (1.0, 0.97, [(paper, 0), (plan, 0)])):  # far less: the other kept
@@ -378,8 +376,8 @@ def test_a_patch_margin_widens_only_that_patch_and_the_table_margin_only_the_vie
     """PlanSettings.patch_margins: the planner keeps the housing farther from the part in the
     patches named (their index in the segmentation's order) and plans the others as before;
     table_margin (not margin) is how far the views keep the housing above the table."""
-    import postproc.geometry.segment as segment
     import postproc.pipeline.stages as stages
+    import postproc.pipeline.whole as whole  # where segment_views is used
     from postproc.errors import InputError
     from postproc.pipeline import PlanSettings, plan_mesh
 
@@ -411,8 +409,8 @@ def test_a_patch_margin_widens_only_that_patch_and_the_table_margin_only_the_vie
             PlanSettings(**bad).validate()
     keeps = []
     with pytest.MonkeyPatch.context() as mp:
-        real_views = segment.segment_views
-        mp.setattr(segment, "segment_views", lambda *a, **kw: keeps.append(a[4]) or real_views(*a, **kw))
+        real_views = whole.segment_views
+        mp.setattr(whole, "segment_views", lambda *a, **kw: keeps.append(a[4]) or real_views(*a, **kw))
         plan_mesh(_box(), PlanSettings(margin=0.01, table_margin=0.004))
     assert keeps == [pytest.approx(0.005 + 0.004)]
 

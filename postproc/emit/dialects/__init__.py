@@ -19,6 +19,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ...errors import InputError
+from ...resources import data_dir
 
 #: --robot choice -> dialect module
 BY_ROBOT = {"melfa": "melfa", "kuka": "krl", "abb": "rapid", "fanuc": "tp", "ur": "urscript", "robodk": "robodk"}
@@ -238,6 +239,4 @@ def foreign(code: str) -> str | None:
 
 def template(name: str) -> str:
     """Text of a program skeleton in the shipped templates/ folder."""
-    from ...resources import data_dir
-
     return (data_dir("templates") / name).read_text()

@@ -30,6 +30,7 @@ from string import Template
 
 import numpy as np
 
+from ...robot.arm import posture
 from ..program import Payload, Program, Step, split_runs, zyx_angles
 from . import one_line, template
 from .krl_names import check_program_name, is_part_of, module_name, part_of, program_name  # noqa: F401
@@ -68,8 +69,6 @@ def config_of(robot, q: np.ndarray) -> np.ndarray:
     """(n, 2) int: (S, T) of joint vectors q (n, 6) rad — the configuration, then the turns.
     S bit 1 is the joint criterion A3 ≥ φ, φ the A3 angle with the arm stretched (upper arm
     and the line elbow → wrist centre aligned)."""
-    from ...robot.arm import posture
-
     q = np.atleast_2d(q)
     front, _ = posture(robot, q)
     p = robot.opw

@@ -31,6 +31,7 @@ from string import Template
 import numpy as np
 
 from ...errors import InputError
+from ...robot.arm import posture
 from ..program import Payload, Program, Step, split_runs, zyx_angles, zyx_matrix
 from . import (
     NUMBER,
@@ -79,8 +80,6 @@ def flags(robot, q: np.ndarray) -> tuple[int, int]:
 
 def config_of(robot, q: np.ndarray) -> np.ndarray:
     """(n, 2) int: (FL1, FL2) of joint vectors q (n, 6) rad — the configuration, then the turns."""
-    from ...robot.arm import posture
-
     q = np.atleast_2d(q)
     front, up = posture(robot, q)
     fl1 = 4 * front.astype(int) + 2 * up.astype(int) + (q[:, 4] > 0).astype(int)

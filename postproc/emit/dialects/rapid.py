@@ -37,10 +37,13 @@ import math
 
 import numpy as np
 
+from ...robot.arm import posture
 from ..program import Payload, Program
 from . import one_line, pack_turns
 from .rapid_names import NAME_LIMIT, RESERVED, SUFFIX, check_program_name, program_name  # noqa: F401
 from .rapid_read import parse, read  # noqa: F401 - the dialect's reader, as ``dialect("abb")``
+
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
 
 #: ConfL \Off: a linear move keeps the arm's configuration, whatever its target's confdata says
 LINEAR_KEEPS_CONFIG = False
@@ -82,8 +85,6 @@ def quaternion(rot: np.ndarray) -> np.ndarray:
 def config_of(robot, q: np.ndarray) -> np.ndarray:
     """(n, 2) int of joint vectors q (n, 6) rad: (cfx, the quarter turns cf1, cf4, cf6 four
     bits each, two's complement, cf1 lowest) — the configuration, then the turns."""
-    from ...robot.arm import posture
-
     q = np.atleast_2d(q)
     front, elbow_up = posture(robot, q)
     cfx = 4 * (~front).astype(int) + 2 * (~elbow_up).astype(int) + (q[:, 4] < 0).astype(int)
@@ -94,8 +95,6 @@ def config_of(robot, q: np.ndarray) -> np.ndarray:
 
 def confdata(robot, q: np.ndarray) -> tuple[int, int, int, int]:
     """[cf1, cf4, cf6, cfx] of one joint vector (rad)."""
-    from ...robot.arm import posture
-
     front, elbow_up = posture(robot, q[None])
     cf1, cf4, cf6 = (int(math.floor(q[j] / (math.pi / 2))) for j in (0, 3, 5))
     return cf1, cf4, cf6, int(4 * (not front[0]) + 2 * (not elbow_up[0]) + (q[4] < 0))

@@ -24,6 +24,8 @@ from . import (
 )
 from .rapid_names import check_program_name
 
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
+
 #: the TriggEquip equipment lag the check reads without a fault, s (--trigger-delay's range)
 EQUIP_LAG = 1.0
 #: predefined zones: ``fine`` (an exact stop) and the path zones z0 … z200

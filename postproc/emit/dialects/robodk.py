@@ -22,6 +22,8 @@ import numpy as np
 from ..program import Payload, Program
 from . import ReadBack, one_line, template
 
+# robodk is optional (the test extra): imported where it is used
+
 SUFFIX = ".py"
 #: blending radius along the passes (mm), as MELFA Cnt and KRL C_DIS
 BLEND_MM = 0.5

@@ -24,10 +24,12 @@ passes go to sub-programs ``NAME_01`` … called with ``CALL``.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
 from ...errors import InputError
+from ...robot.arm import posture
 from ..program import Program, Step, split_runs, zyx_angles
 from . import one_line
 from .tp_names import NAME_LIMIT, SUFFIX, check_program_name, flags, program_name  # noqa: F401
@@ -45,8 +47,6 @@ DATE = "DATE 26-01-01  TIME 00:00:00"
 
 def config_of(robot, q: np.ndarray) -> np.ndarray:
     """(n, 2) int of joint vectors q (n, 6) rad: the flags of their CONFIG (:func:`.tp_names.flags`)."""
-    from ...robot.arm import posture
-
     q = np.atleast_2d(q)
     front, up = posture(robot, q)
     turns = np.floor((np.degrees(q[:, [0, 3, 5]]) + 180.0) / 360.0).astype(np.int64)
@@ -56,8 +56,6 @@ def config_of(robot, q: np.ndarray) -> np.ndarray:
 
 def config_text(robot, q: np.ndarray) -> str:
     """``'N U T, 0, 0, 0'`` of one joint vector (rad)."""
-    from ...robot.arm import posture
-
     front, up = posture(robot, q[None])
     t1, t4, t6 = (int(math.floor((math.degrees(q[j]) + 180.0) / 360.0)) for j in (0, 3, 5))
     return f"'{'N' if q[4] <= 0 else 'F'} {'U' if up[0] else 'D'} {'T' if front[0] else 'B'}, {t1}, {t4}, {t6}'"
@@ -193,8 +191,6 @@ def sub_program_name(main: str, number: int, count: int = 99) -> str:
 
 def is_part_of(text: str, main: str) -> bool:
     """Whether a program text is a sub-program of ``main`` (its first remarks say so)."""
-    import re
-
     said = []
     for m in re.finditer(r"^\s*\d+:\s*(.*?)\s*;\s*$", text.split("/POS")[0].split("/MN", 1)[-1], re.M):
         if not m.group(1).startswith("!"):

@@ -36,6 +36,8 @@ from . import one_line
 from .urscript_names import NAME_LIMIT, OUTPUTS, SUFFIX, check_program_name, program_name  # noqa: F401
 from .urscript_read import parse, read, references  # noqa: F401 - the dialect's reader
 
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
+
 #: movel keeps no configuration: the controller follows the line from where the arm is
 LINEAR_KEEPS_CONFIG = False
 #: the largest blend radius written, m

@@ -21,6 +21,8 @@ from . import (
 )
 from .urscript_names import OUTPUTS, RESERVED
 
+# scipy is imported where used: heavy to load, and `import postproc` stays fast
+
 _DEF = re.compile(r"^def\s+([A-Za-z_]\w*)\s*\(\s*\)\s*:$")
 _CALL = re.compile(r"^([A-Za-z_]\w*)\s*\((.*)\)$")
 #: statements that change the flow or move as a straight reading cannot follow
