@@ -103,13 +103,16 @@ def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
         return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
     try:
         return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan,
-                          leave=LEAVE_ROUNDS)
+                          defer=True)
     except CheckError as exc:
+        # the plan with passes left out goes on from where it failed (else from the start)
+        resume = getattr(exc, "resume", None) or (lambda: timed_plan(plan, robot_model, cell, conditioning,
+                                                                     scan_speed, override, rate, rise, replan))
         paper = None if getattr(exc, "nothing", False) else paper_plan(plan)
         if paper is None:
             if exc.stage != "collision":
                 raise
-            return timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+            return resume()
         log.warning("%s: the whole-line orientation's plan fails on the robot (%s); the paper's orientation "
                     "is used", os.path.basename(plan.surface.source), exc.problem)
         got = timed_plan(paper, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
@@ -122,7 +125,7 @@ def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
         if area[1] < area[0] + LEAVE_GAIN * plan.surface.area:
             return got
         try:
-            other = timed_plan(plan, robot_model, cell, conditioning, scan_speed, override, rate, rise, replan)
+            other = resume()
         except CheckError:
             return got
         more = digitized(solid, plan.surface, [other.robot_plan.plan.path], s.scanner)[0][0]
@@ -136,7 +139,8 @@ def _plan_timed(plan: Plan, robot_model: str, cell=None, conditioning=None,
 
 def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
                scan_speed: float | None = None, override: float = 1.0,
-               rate: float = 250.0, rise: int = 0, replan: int = 0, leave: int = 0) -> TimedPlan:
+               rate: float = 250.0, rise: int = 0, replan: int = 0, leave: int = 0,
+               defer: bool = False) -> TimedPlan:
     """Condition the path, solve the IK on it (:func:`solve_reachable`), time it (TOPP-RA +
     ruckig) and check it for collisions. Where only linking moves come too near the part or
     the table, every crossing rises to the clearance height, then twice that (``rise``: how many times so
@@ -144,7 +148,9 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
     it), the part is planned again with the housing ``REPLAN_MARGIN`` farther, twice at most
     (``replan``); where a plan of every side still comes too near, the passes whose moves do
     are left out (reported as lost to a collision), ``LEAVE_ROUNDS`` times at most
-    (``leave``); any other collision is a CheckError naming where. The plan as solved is
+    (``leave``); any other collision is a CheckError naming where. With ``defer`` no pass is
+    left out yet: the CheckError then carries ``resume()``, which goes on from there as
+    without ``defer`` (the rounds before are not solved again). The plan as solved is
     ``TimedPlan.robot_plan.plan``."""
     original = plan
     timings = plan.timings
@@ -215,7 +221,7 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
         wider = dataclasses.replace(wider, part=None if cell is None else cell.part,  # placed anew,
                                     start=rp.placed)  # where it was first
         return timed_plan(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1,
-                          replan, leave)
+                          replan, leave, defer)
     if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj) \
             and _scanner_near(clearance):
         s = dataclasses.replace(original.settings, orientation=plan.settings.orientation)  # the one solved
@@ -225,16 +231,23 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
         again = plan_mesh(original.mesh, wider, original.timings)
         start = dataclasses.replace(cell if cell is not None else Cell(), start=rp.placed)  # placed where it was first
         return timed_plan(again, robot_model, start, conditioning, scan_speed, override, rate, rise, replan + 1,
-                          leave)
+                          leave, defer)
     if clearance.below:
         problem = collision_message(clearance, traj, rp.cell.motion.collision, rp)
-        kept = _without_collisions(plan, clearance, traj, problem) if leave < LEAVE_ROUNDS else None
-        if kept is None:
-            raise CheckError(problem, stage="collision")
 
-        start = dataclasses.replace(cell if cell is not None else Cell(), start=rp.placed)  # placed where it was
-        return timed_plan(kept, robot_model, start, conditioning, scan_speed, override, rate, rise, replan,
-                          leave + 1)
+        def left_out() -> TimedPlan:
+            kept = _without_collisions(plan, clearance, traj, problem) if leave < LEAVE_ROUNDS else None
+            if kept is None:
+                raise CheckError(problem, stage="collision")
+            start = dataclasses.replace(cell if cell is not None else Cell(), start=rp.placed)  # placed where it was
+            return timed_plan(kept, robot_model, start, conditioning, scan_speed, override, rate, rise, replan,
+                              leave + 1)
+
+        if defer:
+            err = CheckError(problem, stage="collision")
+            err.resume = left_out
+            raise err
+        return left_out()
     return TimedPlan(robot_plan=rp, toolpath=toolpath, trajectory=traj, timing=settings, clearance=clearance)
 
 

@@ -340,12 +340,18 @@ def test_passes_are_left_out_to_a_collision_only_in_the_last_plan_tried(monkeypa
     area = plan.surface.area
     calls, digitized = [], {}
 
-    def fake(p, *args, leave=0, **kw):
-        calls.append((p, leave))
-        if len(calls) == 1:
-            raise CheckError("the link_4 comes within 4.5 mm of the link_1", stage=stage)
+    def result(p):
         name = "paper" if p is paper else "plan"
         return SimpleNamespace(robot_plan=SimpleNamespace(plan=SimpleNamespace(path=(name, len(calls)))))
+
+    def fake(p, *args, defer=False, **kw):
+        calls.append((p, defer))
+        if len(calls) == 1:
+            err = CheckError("the link_4 comes within 4.5 mm of the link_1", stage=stage)
+            if resumable:  # where it failed, the rounds before kept: goes on from there
+                err.resume = lambda: (calls.append((p, "resumed")), result(p))[1]
+            raise err
+        return result(p)
 
     def area_of(path):
         return digitized["planned" if path is plan.path else path]
@@ -353,23 +359,25 @@ def test_passes_are_left_out_to_a_collision_only_in_the_last_plan_tried(monkeypa
     monkeypatch.setattr(timed, "timed_plan", fake)
     monkeypatch.setattr(timed, "digitized", lambda m, s, paths, sc: (np.array([area_of(p) for p in paths]), None))
     stage = "collision"
-    for whole, left_out, want in ((0.9, 0.0, [(paper, 0)]),  # the paper's digitizes as much: kept
-                                  (1.0, 0.97, [(paper, 0), (plan, 0)])):  # far less: the other kept
+    for resumable in (False, True):
+        again = (plan, "resumed" if resumable else False)  # the whole-line plan, leaving passes out
+        for whole, left_out, want in ((0.9, 0.0, [(paper, False)]),  # the paper's digitizes as much: kept
+                                      (1.0, 0.97, [(paper, False), again])):  # far less: the other kept
+            calls.clear()
+            digitized.update({("paper", 2): 0.9 * area, "planned": whole * area, ("plan", 3): left_out * area})
+            monkeypatch.setattr(timed, "paper_plan", lambda p: paper)
+            got = timed._plan_timed(plan, "rv-7frl")
+            assert calls == [(plan, True)] + want
+            assert got.robot_plan.plan.path == ("paper" if want[-1][0] is paper else "plan", len(calls))
         calls.clear()
-        digitized.update({("paper", 2): 0.9 * area, "planned": whole * area, ("plan", 3): left_out * area})
-        monkeypatch.setattr(timed, "paper_plan", lambda p: paper)
-        got = timed._plan_timed(plan, "rv-7frl")
-        assert calls == [(plan, timed.LEAVE_ROUNDS)] + want
-        assert got.robot_plan.plan.path == ("paper" if want[-1][0] is paper else "plan", len(calls))
+        monkeypatch.setattr(timed, "paper_plan", lambda p: None)
+        timed._plan_timed(plan, "rv-7frl")
+        assert calls == [(plan, True), again]
     calls.clear()
-    monkeypatch.setattr(timed, "paper_plan", lambda p: None)
-    timed._plan_timed(plan, "rv-7frl")
-    assert calls == [(plan, timed.LEAVE_ROUNDS), (plan, 0)]
-    calls.clear()
-    stage = "placement"
+    stage, resumable = "placement", False
     with pytest.raises(CheckError):
         timed._plan_timed(plan, "rv-7frl")
-    assert calls == [(plan, timed.LEAVE_ROUNDS)]
+    assert calls == [(plan, True)]
 
 
 def test_a_patch_margin_widens_only_that_patch_and_the_table_margin_only_the_views():
