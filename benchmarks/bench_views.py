@@ -1,5 +1,5 @@
 """View planning's cost: the views stage (candidate views scored, the set cover, the labels and
-patches: :func:`postproc.geometry.segment.segment_views`) against the up-facing segmentation it
+patches: :func:`postproc.planning.views.segment_views`) against the up-facing segmentation it
 replaces (:func:`postproc.geometry.segment.segment`), side by side on the same parts, with
 the views chosen and the patches.
 
@@ -52,8 +52,9 @@ def best(fn, n: int = 3) -> tuple[float, object]:
 
 def main() -> int:
     from postproc.geometry.mesh import prepare
-    from postproc.geometry.segment import facing_up, segment, segment_views
+    from postproc.geometry.segment import facing_up, segment
     from postproc.model import Mesh, Scanner
+    from postproc.planning.views import segment_views
 
     up = np.array([0.0, 0.0, 1.0])
     scanner = Scanner()

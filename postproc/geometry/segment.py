@@ -27,7 +27,6 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import Mesh, Part, bounds, edge_topology, face_pairs, used_vertices
-from ..planning.views import choose_views
 from .mesh import face_components
 from .rays import first_hits
 
@@ -41,7 +40,7 @@ class Segmentation:
     to the scanner. patches: face index arrays (into the part's faces), largest area first.
     rest: lowest height of the part along up, m (it rests there); top: highest, m.
     face_ids: (F,) the index of each of the part's faces in the mesh as read.
-    views: with view planning (:func:`segment_views`), the
+    views: with view planning (:func:`~postproc.planning.views.segment_views`), the
     :class:`~postproc.planning.views.Views`, and patch_view: the view of each patch (index
     into ``views.directions``); else None and ().
     """
@@ -82,7 +81,7 @@ def facing_up(part: Part, up) -> Part:
     return dataclasses.replace(part, faces=faces, normals=normals) if turned else part
 
 
-def _heights(part: Part, up: np.ndarray) -> tuple[np.ndarray, float, float]:
+def heights(part: Part, up: np.ndarray) -> tuple[np.ndarray, float, float]:
     """The vertices' heights along ``up`` (V,), m, and the lowest and highest of those the
     faces use; InputError where no face is left (every one degenerate or dropped)."""
     height = part.vertices @ up
@@ -99,7 +98,7 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0)) -> Segmentati
     max_angle: the view cone, rad.
     """
     up = unit_up(up)
-    height, rest, top = _heights(part, up)
+    height, rest, top = heights(part, up)
     scannable = part.normals @ up >= math.cos(max_angle) - 1e-12
     if not scannable.any():
         raise InputError(f"no face of the part looks up within {math.degrees(max_angle):g}° of "
@@ -123,33 +122,6 @@ def segment(part: Part, up, max_angle: float = math.radians(60.0)) -> Segmentati
             patches.append(open_[labels == c])
     return Segmentation(up=up, scannable=scannable, occluded=occluded, patches=patches,
                         rest=rest, top=top, face_ids=part.face_ids)
-
-
-def segment_views(part: Part, mesh, up, scanner, keep: float, merge: float = 0.0,
-                  skip: np.ndarray | None = None) -> Segmentation:
-    """Every side of ``part`` that a scanner can reach, in patches with a view each
-    (:func:`~postproc.planning.views.choose_views`). The surface the plan is judged on
-    (``scannable``) is every face not facing the table; ``occluded``: those of them that are
-    not accessible; the patches: the connected pieces of the faces given one view, largest
-    first. mesh: the part wound outwards; keep: how far the housing keeps above the table, m;
-    merge: pieces smaller than this (m²) join a neighbour's view where it sees them; skip: (F,)
-    bool, faces not to plan (digitized in an earlier set-up)."""
-    up = unit_up(up)
-    height, rest, top = _heights(part, up)
-    views = choose_views(part, mesh, up, scanner, keep, merge, skip)
-    if not views.sides.any():
-        raise InputError(f"every face of the part faces the table (up = ({', '.join(f'{x:g}' for x in up)})); "
-                         "is --up right?", file=part.source, stage="select")
-    found: list[tuple[np.ndarray, int]] = []
-    for k in range(len(views.directions)):
-        sel = np.flatnonzero(views.label == k)
-        if len(sel):
-            labels = face_components(part.faces[sel])
-            found += [(sel[labels == c], k) for c in range(int(labels.max()) + 1)]
-    order = sorted(range(len(found)), key=lambda i: (-float(part.areas[found[i][0]].sum()), i))
-    return Segmentation(up=up, scannable=views.sides.copy(), occluded=views.sides & ~views.accessible,
-                        patches=[found[i][0] for i in order], rest=rest, top=top, face_ids=part.face_ids,
-                        views=views, patch_view=tuple(found[i][1] for i in order))
 
 
 def split_by_normals(part: Part, faces: np.ndarray, k: int = 2, iterations: int = 10) -> list[np.ndarray]:

@@ -10,12 +10,12 @@ import numpy as np
 
 from ..errors import InputError, ScanpostError
 from ..geometry.mesh import surface_of
-from ..geometry.segment import facing_up, segment, segment_views, split_by_normals, unit_up
+from ..geometry.segment import facing_up, segment, split_by_normals, unit_up
 from ..model import Flattening, Mesh, Patch, ScanPath, Surface
 from ..planning.fill import groups, plan_fills
 from ..planning.lines import refine
 from ..planning.ordering import concatenate, order_patches, travel
-from ..planning.views import ACCESS_ANGLE, choose_rest
+from ..planning.views import ACCESS_ANGLE, choose_rest, segment_views
 from ..scanner.simulate import sample_spacing, simulate
 from .stages import Plan, PlanSettings, fov_clear, housing_check, mean_beam, plan_surface, stage
 

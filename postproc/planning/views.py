@@ -34,7 +34,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
+from ..geometry.mesh import face_components
 from ..geometry.rays import first_hits
+from ..geometry.segment import Segmentation, heights, unit_up
 from ..model import Mesh, Part, Scanner, bounds, edge_topology, face_pairs, used_vertices
 
 # scipy and trimesh are imported where used: heavy to load, and `import postproc` stays fast
@@ -444,3 +447,30 @@ def _sees(mesh: Mesh, points: np.ndarray, normals: np.ndarray, views: np.ndarray
     if len(i):
         out[i, k] = _free(mesh, points[i], normals[i], views[k], scale)
     return out
+
+
+def segment_views(part: Part, mesh, up, scanner, keep: float, merge: float = 0.0,
+                  skip: np.ndarray | None = None) -> Segmentation:
+    """Every side of ``part`` that a scanner can reach, in patches with a view each
+    (:func:`choose_views`). The surface the plan is judged on
+    (``scannable``) is every face not facing the table; ``occluded``: those of them that are
+    not accessible; the patches: the connected pieces of the faces given one view, largest
+    first. mesh: the part wound outwards; keep: how far the housing keeps above the table, m;
+    merge: pieces smaller than this (m²) join a neighbour's view where it sees them; skip: (F,)
+    bool, faces not to plan (digitized in an earlier set-up)."""
+    up = unit_up(up)
+    height, rest, top = heights(part, up)
+    views = choose_views(part, mesh, up, scanner, keep, merge, skip)
+    if not views.sides.any():
+        raise InputError(f"every face of the part faces the table (up = ({', '.join(f'{x:g}' for x in up)})); "
+                         "is --up right?", file=part.source, stage="select")
+    found: list[tuple[np.ndarray, int]] = []
+    for k in range(len(views.directions)):
+        sel = np.flatnonzero(views.label == k)
+        if len(sel):
+            labels = face_components(part.faces[sel])
+            found += [(sel[labels == c], k) for c in range(int(labels.max()) + 1)]
+    order = sorted(range(len(found)), key=lambda i: (-float(part.areas[found[i][0]].sum()), i))
+    return Segmentation(up=up, scannable=views.sides.copy(), occluded=views.sides & ~views.accessible,
+                        patches=[found[i][0] for i in order], rest=rest, top=top, face_ids=part.face_ids,
+                        views=views, patch_view=tuple(found[i][1] for i in order))
