@@ -2,11 +2,12 @@
 same part, one after the other.
 
     python benchmarks/bench_end_to_end.py [--robot melfa] [--part examples/parts/test_surface.stl]
-        [--options "--units in"]
+        [--options "--units in"] [--repeat 3]
 
-Prints the wall seconds of both (imports and writing included), then each stage of the main
-job with its share of the main job's wall time; the last line is
-``ratio=<main command s ÷ plan s> main_s=<s> plan_s=<s>``.
+Runs both ``--repeat`` times, one after the other, and keeps the fastest of each (on a shared
+machine one run can take half as long again). Prints the wall seconds of both (imports and
+writing included), then each stage of the fastest main job with its share of its wall time;
+the last line is ``ratio=<main command s ÷ plan s> main_s=<s> plan_s=<s>``.
 """
 
 from __future__ import annotations
@@ -39,14 +40,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robot", default="melfa")
     ap.add_argument("--part", default=str(REPO / "examples" / "parts" / "test_surface.stl"))
     ap.add_argument("--options", default="", help="more options for both commands, e.g. '--units in'")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each, the fastest kept (1..20)")
     args = ap.parse_args(argv)
+    if not 1 <= args.repeat <= 20:
+        ap.error("--repeat must be 1..20")
     more = shlex.split(args.options)
     from postproc.emit.dialects import dialect
 
     suffix = dialect(args.robot).SUFFIX
+    plans, mains = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        plan_s, _ = _timed(["plan", args.part, "-o", str(Path(tmp) / "plan.json"), *more])
-        main_s, err = _timed([args.part, "--robot", args.robot, "-o", str(Path(tmp) / f"PROG{suffix}"), *more])
+        for _ in range(args.repeat):
+            plans.append(_timed(["plan", args.part, "-o", str(Path(tmp) / "plan.json"), *more]))
+            mains.append(_timed([args.part, "--robot", args.robot, "-o", str(Path(tmp) / f"PROG{suffix}"), *more]))
+    plan_s, _ = min(plans)
+    main_s, err = min(mains)
     print(f"{'plan command':<16} {plan_s:7.2f} s")
     print(f"{'main command':<16} {main_s:7.2f} s")
     stages = re.search(r"stages\s+(.*)", err).group(1)
