@@ -81,7 +81,7 @@ def _between(robot, flange: np.ndarray, qa: np.ndarray, qb: np.ndarray) -> np.nd
     return sol[int(np.argmin(d))]
 
 
-def _run_vias(robot, joints: JointPath, rows: np.ndarray, links, approach: float) -> tuple[list[Via], list[Via]]:
+def run_vias(robot, joints: JointPath, rows: np.ndarray, links, approach: float) -> tuple[list[Via], list[Via]]:
     """The via poses of one run before its start and after its end, in its configuration."""
     tool_inv = np.linalg.inv(joints.tool)
     if links is None:
@@ -113,7 +113,7 @@ def plan_links(robot, joints: JointPath, standoff: float, approach: float = 0.05
     runs = runs_of(joints.pass_index, joints.segment_index)
     links = joints.links or [None] * len(runs)
     up = joints.part_pose[:3, :3] @ np.asarray(links[0].up if links[0] is not None else (0.0, 0.0, 1.0))
-    per_run = [_run_vias(robot, joints, rows, lk, approach) for rows, lk in zip(runs, links)]
+    per_run = [run_vias(robot, joints, rows, lk, approach) for rows, lk in zip(runs, links)]
     out = []
     last = Via(q=joints.home, pose=None, what="home")
     for k, ((before, after), rows) in enumerate(zip(per_run, runs)):

@@ -11,8 +11,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import InputError
-from ..model import JointPath, ScanPath, used_vertices
+from ..errors import CheckError, InputError
+from ..model import JointPath, ScanPath, runs_of, used_vertices
+from ..motion.linking import run_vias
 from ..report.robot import RobotFigures
 from ..robot.arm import load_robot
 from ..robot.bodies import robot_bodies, tool_bodies
@@ -80,7 +81,8 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
     with stage("ik", timings, plan.surface.source):
         if part is None:
             placement, joints = place_part(robot, path, tool, cell.motion, home, links, up,
-                                           collides=_path_collides(robot, tool, plan, cell.motion.collision),
+                                           collides=_path_collides(robot, tool, plan, cell.motion.collision,
+                                                                   cell.motion.approach),
                                            keepout=_keepout(robot, tool, plan, solid, up, cell.motion.collision),
                                            keep_side=keep_side, start=cell.start)
             where = f"placed automatically ({placement.feasible} of {placement.tried} scored " \
@@ -183,22 +185,52 @@ def _outline(points: np.ndarray, up: np.ndarray) -> np.ndarray:
         return points
 
 
-def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float):
+def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float, approach: float):
     """For the placement search: (part pose, joint path) → None, or a CheckError naming what
-    comes nearer than ``clearance`` to what at the path's points (every fifth; the linking
-    moves are checked on the timed trajectory)."""
+    comes nearer than ``clearance`` to what at the path's points (every fifth) and on the moves
+    through each run's via poses (approach, retract, the rise and the descent: in the run's arm
+    configuration, which no later remedy changes; ``approach`` m). The crossings between runs
+    are checked on the timed trajectory, where a crossing may go through home instead."""
     def collides(part_pose: np.ndarray, jp: JointPath):
         scene = collision_scene(None, robot=robot, tool=tool, plan=plan, part_pose=part_pose)
-        found = check_samples(scene, jp.q[::5], clearance)
+        vq, vpass = _via_moves(robot, jp, approach)
+        q = np.vstack([jp.q[::5], vq])
+        pass_of = np.concatenate([jp.pass_index[::5], vpass])
+        found = check_samples(scene, q, clearance)
         if not found.below:
             return None
         _, c = min(found.below, key=lambda b: b[1].distance)
-        passes = sorted({int(jp.pass_index[::5][i]) for i, _ in found.below})
+        passes = sorted({int(pass_of[i]) for i, _ in found.below})
         return PlacementError(f"the {c.first} would come within {max(c.distance, 0.0) * 1e3:.1f} mm of the "
                               f"{c.second} (pass{'es' if len(passes) > 1 else ''} "
                               f"{', '.join(str(p + 1) for p in passes[:8])}{' …' if len(passes) > 8 else ''})",
                               unreachable=tuple(passes), stage="placement")
     return collides
+
+
+#: samples along each joint move through a run's via poses, its ends included
+VIA_SAMPLES = 6
+
+
+def _via_moves(robot, jp: JointPath, approach: float) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 6) joint samples along the straight joint moves from each run's first via pose to
+    its first point and from its last point to its last via pose, and (N,) the pass of each
+    (from 0). A run whose via poses are out of reach has none here (the timing says so)."""
+    runs = runs_of(jp.pass_index, jp.segment_index)
+    links = jp.links or [None] * len(runs)
+    s = np.linspace(0.0, 1.0, VIA_SAMPLES)[:, None, None]
+    out, passes = [np.zeros((0, 6))], [np.zeros(0, dtype=np.int64)]
+    for rows, lk in zip(runs, links):
+        try:
+            before, after = run_vias(robot, jp, rows, lk, approach)
+        except CheckError:
+            continue
+        chain = np.array([v.q for v in before] + [jp.q[rows[0]], jp.q[rows[-1]]] + [v.q for v in after])
+        a = np.r_[np.arange(len(before)), len(before) + 1 + np.arange(len(after))]  # the moves' starts
+        moves = (chain[a][None] + s * (chain[a + 1] - chain[a])[None]).transpose(1, 0, 2).reshape(-1, 6)
+        out.append(moves)
+        passes.append(np.full(len(moves), int(jp.pass_index[rows[0]])))
+    return np.vstack(out), np.concatenate(passes)
 
 
 def robot_figures(rp: RobotPlan) -> RobotFigures:

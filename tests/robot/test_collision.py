@@ -500,3 +500,35 @@ def test_a_near_miss_after_a_loose_bound_below_the_clearance_is_not_stepped_over
     assert found.below, "the samples below 5 mm were stepped over"
     assert all(exact_at(q[i]) < 0.005 for i, _ in found.below)
     assert found.smallest.distance < 0.005
+
+
+def test_the_placement_checks_the_moves_through_each_runs_via_poses():
+    """The placement search checks, besides every fifth point of the path, the straight joint
+    moves from each run's first via pose (the descent, the approach) to its first point and
+    from its last point to its last via pose (the retract, the rise): they stay in the run's
+    arm configuration, which no later remedy changes. Each sampled move starts and ends on a
+    via or the run's end, and the approach pose is the approach distance back along the beam."""
+    from postproc.model import runs_of
+    from postproc.motion.linking import run_vias
+    from postproc.pipeline import PlanSettings, plan_mesh, plan_robot
+    from postproc.pipeline.solve import VIA_SAMPLES, _via_moves
+
+    rp = plan_robot(plan_mesh(plane(), PlanSettings()), "rv-7frl")
+    jp, approach = rp.joints, rp.cell.motion.approach
+    q, passes = _via_moves(rp.robot, jp, approach)
+    runs = runs_of(jp.pass_index, jp.segment_index)
+    moves = q.reshape(-1, VIA_SAMPLES, 6)
+    assert len(q) == len(passes) and len(moves) >= 2 * len(runs)
+    np.testing.assert_allclose(np.diff(moves, 2, axis=1), 0.0, atol=1e-12)  # straight in joint space
+    for k, rows in enumerate(runs):
+        before, after = run_vias(rp.robot, jp, rows, jp.links[k] if jp.links else None, approach)
+        mine = moves[passes[::VIA_SAMPLES] == jp.pass_index[rows[0]]]
+        ends = {tuple(np.round(m[0], 9)) for m in mine} | {tuple(np.round(m[-1], 9)) for m in mine}
+        for v in [*before, *after]:
+            assert tuple(np.round(v.q, 9)) in ends
+        assert tuple(np.round(jp.q[rows[0]], 9)) in ends and tuple(np.round(jp.q[rows[-1]], 9)) in ends
+        tcp = rp.robot.fk_fast(before[-1].q[None])[0] @ rp.tool  # the approach pose, in the base frame
+        first = jp.tcp[rows[0]]  # base frame
+        back = first[:3, 3] - tcp[:3, 3]
+        assert np.linalg.norm(back) == pytest.approx(approach, abs=1e-4)
+        assert np.dot(back / np.linalg.norm(back), first[:3, 2]) == pytest.approx(1.0, abs=1e-4)  # along the beam
