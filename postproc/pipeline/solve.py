@@ -193,19 +193,25 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float, approa
     are checked on the timed trajectory, where a crossing may go through home instead."""
     def collides(part_pose: np.ndarray, jp: JointPath):
         scene = collision_scene(None, robot=robot, tool=tool, plan=plan, part_pose=part_pose)
-        vq, vpass = _via_moves(robot, jp, approach)
-        q = np.vstack([jp.q[::5], vq])
-        pass_of = np.concatenate([jp.pass_index[::5], vpass])
-        found = check_samples(scene, q, clearance)
-        if not found.below:
-            return None
-        _, c = min(found.below, key=lambda b: b[1].distance)
-        passes = sorted({int(pass_of[i]) for i, _ in found.below})
-        return PlacementError(f"the {c.first} would come within {max(c.distance, 0.0) * 1e3:.1f} mm of the "
-                              f"{c.second} (pass{'es' if len(passes) > 1 else ''} "
-                              f"{', '.join(str(p + 1) for p in passes[:8])}{' …' if len(passes) > 8 else ''})",
-                              unreachable=tuple(passes), stage="placement")
+        hit = _too_near(scene, jp.q[::5], jp.pass_index[::5], clearance)  # the path first
+        if hit is None:  # then, where the path is clear, the moves through the via poses
+            hit = _too_near(scene, *_via_moves(robot, jp, approach), clearance)
+        return hit
     return collides
+
+
+def _too_near(scene, q: np.ndarray, pass_of: np.ndarray, clearance: float) -> PlacementError | None:
+    """None where the joint samples q (N, 6) keep ``clearance`` (m) in ``scene``, else a
+    PlacementError naming the nearest bodies and the passes (``pass_of`` (N,), from 0)."""
+    found = check_samples(scene, q, clearance)
+    if not found.below:
+        return None
+    _, c = min(found.below, key=lambda b: b[1].distance)
+    passes = sorted({int(pass_of[i]) for i, _ in found.below})
+    return PlacementError(f"the {c.first} would come within {max(c.distance, 0.0) * 1e3:.1f} mm of the "
+                          f"{c.second} (pass{'es' if len(passes) > 1 else ''} "
+                          f"{', '.join(str(p + 1) for p in passes[:8])}{' …' if len(passes) > 8 else ''})",
+                          unreachable=tuple(passes), stage="placement")
 
 
 #: samples along each joint move through a run's via poses, its ends included
