@@ -236,12 +236,17 @@ def _path_traces(path, scanning: np.ndarray | None, to_world: np.ndarray) -> lis
     ]
 
 
+def _arm_trace(arm: np.ndarray) -> dict:
+    """The arm's polyline (9, 3) m as a trace: the links from forward kinematics."""
+    return {"type": "scatter3d", "mode": "lines+markers", "name": "robot (links from FK)",
+            **_polylines([arm]), "line": {"color": "#e6a000", "width": 10},
+            "marker": {"size": 4, "color": "#444444"}, "hoverinfo": "name"}
+
+
 def _robot_traces(arm: np.ndarray, housing: np.ndarray, beam: np.ndarray) -> list[dict]:
     """The robot's traces at one frame: the links, the housing, the beam (:class:`RobotReplay`)."""
     return [
-        {"type": "scatter3d", "mode": "lines+markers", "name": "robot (links from FK)",
-         **_polylines([arm]), "line": {"color": "#e6a000", "width": 10},
-         "marker": {"size": 4, "color": "#444444"}, "hoverinfo": "name"},
+        _arm_trace(arm),
         {"type": "scatter3d", "mode": "lines", "name": "scanner housing", **_polylines(list(housing)),
          "line": {"color": "#5b2c83", "width": 5}, "hoverinfo": "name"},
         {"type": "scatter3d", "mode": "lines", "name": "laser on", **_polylines([beam]),
@@ -304,7 +309,7 @@ def _scene_figure(data: PageData) -> tuple[dict, str]:
 def _clearance_traces(c: ClosestPose) -> list[dict]:
     """The pose where the collision check found its smallest clearance (a hidden layer) and
     the two bodies' nearest points there, joined, with their exact distance."""
-    ghost = _robot_traces(c.arm, np.zeros((0, 2, 3)), c.points)[0]
+    ghost = _arm_trace(c.arm)
     ghost.update(name=f"pose of the smallest clearance (t = {c.t:.2f} s)",
                  line={"color": "#ff00aa", "width": 6, "dash": "dash"}, visible="legendonly")
     label = f"{c.distance * 1e3:.1f} mm"
