@@ -9,7 +9,8 @@ best arm configuration and laser flip, the smallest of its distance to the joint
 the best whole turns of each joint, less the margin) and to the wrist singularity (less the
 threshold); unreachable points score below every reachable placement, by their share. The
 placement's score is its worst pass's. The search is global then local — scipy's Sobol
-sequence over the three numbers, then a shrinking pattern search from the best few (every
+sequence over the three numbers (each point screened first on the runs' ends and via poses
+alone: most are out of reach there), then a shrinking pattern search from the best few (every
 candidate of a round scored in one vectorised batch), a second and denser
 round where no placement reaches every pass (a small arm and a large part) — on a thinned
 sample of the path (about ``SEARCH_POINTS`` points, so that its cost does not grow with the
@@ -36,8 +37,6 @@ from .sobol import sobol3
 
 log = logging.getLogger("scanpost")
 
-#: a placement keeping this far from joint limits and the wrist singularity is good enough
-GOOD_ENOUGH = math.radians(30.0)
 #: samples along the runs for scoring: at least this far apart (m) unless the tool turns by
 #: this much (rad) before, so that a branch change shows as a jump between samples
 SAMPLE_STEP = 0.010
@@ -123,10 +122,11 @@ class _Scorer:
 
     def __init__(self, robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion, links, up,
                  keepout: Keepout | None = None, step: float = SAMPLE_STEP, keep_side: bool = False,
-                 centre: np.ndarray | None = None):
+                 centre: np.ndarray | None = None, ends: bool = False):
         self.robot, self.motion, self.keepout, self.keep_side = robot, motion, keepout, keep_side
         scale = max(1.0, step / SAMPLE_STEP)
-        rows = np.concatenate([_samples(path, r, step, SAMPLE_TURN * scale) for r in path.runs()])
+        rows = np.concatenate([np.unique(r[[0, -1]]) if ends else _samples(path, r, step, SAMPLE_TURN * scale)
+                               for r in path.runs()])
         rows = rows[np.argsort(path.pass_index[rows], kind="stable")]  # each pass's samples together
         v_rows, v_off, v_rise = via_rows(path, links) if links is not None else \
             (np.zeros(0, int), np.zeros(0), np.zeros((0, 3)))
@@ -152,7 +152,7 @@ class _Scorer:
         self.starts = np.searchsorted(pas, self.present)  # each pass's first sample
         self.counts = np.diff(np.r_[self.starts, len(rows)])
         # sample pairs (i, i + 1) of one run: a jump between them is a branch change or a singularity
-        self.pair = np.r_[(np.diff(pas) == 0) & (np.diff(seg) == 0), False]
+        self.pair = np.r_[(np.diff(pas) == 0) & (np.diff(seg) == 0) & (not ends), False]
         self.max_step = motion.max_joint_step * scale
         v_pas = path.pass_index[v_rows]
         self.via_passes = np.searchsorted(self.present, np.unique(v_pas))  # positions in present
@@ -297,6 +297,17 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         if got is not None:
             return got
     scorer = fine if step <= SAMPLE_STEP else _Scorer(robot, path, tool, motion, links, up, keepout, step, keep_side)
+    ends = _Scorer(robot, path, tool, motion, links, up, keepout, keep_side=keep_side, ends=True)
+
+    def screened(us: np.ndarray) -> np.ndarray:
+        """(B, P) the scores of placements us: on the runs' ends and via poses first, then on
+        the search's sample only where those reach every pass (a pass out of reach at its ends
+        is out of reach; the others' scores are the ends' own, at least as high)."""
+        out = ends.scores(us)
+        ok = out.min(axis=1) > 0
+        if ok.any():
+            out[ok] = scorer.scores(us[ok])
+        return out
     reach = robot.reach
     shoulder = robot.closed.shoulder
     lower = np.array([0.1 * reach, shoulder - 1.0 * reach, -math.pi])
@@ -312,14 +323,16 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         for a in range(0, count, GLOBAL_CHUNK):
             more = lower + sobol3(drawn, min(GLOBAL_CHUNK, count - a)) * (upper - lower)
             drawn += len(more)
-            us, table = np.vstack([us, more]), np.vstack([table, scorer.scores(more)])  # (B, P)
+            us, table = np.vstack([us, more]), np.vstack([table, screened(more)])  # (B, P)
             if int((table.min(axis=1) > 0).sum()) >= FEASIBLE_ENOUGH:
                 break
         seen_u.append(us)
         seen_s.append(table)
         worst = table.min(axis=1)
         # local searches from the best few, all at once: a pattern about each, moved to its best
-        # point where that is better, shrinking (a margin past 45° counts as 45°)
+        # point where that is better, shrinking (a margin past 45° counts as 45°). Every round
+        # runs: its points are candidates too (stopping a search at 30° or 45° left the UR5e
+        # fewer placements that clear the arm, and it scanned less of the closed part)
         top = np.argsort(-worst, kind="stable")[:LOCAL_STARTS]
         at, value = us[top].copy(), np.minimum(worst[top], LOCAL_CAP)
         step = LOCAL_STEP * (upper - lower)

@@ -288,6 +288,28 @@ def test_the_search_scores_each_pass_as_it_would_alone(plate_path):
     assert coarse_step(long) > SAMPLE_STEP
 
 
+def test_the_screen_on_the_runs_ends_rejects_no_placement_the_full_sample_reaches(plate_path):
+    """The search's first look at a placement, on the runs' ends alone: every placement that
+    reaches every pass on the full sample reaches them on its ends too, at scores no lower;
+    so screening first loses no feasible placement. It is far fewer samples."""
+    from postproc.robot.placement import _Scorer
+    from postproc.robot.sobol import sobol3
+
+    robot = load_robot("rv-7frl")
+    tool = tool_for(robot)
+    up = np.array([0.0, 0.0, 1.0])
+    lower = np.array([0.1 * robot.reach, robot.closed.shoulder - robot.reach, -np.pi])
+    upper = np.array([1.1 * robot.reach, robot.closed.shoulder + 0.5 * robot.reach, np.pi])
+    us = lower + sobol3(0, 256) * (upper - lower)
+    full = _Scorer(robot, plate_path, tool, Motion(), None, up)
+    ends = _Scorer(robot, plate_path, tool, Motion(), None, up, ends=True)
+    assert ends.n_points < full.n_points / 4
+    a, b = full.scores(us), ends.scores(us)
+    feasible = a.min(axis=1) > 0
+    assert 0 < feasible.sum() < (b.min(axis=1) > 0).sum() < len(us)  # the screen passes more, not all
+    assert (b.min(axis=1)[feasible] > 0).all()
+    assert (b[feasible] >= a[feasible] - 1e-12).all()
+
 def test_a_part_beyond_reach_from_any_placement_fails_at_once_saying_so(plate_path):
     """The plate 15× larger: no pass is within reach of any placement; the search says so
     (``nothing``: no remedy of the path is tried) after its first round."""
