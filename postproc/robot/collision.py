@@ -162,6 +162,11 @@ class Scene:
         self.shapes = [_coal_shape(b) for b in bodies]
         self._radii = np.array([b.radius for b in bodies])
         self._moves = np.arange(6)[None, :] < np.array([b.link for b in bodies])[:, None]  # joint j moves body k
+        # each body's half extents along its axes (a capsule: its segment's) and its rounding
+        self._half = np.array([0.5 * np.asarray(b.dims) if b.kind == "box" else (0.0, 0.0, 0.5 * b.dims[1])
+                               for b in bodies], dtype=float).reshape(len(bodies), 3)
+        self._round = np.array([0.0 if b.kind == "box" else b.dims[0] for b in bodies])
+        self._on_table = np.array([b.link >= 2 for b in bodies])  # the base and link 1 stand beside it
         v, f = part
         bvh = coal.BVHModelOBBRSS()
         bvh.beginModel(len(f), len(v))
@@ -208,6 +213,7 @@ class Scene:
                                           self.request, self.result))
             if min(gaps) > 0.0:
                 self.pairs.append((i, j))
+        self._pair_index = np.array(self.pairs, dtype=np.int64).reshape(-1, 2).T  # (2, pairs)
 
     def poses(self, q: np.ndarray) -> list[np.ndarray]:
         """World poses (4, 4) of the bodies at joint values q."""
@@ -274,20 +280,16 @@ class Scene:
         self.cresult.clear()
         return bool(coal.collide(a, ta, b, tb, self.crequest, self.cresult))
 
-    def _to_table(self, b: Body, pose: np.ndarray) -> tuple[float, bool]:
-        """A lower bound on a body's distance to the table — its largest separation along the
-        table's six face normals — and whether the body is over the table's top (its centre
-        inside the top's outline), where the bound is exact."""
+    def _to_table(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(B,) a lower bound on each body's distance to the table — its largest separation
+        along the table's six face normals — and (B,) whether the body is over the table's top
+        (its centre inside the top's outline), where the bound is exact; ``poses`` (B, 4, 4)."""
         axes = self.table_pose[:3, :3]  # the table's axes as columns
-        rel = axes.T @ (pose[:3, 3] - self.table_pose[:3, 3])  # body centre in the table frame
-        local = axes.T @ pose[:3, :3]  # body axes in the table frame (columns)
-        if b.kind == "box":
-            support = np.abs(local) @ (0.5 * np.asarray(b.dims))  # (3,) the body's half extent along each axis
-        else:
-            r, length = b.dims
-            support = np.abs(local[:, 2]) * 0.5 * length + r
-        over = bool((np.abs(rel[:2]) <= self.table_half[:2]).all() and rel[2] > 0.0)
-        return float((np.abs(rel) - self.table_half - support).max()), over
+        rel = (poses[:, :3, 3] - self.table_pose[:3, 3]) @ axes  # (B, 3) body centres in the table frame
+        local = np.abs(np.einsum("ia,bij->baj", axes, poses[:, :3, :3]))  # (B, 3, 3) |body axes|, table frame
+        support = np.einsum("baj,bj->ba", local, self._half) + self._round[:, None]  # (B, 3) half extents
+        over = (np.abs(rel[:, :2]) <= self.table_half[:2]).all(axis=1) & (rel[:, 2] > 0.0)
+        return (np.abs(rel) - self.table_half - support).max(axis=1), over
 
     def _cloud_distance(self, k: int, pose: np.ndarray, within: float, level: int = 0
                         ) -> tuple[float, np.ndarray | None]:
@@ -346,50 +348,51 @@ class Scene:
         self.witness[k] = np.array(self.result.getNearestPoint2(), float)
         return d - self.slack
 
-    def distances(self, q: np.ndarray, best: float = math.inf, clearance: float = 0.0
+    def distances(self, q: np.ndarray, best: float = math.inf, clearance: float = 0.0, index: int = -1
                   ) -> tuple[np.ndarray, list[Contact], list[np.ndarray]]:
         """(B,) a lower bound on each body's distance to the part, the table and the other
         bodies it is checked against (within max(1 mm, 10 %) of the distance where it is below
         ``FAR`` and could be below ``best`` — a distance found before —; for the others a cheaper
-        bound from points spread over the part), the closest pair of each body and checked self pair, and the poses."""
+        bound from points spread over the part), the closest pair of each body and checked self
+        pair (at sample ``index``), and the poses."""
         import coal
 
         poses = self.poses(q)
-        dist = np.full(len(self.bodies), np.inf)
-        found: list[Contact] = []
+        stacked = np.stack(poses)
+        centres = stacked[:, :3, 3]
         lo, hi = self.part_box
         # a cheap bound is enough where it is above both the smallest found (and its tolerance)
         # and the clearance (a bound below the clearance must be made tight: it may be a miss)
         need = min(FAR, max(best + float(tolerance(best)), clearance + float(tolerance(clearance))))
-        tfs = [_transform(pose) for pose in poses]
-        centres = np.stack([pose[:3, 3] for pose in poses])
         near, _ = self.cloud.query(centres)
-        bound = near - self.spread - np.array([b.radius for b in self.bodies])
-        for k, (b, pose) in enumerate(zip(self.bodies, poses)):
-            c = pose[:3, 3]
-            gap = max(float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - c, c - hi)))) - b.radius,
-                      float(bound[k])) - self.slack
-            d = self._to_part(k, pose, tfs[k]) if gap < need else gap
-            dist[k] = d
-            found.append(Contact(d, -1, b.name, "part"))
-            if b.link >= 2:  # the base and the first link stand beside or under the table
-                tgap, over = self._to_table(b, pose)
-                if tgap < FAR and not over:  # beside the table: its edge may be nearest
-                    self.result.clear()
-                    tgap = float(coal.distance(self.shapes[k], tfs[k], self.table, self.table_tf, self.request,
-                                               self.result))
-                if tgap < dist[k]:
-                    dist[k] = tgap
-                found.append(Contact(tgap, -1, b.name, "table"))
-        for i, j in self.pairs:
-            ci, cj = poses[i][:3, 3], poses[j][:3, 3]
-            gap = float(np.linalg.norm(ci - cj)) - self.bodies[i].radius - self.bodies[j].radius
-            if gap < FAR:
+        outside = np.linalg.norm(np.maximum(0.0, np.maximum(lo - centres, centres - hi)), axis=1)
+        dist = np.maximum(outside - self._radii, near - self.spread - self._radii) - self.slack
+        tables, over = self._to_table(stacked)
+        tfs = [_transform(pose) for pose in poses]
+        found: list[Contact] = []
+        for k, b in enumerate(self.bodies):
+            if dist[k] < need:
+                dist[k] = self._to_part(k, poses[k], tfs[k])
+            found.append(Contact(float(dist[k]), index, b.name, "part"))
+        for k in np.flatnonzero(self._on_table):
+            tgap = float(tables[k])
+            if tgap < FAR and not over[k]:  # beside the table: its edge may be nearest
                 self.result.clear()
-                gap = float(coal.distance(self.shapes[i], tfs[i], self.shapes[j], tfs[j], self.request, self.result))
-            found.append(Contact(gap, -1, self.bodies[i].name, self.bodies[j].name))
-            dist[i] = min(dist[i], gap)
-            dist[j] = min(dist[j], gap)
+                tgap = float(coal.distance(self.shapes[k], tfs[k], self.table, self.table_tf, self.request,
+                                           self.result))
+            dist[k] = min(dist[k], tgap)
+            found.append(Contact(tgap, index, self.bodies[k].name, "table"))
+        if self.pairs:
+            i, j = self._pair_index
+            gaps = np.linalg.norm(centres[i] - centres[j], axis=1) - self._radii[i] - self._radii[j]
+            for (i, j), gap in zip(self.pairs, gaps.tolist()):
+                if gap < FAR:
+                    self.result.clear()
+                    gap = float(coal.distance(self.shapes[i], tfs[i], self.shapes[j], tfs[j], self.request,
+                                              self.result))
+                found.append(Contact(gap, index, self.bodies[i].name, self.bodies[j].name))
+                dist[i] = min(dist[i], gap)
+                dist[j] = min(dist[j], gap)
         return dist, found, poses
 
 
@@ -417,12 +420,14 @@ def _tool_points(body: Body) -> tuple[np.ndarray, float]:
     return ends @ body.pose[:3, :3].T + body.pose[:3, 3], r
 
 
-def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
+def check_samples(scene: Scene, q: np.ndarray, clearance: float, smallest: bool = True) -> Clearance:
     """Conservative advancement along the joint samples q (K, 6) (module docstring): the
     closest contact (a lower bound within max(1 mm, 10 %) of it) and every evaluated sample
     nearer than ``clearance`` (m) to the part, the table or the arm itself. The bodies the
     flange carries move as the flange does (exactly, from its poses); the others by a bound
-    from the joints' motion."""
+    from the joints' motion. ``smallest`` False: only whether anything comes nearer than the
+    clearance, and where (the steps then ask no more than that, and are longer; the closest
+    contact is then only the nearest evaluated)."""
     n = len(q)
     best = Contact(math.inf, -1, "", "")
     below: list[int] = []
@@ -439,9 +444,9 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
     index = {b.name: k for k, b in enumerate(scene.bodies)}
     i, last_step = 0, 16
     while i < n:
-        dist, found, poses = scene.distances(q[i], best.distance, clearance)
+        dist, found, poses = scene.distances(q[i], best.distance if smallest else 0.0, clearance, i)
         evaluated += 1
-        contacts[i] = [Contact(c.distance, i, c.first, c.second) for c in found]
+        contacts[i] = found
         if any(c.distance < clearance for c in contacts[i]):
             # bounds below the clearance made exact (one above it is a lower bound: half of what
             # is above holds as the step), so that a near miss is not stepped over
@@ -464,7 +469,9 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
         # clearance, and where it could come below the smallest distance found so far, no more
         # than max(1 mm, 10 %) of its distance (the smallest is then found within that much);
         # a body nearer than the clearance (a collision, found) steps on by FINE
-        room = np.minimum(0.5 * (dist - clearance), np.maximum(tolerance(dist), dist - best.distance))
+        room = 0.5 * (dist - clearance)
+        if smallest:
+            room = np.minimum(room, np.maximum(tolerance(dist), dist - best.distance))
         room = np.where(dist < clearance, FINE, room)
         j = i + 1
         window = max(8, int(1.5 * last_step))  # about the last step: few samples looked at twice
@@ -508,7 +515,7 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
             exact[i] = nearest
         return nearest
 
-    for _ in range(REFINE):
+    for _ in range(REFINE if smallest else 0):
         low = min(bounds, key=lambda c: c.distance) if bounds else None
         if low is None or low.index in exact:
             break
@@ -516,7 +523,7 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float) -> Clearance:
         bounds = [e if c.index == low.index else c for c in bounds]
     if bounds:
         best = min(bounds, key=lambda c: c.distance)
-    if best.index in exact:  # the samples between its evaluated neighbours: any nearer there?
+    if smallest and best.index in exact:  # the samples between its evaluated neighbours: any nearer there?
         at = [c.index for c in bounds]
         k = at.index(best.index)
         lo, hi = (at[k - 1] if k else best.index), (at[k + 1] if k + 1 < len(at) else n)

@@ -248,6 +248,13 @@ def test_conservative_advancement_does_not_step_over_a_thin_wall():
     exact = min(scene.exact(qi, got.smallest.first, "part") for qi in q_far)
     assert got.smallest.distance >= exact - 1e-9
     assert got.smallest.distance <= exact + max(1e-3, 0.1 * exact)
+    # asked only whether anything comes nearer than the clearance (the placement search): the
+    # same samples found below it, exactly, with longer steps
+    yes_no = check_samples(scene, q, 0.005, smallest=False)
+    assert [i for i, _ in yes_no.below] == [i for i, _ in found.below]
+    assert [c.distance for _, c in yes_no.below] == pytest.approx([c.distance for _, c in found.below], abs=1e-12)
+    assert yes_no.evaluated < found.evaluated
+    assert [i for i, _ in check_samples(scene, q_far, 0.005, smallest=False).below] == [i for i, _ in got.below]
 
 
 def test_housing_check_holds_both_ways_round_an_asymmetric_housing():
@@ -446,8 +453,8 @@ def test_every_pair_near_a_sample_is_made_exact():
         bodies = [Body("a", 3, "box", (0.1, 0.1, 0.1), np.eye(4), np.zeros(3), 0.1),
                   Body("b", 4, "box", (0.1, 0.1, 0.1), np.eye(4), np.zeros(3), 0.1)]
 
-        def distances(self, q, best=math.inf, clearance=0.0):
-            return (np.array([0.0042, 0.0044]), [Contact(0.0042, -1, "a", "part"), Contact(0.0044, -1, "b", "part")],
+        def distances(self, q, best=math.inf, clearance=0.0, index=-1):
+            return (np.array([0.0042, 0.0044]), [Contact(0.0042, index, "a", "part"), Contact(0.0044, index, "b", "part")],
                     [np.eye(4), np.eye(4)])
 
         def reach(self, q, poses):
@@ -483,9 +490,9 @@ def test_a_near_miss_after_a_loose_bound_below_the_clearance_is_not_stepped_over
         robot = _StillRobot()
         bodies = [Body("a", 3, "box", (0.1, 0.1, 0.1), np.eye(4), np.zeros(3), 0.1)]
 
-        def distances(self, qi, best=math.inf, clearance=0.0):
+        def distances(self, qi, best=math.inf, clearance=0.0, index=-1):
             d = exact_at(qi) - 0.001
-            return np.array([d]), [Contact(d, -1, "a", "part")], [np.eye(4)]
+            return np.array([d]), [Contact(d, index, "a", "part")], [np.eye(4)]
 
         def reach(self, qi, poses):
             return np.ones((1, 6))
