@@ -190,7 +190,10 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float, approa
     comes nearer than ``clearance`` to what at the path's points (every fifth) and on the moves
     through each run's via poses (approach, retract, the rise and the descent: in the run's arm
     configuration, which no later remedy changes; ``approach`` m). The crossings between runs
-    are checked on the timed trajectory, where a crossing may go through home instead."""
+    are checked on the timed trajectory, where a crossing may go through home instead (checking
+    them here too, as straight joint moves, passed over placements the timing clears that way:
+    the UR5e then scanned 94.7 % of the shared plate instead of 97.9 %, its ik stage 37 s instead of 10 s).
+    Each check asks only whether anything comes too near (no smallest distance)."""
     def collides(part_pose: np.ndarray, jp: JointPath):
         scene = collision_scene(None, robot=robot, tool=tool, plan=plan, part_pose=part_pose)
         hit = _too_near(scene, jp.q[::5], jp.pass_index[::5], clearance)  # the path first
@@ -203,7 +206,7 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float, approa
 def _too_near(scene, q: np.ndarray, pass_of: np.ndarray, clearance: float) -> PlacementError | None:
     """None where the joint samples q (N, 6) keep ``clearance`` (m) in ``scene``, else a
     PlacementError naming the nearest bodies and the passes (``pass_of`` (N,), from 0)."""
-    found = check_samples(scene, q, clearance)
+    found = check_samples(scene, q, clearance, smallest=False)
     if not found.below:
         return None
     _, c = min(found.below, key=lambda b: b[1].distance)
@@ -212,6 +215,14 @@ def _too_near(scene, q: np.ndarray, pass_of: np.ndarray, clearance: float) -> Pl
                           f"{c.second} (pass{'es' if len(passes) > 1 else ''} "
                           f"{', '.join(str(p + 1) for p in passes[:8])}{' …' if len(passes) > 8 else ''})",
                           unreachable=tuple(passes), stage="placement")
+
+
+def vias_clear(rp: RobotPlan) -> CheckError | None:
+    """None where the moves through the runs' via poses of a solved plan keep the cell's
+    clearance (:func:`_via_moves`), else a CheckError saying what comes too near: for a plan
+    solved again where the placement was kept (a longer run-in moves the approach poses)."""
+    m = rp.cell.motion
+    return _too_near(collision_scene(rp), *_via_moves(rp.robot, rp.joints, m.approach), m.collision)
 
 
 #: samples along each joint move through a run's via poses, its ends included

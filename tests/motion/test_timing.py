@@ -149,17 +149,18 @@ def test_override_slows_the_linking_moves(timed_plate):
 
 
 def test_where_the_limits_do_not_allow_the_scan_speed_the_run_slows_within_them(timed_plate):
-    """Ten times the scan speed at a tenth of the limits: the joint limits cannot hold the scan
-    speed everywhere; the run slows there (reported) and keeps velocity, acceleration and jerk
+    """Ten times the scan speed at a twentieth of the limits: the joint limits cannot hold the
+    scan speed everywhere (at a tenth they may, where the placement keeps the wrist far from
+    its singularity); the run slows there (reported) and keeps velocity, acceleration and jerk
     within the limits, and never goes faster than the scan speed."""
     plan, _ = timed_plate
     tp = plan_timed(plan, "melfa", conditioning=Conditioning(run_in=None), scan_speed=0.3,
-                    override=0.1, rate=1000.0)
+                    override=0.05, rate=1000.0)
     traj, lim = tp.trajectory, load_robot("rv-7frl").limits
     assert traj.slow
-    assert (np.abs(traj.qd) <= lim.velocity * 0.1 * 1.01).all()
-    assert (np.abs(traj.qdd) <= lim.acceleration * 0.1 * 1.01).all()
-    assert (np.abs(differenced_jerk(traj.t, traj.qdd)) <= lim.jerk * 0.1 * 1.01).all()
+    assert (np.abs(traj.qd) <= lim.velocity * 0.05 * 1.01).all()
+    assert (np.abs(traj.qdd) <= lim.acceleration * 0.05 * 1.01).all()
+    assert (np.abs(differenced_jerk(traj.t, traj.qdd)) <= lim.jerk * 0.05 * 1.01).all()
     in_runs = np.zeros(len(traj.t), dtype=bool)
     for m in traj.moves:
         if m.kind == "scan":
@@ -265,3 +266,18 @@ def test_linking_moves_are_evaluated_as_ruckig_does():
         q, qd, qdd = _eval_ruckig(traj)(t)
         ref = np.array([np.concatenate(traj.at_time(float(x))) for x in t])
         np.testing.assert_allclose(np.hstack([q, qd, qdd]), ref, rtol=0, atol=1e-9)
+
+
+def test_a_longer_run_in_that_brings_a_via_move_too_near_places_the_part_again():
+    """test_surface on the UR5e from a placement where the run-in must grow to 16 mm for the
+    runs to be at speed at the laser start: the approach then brings link_2 within 4.4 mm of
+    the table (the old code kept the placement and failed, exit 1, after every remedy). The
+    part is placed again, and the timed trajectory keeps the cell's 5 mm."""
+    from postproc.pipeline import plan_file
+    from postproc.robot.cell import Cell
+
+    start = np.array([0.443, 0.331, -2.013])  # (m, m, rad): where the search went with a smaller budget
+    tp = plan_timed(plan_file(PARTS / "test_surface.stl", PlanSettings()), "ur", cell=Cell(start=start))
+    assert not np.allclose(tp.robot_plan.placed, start, atol=1e-3)
+    assert tp.clearance.smallest.distance >= tp.robot_plan.cell.motion.collision
+    assert not tp.clearance.below
