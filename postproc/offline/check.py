@@ -421,10 +421,12 @@ def _spikes(moves, port: int) -> list[Finding]:
     """A finding for each target where the path turns back by more than :data:`SPIKE` and
     the scanner ``port`` is on along the move to it or the move from it (the first and the last
     scan targets included): a scan path runs on along its pass, so such a target is off it
-    (moved by hand). The targets are followed from each joint move's on, along the linear moves."""
-    found: list[Finding] = []
+    (moved by hand). The targets are followed from each joint move's on, along the linear moves.
+    A target moved off makes its neighbours turn too, along the long leg they share with it: of
+    neighbouring targets that turn back, only the sharpest turn is reported."""
+    found: list[tuple[int, float, Finding]] = []  # (the move's index, its turn, the finding)
     on, chain = False, []  # (move, scanning) since the last joint move, that one first
-    for mv in moves:
+    for at, mv in enumerate(moves):
         if mv.output is not None and mv.output[0] == port:
             on = mv.output[1]
         if mv.pose is None or mv.kind == "joint":
@@ -441,10 +443,12 @@ def _spikes(moves, port: int) -> list[Finding]:
         if nu > 1e-6 and nv > 1e-6:
             turn = math.acos(float(np.clip(u @ v / (nu * nv), -1.0, 1.0)))
             if turn > SPIKE:
-                found.append(Finding(b.name, b.where, f"the scanning path turns back by {_deg(turn)} at it "
-                                                      f"({nu * 1e3:.1f} mm from the target before, {nv * 1e3:.1f} "
-                                                      "mm to the one after): a scan target moved off its pass?"))
-    return found
+                found.append((at - 1, turn, Finding(b.name, b.where, f"the scanning path turns back by {_deg(turn)} "
+                                                    f"at it ({nu * 1e3:.1f} mm from the target before, "
+                                                    f"{nv * 1e3:.1f} mm to the one after): a scan target moved off "
+                                                    "its pass?")))
+    turns = {at: turn for at, turn, _ in found}
+    return [f for at, turn, f in found if max(turns.get(at - 1, 0.0), turns.get(at + 1, 0.0)) <= turn]
 
 
 def _dark_passes(moves, port: int) -> list[Finding]:

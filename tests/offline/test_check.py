@@ -277,15 +277,15 @@ def test_wrong_flags_fail_naming_the_position(cli, plate):
                          r"with the flags \(1, \d+\) joint \d would be at .*, beyond its limits)",
                          rep["findings"][0]["problem"]), rep["findings"][0]["problem"]
     elif robot == "fanuc":
-        # the wrist flipped (N → F) at the run-in start: the arm reaches it so (J4 and J6 half a
-        # turn round), and the pass after it, run in that configuration, takes J4 to its limit
+        # J6 five turns round at the run-in start (CONFIG's last turn number): beyond its limits
+        # (a flipped wrist, N → F, may be within them, where the placement leaves J4 room)
         run_in = re.findall(r"^\s+\d+:J (P\[\d+\])", text, re.M)[2]
-        target = rf"(^{re.escape(run_in)}\{{\n   GP1:\n.*CONFIG : ')N"
-        flipped = _variant(path, "flip", lambda t: re.sub(target, r"\1F", t, flags=re.M))
+        target = rf"(^{re.escape(run_in)}\{{\n   GP1:\n.*CONFIG : '[NF] [UD] [TB], -?\d+, -?\d+, )-?\d+'"
+        flipped = _variant(path, "flip", lambda t: re.sub(target, r"\g<1>5'", t, flags=re.M))
         r, rep = check(cli, flipped, robot)
         assert r.code == 1, r.err
         first = rep["findings"][0]
-        assert int(first["position"][2:-1]) > int(run_in[2:-1]) and "joint 4 reaches" in first["problem"], first
+        assert first["position"] == run_in and "reachable within the joint limits only with" in first["problem"], first
     else:
         # the wrist flipped in S but not in T: no solution has both
         run_in = re.findall(r"^PTP (XP\d+)", text, re.M)[1]
