@@ -147,6 +147,29 @@ def test_an_interrupt_that_an_import_turns_into_an_import_error_is_an_interrupt(
     assert capsys.readouterr().err == "scanpost: interrupted\n"
 
 
+def test_an_interrupt_inside_rtree_s_loader_waits_for_the_next_checkpoint():
+    """rtree's loader of its shared library catches BaseException and prints it ("rtree.finder
+    ... unexpected error: signal 2", seen at 0.9 s into a run): an interrupt there is only
+    remembered, and the next checkpoint raises it."""
+    import types
+
+    from postproc import signals
+    from postproc.errors import Interrupted
+
+    ours = types.SimpleNamespace(f_code=compile("pass", "/work/postproc/geometry/rays.py", "exec"), f_back=None)
+    loader = types.SimpleNamespace(f_code=compile("pass", "/venv/site-packages/rtree/finder.py", "exec"),
+                                   f_back=ours)  # rtree's loader, called (through trimesh) from our code
+    try:
+        signals.handler(signal.SIGINT, loader)  # no raise: inside rtree
+        assert signals.pending() == signal.SIGINT
+        with pytest.raises(Interrupted):
+            signals.checkpoint()
+        with pytest.raises(Interrupted):  # in our own code it raises at once
+            signals.handler(signal.SIGINT, ours)
+    finally:
+        signals.clear()
+
+
 # --- ranges checked before any work ---------------------------------------------------------
 
 SCANNER = """[scanner]
