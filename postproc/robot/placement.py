@@ -299,15 +299,15 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     scorer = fine if step <= SAMPLE_STEP else _Scorer(robot, path, tool, motion, links, up, keepout, step, keep_side)
     ends = _Scorer(robot, path, tool, motion, links, up, keepout, keep_side=keep_side, ends=True)
 
-    def screened(us: np.ndarray) -> np.ndarray:
+    def screened(us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(B, P) the scores of placements us: on the runs' ends and via poses first, then on
         the search's sample only where those reach every pass (a pass out of reach at its ends
-        is out of reach; the others' scores are the ends' own, at least as high)."""
+        is out of reach); and (B,) which are the ends' scores only (at least as high)."""
         out = ends.scores(us)
         ok = out.min(axis=1) > 0
         if ok.any():
             out[ok] = scorer.scores(us[ok])
-        return out
+        return out, ~ok
     reach = robot.reach
     shoulder = robot.closed.shoulder
     lower = np.array([0.1 * reach, shoulder - 1.0 * reach, -math.pi])
@@ -319,13 +319,18 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     pattern = 2.0 * sobol3(0, LOCAL_POINTS) - 1.0  # (L, 3) in the unit cube
     for count in (GLOBAL_POINTS, 4 * GLOBAL_POINTS):  # the second round only where none is feasible
         # the Sobol points in chunks, until FEASIBLE_ENOUGH of them reach every pass
-        us, table = np.zeros((0, 3)), np.zeros((0, scorer.passes))
+        us, table, partial = np.zeros((0, 3)), np.zeros((0, scorer.passes)), np.zeros(0, dtype=bool)
         for a in range(0, count, GLOBAL_CHUNK):
             more = lower + sobol3(drawn, min(GLOBAL_CHUNK, count - a)) * (upper - lower)
             drawn += len(more)
-            us, table = np.vstack([us, more]), np.vstack([table, screened(more)])  # (B, P)
+            got, ends_only = screened(more)
+            us, table, partial = np.vstack([us, more]), np.vstack([table, got]), np.r_[partial, ends_only]
             if int((table.min(axis=1) > 0).sum()) >= FEASIBLE_ENOUGH:
                 break
+        if int((table.min(axis=1) > 0).sum()) < LOCAL_STARTS and partial.any():
+            # the local searches start from placements that do not reach every pass, and the
+            # failure names passes: those are ranked on the search's sample, as unscreened
+            table[partial] = scorer.scores(us[partial])
         seen_u.append(us)
         seen_s.append(table)
         worst = table.min(axis=1)

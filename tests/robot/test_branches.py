@@ -310,6 +310,32 @@ def test_the_screen_on_the_runs_ends_rejects_no_placement_the_full_sample_reache
     assert (b.min(axis=1)[feasible] > 0).all()
     assert (b[feasible] >= a[feasible] - 1e-12).all()
 
+def test_the_screen_changes_no_outcome_where_few_placements_reach_the_path(plate_path, monkeypatch):
+    """The plate 2.5× and 3× larger on the small arm: few placements or none reach every pass,
+    so the local searches start from placements that do not, and the failure names passes.
+    Those are ranked as without the screen: the same placement, the same placements tried,
+    the same passes named."""
+    import dataclasses
+
+    import postproc.robot.placement as placement
+
+    robot = load_robot("rv-4fr")
+    init = placement._Scorer.__init__
+
+    def outcome(path, screen: bool):
+        monkeypatch.setattr(placement._Scorer, "__init__",
+                            lambda self, *a, ends=False, **k: init(self, *a, ends=ends and screen, **k))
+        try:
+            found, _ = place_part(robot, path, tool_for(robot))
+            return np.round(found.u, 9).tolist(), found.tried, found.feasible
+        except placement.PlacementError as exc:
+            return exc.unreachable, str(exc)
+
+    for scale in (2.5, 3.0):
+        big = dataclasses.replace(plate_path, position=plate_path.position * scale)
+        assert outcome(big, True) == outcome(big, False), scale
+
+
 def test_a_part_beyond_reach_from_any_placement_fails_at_once_saying_so(plate_path):
     """The plate 15× larger: no pass is within reach of any placement; the search says so
     (``nothing``: no remedy of the path is tried) after its first round."""
