@@ -217,12 +217,27 @@ def _too_near(scene, q: np.ndarray, pass_of: np.ndarray, clearance: float) -> Pl
                           unreachable=tuple(passes), stage="placement")
 
 
-def vias_clear(rp: RobotPlan) -> CheckError | None:
-    """None where the moves through the runs' via poses of a solved plan keep the cell's
-    clearance (:func:`_via_moves`), else a CheckError saying what comes too near: for a plan
-    solved again where the placement was kept (a longer run-in moves the approach poses)."""
+#: the bodies a wider housing margin keeps off (the remedies of the timed check)
+_SCANNER_BODIES = ("scanner", "link_5", "link_6", "flange")
+
+
+def arm_clear(rp: RobotPlan) -> CheckError | None:
+    """None where the moves through the runs' via poses of a solved plan keep the arm's links
+    (not the scanner or the wrist by it) the cell's clearance from everything (:func:`_via_moves`),
+    else a CheckError saying what comes too near: for a plan solved again where the placement
+    was kept (a longer run-in moves the approach poses). The scanner coming too near is left
+    to the timed check's remedies (a wider housing margin); an arm link too near is not."""
     m = rp.cell.motion
-    return _too_near(collision_scene(rp), *_via_moves(rp.robot, rp.joints, m.approach), m.collision)
+    q, passes = _via_moves(rp.robot, rp.joints, m.approach)
+    found = check_samples(collision_scene(rp), q, m.collision, smallest=False)
+    arm = [(i, c) for i, c in found.below if not c.first.startswith(_SCANNER_BODIES)
+           and not c.second.startswith(_SCANNER_BODIES)]
+    if not arm:
+        return None
+    _, c = min(arm, key=lambda b: b[1].distance)
+    where = sorted({int(passes[i]) + 1 for i, _ in arm})
+    return CheckError(f"the {c.first} would come within {max(c.distance, 0.0) * 1e3:.1f} mm of the {c.second} "
+                      f"(pass{'es' if len(where) > 1 else ''} {', '.join(map(str, where[:8]))})", stage="placement")
 
 
 #: samples along each joint move through a run's via poses, its ends included

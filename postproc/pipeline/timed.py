@@ -21,7 +21,7 @@ from ..robot.cell import Cell
 from ..robot.collision import check_samples
 from .plan import plan_mesh
 from .remedies import _drop_passes, _lost_patches, _numbers, paper_plan, solve_oriented, solve_reachable
-from .solve import RobotPlan, collision_scene, plan_robot, vias_clear
+from .solve import RobotPlan, arm_clear, collision_scene, plan_robot
 from .stages import Plan, PlanSettings, digitized, mean_beam, stage
 
 if TYPE_CHECKING:  # for the annotations only: these modules import scipy, toppra, coal
@@ -182,7 +182,8 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
         cond = dataclasses.replace(cond, run_in=2 * cond.run_in)
         # a longer run-in keeps the part where the search put it, if the arm still reaches it
         # and, placed automatically, the moves through the via poses (which start and end at
-        # the run-ins) still keep clear; else the search places it again, from there
+        # the run-ins) still keep the arm's links clear; else the search places it again, from
+        # there (the scanner too near is left to the remedies below)
         fixed = dataclasses.replace(rp.cell, part=rp.cell.base @ rp.joints.part_pose)
         _, toolpath = conditioned(plan)
         try:
@@ -190,7 +191,7 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
             hit = None
             if (cell is None or cell.part is None) and rp.placed is not None:
                 with stage("collision", timings, plan.surface.source):
-                    hit = vias_clear(solved)
+                    hit = arm_clear(solved)
             if hit is None:
                 rp = dataclasses.replace(solved, placement=placement, placed=rp.placed)
             else:
