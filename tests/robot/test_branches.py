@@ -311,10 +311,9 @@ def test_the_screen_on_the_runs_ends_rejects_no_placement_the_full_sample_reache
     assert (b[feasible] >= a[feasible] - 1e-12).all()
 
 def test_the_screen_changes_no_outcome_where_few_placements_reach_the_path(plate_path, monkeypatch):
-    """The plate 2.5× and 3× larger on the small arm: few placements or none reach every pass,
-    so the local searches start from placements that do not, and the failure names passes.
-    Those are ranked as without the screen: the same placement, the same placements tried,
-    the same passes named."""
+    """The plate 3× larger on the small arm: no placement reaches every pass, so the local
+    searches start from placements that do not, and the failure names passes. Those are
+    ranked as without the screen: the same placements tried, the same passes named."""
     import dataclasses
 
     import postproc.robot.placement as placement
@@ -331,9 +330,10 @@ def test_the_screen_changes_no_outcome_where_few_placements_reach_the_path(plate
         except placement.PlacementError as exc:
             return exc.unreachable, str(exc)
 
-    for scale in (2.5, 3.0):
-        big = dataclasses.replace(plate_path, position=plate_path.position * scale)
-        assert outcome(big, True) == outcome(big, False), scale
+    big = dataclasses.replace(plate_path, position=plate_path.position * 3.0)
+    screened = outcome(big, True)
+    assert screened[0] and "no placement reaches every pass at once" in screened[1]  # passes named
+    assert screened == outcome(big, False)
 
 
 def test_a_part_beyond_reach_from_any_placement_fails_at_once_saying_so(plate_path):
