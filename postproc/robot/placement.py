@@ -323,7 +323,11 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         for a in range(0, count, GLOBAL_CHUNK):
             more = lower + sobol3(drawn, min(GLOBAL_CHUNK, count - a)) * (upper - lower)
             drawn += len(more)
-            got, ends_only = screened(more)
+            reached = int((table.min(axis=1) > 0).sum())  # placements so far that reach every pass
+            if a == 0 or reached >= LOCAL_STARTS:
+                got, ends_only = screened(more)
+            else:  # few reach every pass: every placement is scored in full below anyway
+                got, ends_only = scorer.scores(more), np.zeros(len(more), dtype=bool)
             us, table, partial = np.vstack([us, more]), np.vstack([table, got]), np.r_[partial, ends_only]
             if int((table.min(axis=1) > 0).sum()) >= FEASIBLE_ENOUGH:
                 break
