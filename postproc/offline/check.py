@@ -143,8 +143,10 @@ def _reachable(robot, flange: np.ndarray) -> bool:
     return bool((~np.isnan(raw[:, 0])).any())
 
 
-def _solve_target(robot, config_of, flange: np.ndarray, flags, current) -> tuple[np.ndarray | None, str | None]:
-    """Joints for a joint move to ``flange`` (4, 4): (q, None) or (None, why not)."""
+def _solve_target(robot, config_of, flange: np.ndarray, flags, current,
+                  turns_text=str) -> tuple[np.ndarray | None, str | None]:
+    """Joints for a joint move to ``flange`` (4, 4): (q, None) or (None, why not; a turn flag
+    in the dialect's words, ``turns_text``)."""
     raw = robot.closed.ik(flange[None])[0] if np.isfinite(flange).all() else np.full((1, 6), np.nan)
     raw = raw[~np.isnan(raw[:, 0])]
     if not len(raw):
@@ -164,7 +166,7 @@ def _solve_target(robot, config_of, flange: np.ndarray, flags, current) -> tuple
     turns = sorted({int(f[1]) for f in have if f[0] == flags[0]})
     if turns:
         return None, (f"in the configuration {flags[0]} it is reachable within the joint limits only "
-                      f"with the turn flag {' or '.join(map(str, turns))}, not {flags[1]}")
+                      f"with {' or '.join(turns_text(t) for t in turns)}, not {turns_text(int(flags[1]))}")
     same_config = raw[config_of(robot, raw)[:, 0] == flags[0]]
     if len(same_config):
         return None, (f"with the flags {tuple(flags)} " + _beyond(robot, same_config, turns=True))
@@ -248,6 +250,7 @@ def check_program(program, robot, dialect, settings: CheckSettings = CheckSettin
     the posture; KRL LIN ignores S and T).
     """
     config_of = dialect.config_of
+    turns_text = getattr(dialect, "turns_text", lambda flag: f"the turn flag {flag}")
     if robot.closed is None:
         raise InputError(f"checking a program needs a closed-form (OPW or UR) robot model; "
                          f"{robot.name!r} is not one", stage="check")
@@ -276,7 +279,7 @@ def check_program(program, robot, dialect, settings: CheckSettings = CheckSettin
         elif mv.kind == "joint" or current is None:
             flange = mv.pose @ tool_inv
             no_flags += mv.flags is None
-            q, fail = _solve_target(robot, config_of, flange, mv.flags, current)
+            q, fail = _solve_target(robot, config_of, flange, mv.flags, current, turns_text)
             if fail is None and mv.kind == "joint":
                 pieces.append(_JointMove(current, q, _override(robot, mv), mv.wait, k))
             elif fail is None:  # a linear move from an unknown place: only its target is checked

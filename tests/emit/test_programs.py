@@ -630,3 +630,14 @@ def test_every_target_lies_on_the_timed_trajectory(robot, tmp_path):
         for mv in dialect(robot).parse({out.name: text}).moves:
             if mv.joints is not None:
                 assert np.degrees(np.abs(q - mv.joints).max(axis=1).min()) < 0.01, mv.where
+
+
+def test_turn_flags_unpack_to_the_counts_packed():
+    """RAPID's cf1, cf4, cf6 and TP's turn numbers, packed four bits each for the check and
+    unpacked for its messages: the same signed counts back, in the dialect's words."""
+    from postproc.emit.dialects import pack_turns, unpack_turns
+
+    for counts in [(0, 0, 0), (0, 0, 5), (-1, 2, -8), (7, -3, 1)]:
+        assert unpack_turns(pack_turns(*counts)) == counts
+    assert dialect("fanuc").turns_text(pack_turns(0, 1, -2)) == "the turn numbers 0, 1, -2"
+    assert dialect("abb").turns_text(pack_turns(-1, 0, 3)) == "cf1, cf4, cf6 = -1, 0, 3"

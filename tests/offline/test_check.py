@@ -273,7 +273,7 @@ def test_wrong_flags_fail_naming_the_position(cli, plate):
         r, rep = check(cli, flipped, robot)
         assert r.code == 1, r.err
         assert rep["findings"][0]["position"] == run_in
-        assert re.search(r"(in the configuration 1 it is reachable .* only with the turn flag \d+|"
+        assert re.search(r"(in the configuration 1 it is reachable .* only with cf1, cf4, cf6 = -?\d+, -?\d+, -?\d+|"
                          r"with the flags \(1, \d+\) joint \d would be at .*, beyond its limits)",
                          rep["findings"][0]["problem"]), rep["findings"][0]["problem"]
     elif robot == "fanuc":
@@ -285,7 +285,9 @@ def test_wrong_flags_fail_naming_the_position(cli, plate):
         r, rep = check(cli, flipped, robot)
         assert r.code == 1, r.err
         first = rep["findings"][0]
-        assert first["position"] == run_in and "reachable within the joint limits only with" in first["problem"], first
+        assert first["position"] == run_in and re.search(r"reachable within the joint limits only with the turn "
+                                                          r"numbers .* not the turn numbers -?\d+, -?\d+, 5$",
+                                                          first["problem"]), first
     else:
         # the wrist flipped in S but not in T: no solution has both
         run_in = re.findall(r"^PTP (XP\d+)", text, re.M)[1]

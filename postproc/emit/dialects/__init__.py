@@ -222,6 +222,11 @@ def pack_turns(a, b, c):
     return (a & 0xF) | ((b & 0xF) << 4) | ((c & 0xF) << 8)
 
 
+def unpack_turns(flag: int) -> tuple[int, int, int]:
+    """The three signed counts of a :func:`pack_turns` flag."""
+    return tuple(((int(flag) >> s) & 0xF) - (16 if (int(flag) >> s) & 0x8 else 0) for s in (0, 4, 8))
+
+
 def one_line(text: str, ascii_only: bool = True) -> str:
     """``text`` as one line of a comment: every character that is not printable (controls, line
     breaks of any kind: CR, VT, FF, NEL, U+2028 …) and, with ``ascii_only``, every one beyond

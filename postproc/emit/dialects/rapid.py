@@ -39,7 +39,7 @@ import numpy as np
 
 from ...robot.arm import posture
 from ..program import Payload, Program
-from . import one_line, pack_turns
+from . import one_line, pack_turns, unpack_turns
 from .rapid_names import NAME_LIMIT, RESERVED, SUFFIX, check_program_name, program_name  # noqa: F401
 from .rapid_read import parse, read  # noqa: F401 - the dialect's reader, as ``dialect("abb")``
 
@@ -91,6 +91,11 @@ def config_of(robot, q: np.ndarray) -> np.ndarray:
     quarter = np.floor(q / (math.pi / 2)).astype(np.int64)
     turns = pack_turns(quarter[:, 0], quarter[:, 3], quarter[:, 5])
     return np.stack([cfx, turns], -1)
+
+
+def turns_text(flag: int) -> str:
+    """A turn flag of :func:`config_of` in the words of a robtarget's confdata."""
+    return "cf1, cf4, cf6 = {}, {}, {}".format(*unpack_turns(flag))
 
 
 def confdata(robot, q: np.ndarray) -> tuple[int, int, int, int]:

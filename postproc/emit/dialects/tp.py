@@ -31,7 +31,7 @@ import numpy as np
 from ...errors import InputError
 from ...robot.arm import posture
 from ..program import Program, Step, split_runs, zyx_angles
-from . import one_line
+from . import one_line, unpack_turns
 from .tp_names import NAME_LIMIT, SUFFIX, check_program_name, flags, program_name  # noqa: F401
 from .tp_read import parse, read, references  # noqa: F401 - the dialect's reader, as ``dialect("fanuc")``
 
@@ -52,6 +52,11 @@ def config_of(robot, q: np.ndarray) -> np.ndarray:
     turns = np.floor((np.degrees(q[:, [0, 3, 5]]) + 180.0) / 360.0).astype(np.int64)
     return np.array([flags(bool(q5 <= 0), bool(u), bool(f), tuple(int(t) for t in tt))
                      for q5, u, f, tt in zip(q[:, 4], up, front, turns)], dtype=np.int64).reshape(-1, 2)
+
+
+def turns_text(flag: int) -> str:
+    """A turn flag of :func:`config_of` in the words of a position's CONFIG."""
+    return "the turn numbers {}, {}, {}".format(*unpack_turns(flag))
 
 
 def config_text(robot, q: np.ndarray) -> str:
