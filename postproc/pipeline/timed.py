@@ -195,7 +195,7 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
             if hit is None:
                 rp = dataclasses.replace(solved, placement=placement, placed=rp.placed)
             else:
-                log.info("with a run-in of %.0f mm %s; placing the part again", cond.run_in * 1e3, hit)
+                log.info("with a run-in of %.0f mm, %s; placing the part again", cond.run_in * 1e3, hit.problem)
                 rp = plan_robot(plan, robot_model, dataclasses.replace(cell if cell is not None else Cell(),
                                                                        start=rp.placed), timings, path=toolpath.path)
                 placement = rp.placement
