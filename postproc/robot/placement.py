@@ -60,7 +60,7 @@ LOCAL_CAP = math.radians(45.0)
 #: the search scores placements on about this many samples of the path (its runs' ends and
 #: points evenly spread), and then its best ``FINE_CANDIDATES`` on every sample: its cost does
 #: not grow with the number of points
-SEARCH_POINTS = 100
+SEARCH_POINTS = 160
 FINE_CANDIDATES = 32
 FINE_CHUNKS = 8
 
