@@ -203,14 +203,16 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float, approa
     return collides
 
 
-def _too_near(scene, q: np.ndarray, pass_of: np.ndarray, clearance: float) -> PlacementError | None:
-    """None where the joint samples q (N, 6) keep ``clearance`` (m) in ``scene``, else a
-    PlacementError naming the nearest bodies and the passes (``pass_of`` (N,), from 0)."""
-    found = check_samples(scene, q, clearance, smallest=False)
-    if not found.below:
+def _too_near(scene, q: np.ndarray, pass_of: np.ndarray, clearance: float,
+              counts=lambda contact: True) -> PlacementError | None:
+    """None where the joint samples q (N, 6) keep ``clearance`` (m) in ``scene`` (the contacts
+    that ``counts``), else a PlacementError naming the nearest bodies and the passes
+    (``pass_of`` (N,), from 0)."""
+    below = [(i, c) for i, c in check_samples(scene, q, clearance, smallest=False).below if counts(c)]
+    if not below:
         return None
-    _, c = min(found.below, key=lambda b: b[1].distance)
-    passes = sorted({int(pass_of[i]) for i, _ in found.below})
+    _, c = min(below, key=lambda b: b[1].distance)
+    passes = sorted({int(pass_of[i]) for i, _ in below})
     return PlacementError(f"the {c.first} would come within {max(c.distance, 0.0) * 1e3:.1f} mm of the "
                           f"{c.second} (pass{'es' if len(passes) > 1 else ''} "
                           f"{', '.join(str(p + 1) for p in passes[:8])}{' …' if len(passes) > 8 else ''})",
@@ -228,16 +230,9 @@ def arm_clear(rp: RobotPlan) -> CheckError | None:
     was kept (a longer run-in moves the approach poses). The scanner coming too near is left
     to the timed check's remedies (a wider housing margin); an arm link too near is not."""
     m = rp.cell.motion
-    q, passes = _via_moves(rp.robot, rp.joints, m.approach)
-    found = check_samples(collision_scene(rp), q, m.collision, smallest=False)
-    arm = [(i, c) for i, c in found.below if not c.first.startswith(_SCANNER_BODIES)
-           and not c.second.startswith(_SCANNER_BODIES)]
-    if not arm:
-        return None
-    _, c = min(arm, key=lambda b: b[1].distance)
-    where = sorted({int(passes[i]) + 1 for i, _ in arm})
-    return CheckError(f"the {c.first} would come within {max(c.distance, 0.0) * 1e3:.1f} mm of the {c.second} "
-                      f"(pass{'es' if len(where) > 1 else ''} {', '.join(map(str, where[:8]))})", stage="placement")
+    return _too_near(collision_scene(rp), *_via_moves(rp.robot, rp.joints, m.approach), m.collision,
+                     counts=lambda c: not c.first.startswith(_SCANNER_BODIES)
+                     and not c.second.startswith(_SCANNER_BODIES))
 
 
 #: samples along each joint move through a run's via poses, its ends included
