@@ -27,7 +27,7 @@ from ..planning.bridging import bridge_gaps, overscan
 from ..planning.clearance import clear_housing, keep_clear, tilt_towards
 from ..planning.orientation import MODES, orient
 from ..planning.passes import isovscan, zigzag
-from ..robot.housing import PLAN_TABLE_MARGIN, housing_clear, with_table
+from ..robot.housing import PLAN_TABLE_MARGIN, housing_clear, table_under
 from ..scanner.simulate import SimSettings, overlap_obtained, sample_spacing, simulate
 
 STRATEGIES = ("isovscan", "zigzag", "adaptive")
@@ -440,6 +440,6 @@ def housing_check(mesh: Mesh, up: np.ndarray | None, settings: PlanSettings):
     ``clearance + margin`` from the part and ``clearance + table_margin`` from the table (raised
     by the planner's ``PLAN_TABLE_MARGIN``), both plus the mesh's deviation."""
     keep = settings.clearance + settings.margin + mesh.deviation
-    obstacles = (mesh.vertices, mesh.faces) if up is None else with_table(
-        mesh.vertices, mesh.faces, up, PLAN_TABLE_MARGIN + (settings.table_margin - settings.margin))
-    return housing_clear(*obstacles, settings.scanner.body, settings.scanner.standoff, keep)
+    table = None if up is None else table_under(mesh.vertices, mesh.faces, up,
+                                                PLAN_TABLE_MARGIN + (settings.table_margin - settings.margin))
+    return housing_clear(mesh.vertices, mesh.faces, settings.scanner.body, settings.scanner.standoff, keep, table)

@@ -68,7 +68,8 @@ def robot_bodies(robot) -> list[Body]:
     names = ["base"] + [f"link_{i}" for i in range(1, 7)]
     out = []
     try:
-        data = yaml.safe_load(path.read_text())
+        loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's where installed: 9× faster
+        data = yaml.load(path.read_text(), Loader=loader)
         for link, caps in (data.get("links") or {}).items():
             if link not in names:
                 raise InputError(f"unknown link {link!r}", file=str(path), stage="collision")

@@ -545,7 +545,25 @@ def cell_scene(robot, tool: np.ndarray, mesh, up: np.ndarray, part_pose: np.ndar
     """The :class:`Scene` of a cell: ``robot`` (an :class:`~postproc.robot.arm.Robot`) with the
     scanner (``tool``: flange → TCP (4, 4), m; ``scanner``: its standoff and housing) against
     ``mesh`` (:class:`~postproc.model.Mesh`, part frame, m) placed at ``part_pose`` (part →
-    base), on a table at its lowest point along ``up`` (part frame)."""
+    base), on a table at its lowest point along ``up`` (part frame). The last few scenes are
+    kept (``_SCENES``): the placement's check and the timed check ask for the same one."""
+    key = (np.asarray(tool, float).tobytes(), np.asarray(up, float).tobytes(), np.asarray(part_pose, float).tobytes())
+    for held, scene in _SCENES:
+        if all(a is b for a, b in zip(held[:3], (robot, mesh, scanner))) and held[3:] == key:
+            scene.witness = [None] * len(scene.bodies)  # as built: no point found before
+            return scene
+    scene = _cell_scene(robot, tool, mesh, up, part_pose, scanner)
+    _SCENES.insert(0, ((robot, mesh, scanner, *key), scene))
+    del _SCENES[_SCENES_KEPT:]
+    return scene
+
+
+#: the scenes built last, most recent first: ((robot, mesh, scanner, tool, up, pose bytes), scene)
+_SCENES: list = []
+_SCENES_KEPT = 2
+
+
+def _cell_scene(robot, tool: np.ndarray, mesh, up: np.ndarray, part_pose: np.ndarray, scanner) -> Scene:
     pose = np.asarray(part_pose, float)
     v = mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
     up_base = pose[:3, :3] @ (np.asarray(up, float) / np.linalg.norm(up))

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..geometry.rays import first_hits
 from ..model import ScanPath, runs_of
-from .housing import housing_clear, with_table
+from .housing import housing_clear, table_under
 
 
 @dataclass(frozen=True)
@@ -73,8 +73,8 @@ def backoffs(path: ScanPath, up: np.ndarray, top: float, approach: float, cleara
     if mesh is not None:
         housing = None
         if body:
-            housing = housing_clear(*with_table(mesh.vertices, mesh.faces, up), body, path.standoff,
-                                    keep + mesh.deviation)
+            housing = housing_clear(mesh.vertices, mesh.faces, body, path.standoff, keep + mesh.deviation,
+                                    table=table_under(mesh.vertices, mesh.faces, up))
         for k in range(1, len(runs)):
             if not lift[k]:
                 i, j = int(runs[k - 1][-1]), int(runs[k][0])
