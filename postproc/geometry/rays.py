@@ -2,27 +2,16 @@
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 
 from ..model import Mesh
+from .memo import per_mesh
 
 # trimesh is imported where used: heavy to load, and `import postproc` stays fast
 
-#: id(mesh) -> (weak reference to the mesh, its ray caster): one BVH per mesh
-_CASTERS: dict[int, tuple[weakref.ref, object]] = {}
-
-
 def caster_of(mesh: Mesh):
     """The ray caster of ``mesh``, built once while the mesh lives."""
-    key = id(mesh)
-    held = _CASTERS.get(key)
-    if held is not None and held[0]() is mesh:
-        return held[1]
-    caster = _caster(mesh)
-    _CASTERS[key] = (weakref.ref(mesh, lambda _, key=key: _CASTERS.pop(key, None)), caster)
-    return caster
+    return per_mesh(mesh, "caster", lambda: _caster(mesh))
 
 
 def _caster(mesh: Mesh):

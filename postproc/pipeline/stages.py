@@ -17,6 +17,7 @@ from ..config import validate_scanner
 from ..errors import InputError, ScanpostError
 from ..geometry.cad import TESSELLATION_RANGE
 from ..geometry.flatten import flatten
+from ..geometry.memo import per_mesh
 from ..geometry.rays import first_hit_faces
 from ..geometry.segment import unit_up
 from ..geometry.simplify import PLAN_FACES, PLAN_FACES_RANGE
@@ -243,8 +244,8 @@ def plan_surface(surface: Surface, mesh: Mesh, settings: PlanSettings,
     up as it rests on the table, which the housing keeps clear of too; None (one surface, the
     paper's case): the part only. view: (direction part → scanner (3,), cap rad): the beam
     axes are turned to lean at most the cap from the view (0: held along it) before anything
-    is judged (:func:`~postproc.planning.clearance.tilt_towards`). With ``settings.orientation`` "visibility" (ISOvScan and
-    adaptive; the zigzag keeps its constant orientation) the paper's plan, the same passes
+    is judged (:func:`~postproc.planning.clearance.tilt_towards`). With ``settings.orientation``
+    "visibility" (ISOvScan and adaptive; the zigzag keeps its constant orientation) the paper's plan, the same passes
     turned to see their whole line (:func:`~postproc.planning.orientation.orient`) and both
     again with the passes across the flattened outline's long side are simulated: the one that
     digitizes the most is kept (:func:`best_of`), the paper's where it digitizes ``ENOUGH``.
@@ -415,7 +416,7 @@ def fov_clear(mesh: Mesh, scanner: Scanner):
     never comes down onto the part. ``mesh``: the part with its faces wound outwards (the
     prepared part)."""
     v, f = mesh.vertices, mesh.faces
-    normals = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    normals = per_mesh(mesh, "normals", lambda: np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]))
 
     def clear(points: np.ndarray, beam: np.ndarray) -> np.ndarray:
         origin = points - scanner.standoff * beam
@@ -440,6 +441,11 @@ def housing_check(mesh: Mesh, up: np.ndarray | None, settings: PlanSettings):
     ``clearance + margin`` from the part and ``clearance + table_margin`` from the table (raised
     by the planner's ``PLAN_TABLE_MARGIN``), both plus the mesh's deviation."""
     keep = settings.clearance + settings.margin + mesh.deviation
-    table = None if up is None else table_under(mesh.vertices, mesh.faces, up,
-                                                PLAN_TABLE_MARGIN + (settings.table_margin - settings.margin))
-    return housing_clear(mesh.vertices, mesh.faces, settings.scanner.body, settings.scanner.standoff, keep, table)
+    lift = PLAN_TABLE_MARGIN + (settings.table_margin - settings.margin)
+    body, standoff = settings.scanner.body, settings.scanner.standoff
+
+    def make():
+        table = None if up is None else table_under(mesh.vertices, mesh.faces, up, lift)
+        return housing_clear(mesh.vertices, mesh.faces, body, standoff, keep, table)
+    key = ("housing", None if up is None else np.asarray(up, float).tobytes(), keep, lift, body, standoff)
+    return per_mesh(mesh, key, make)  # once per part: every patch asks
