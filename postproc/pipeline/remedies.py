@@ -79,7 +79,9 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
             fills = _fill_passes(tried)
     if viewed and set(exc.unreachable) - fills:  # the passes out of reach, leaned over the part (the rest kept)
         lean = sorted(set(exc.unreachable) - fills)  # (a fill pass leans as its planning leaned it)
-        for _ in range(LEAN_ROUNDS):  # each try is a placement search; then those it names too
+        # each try starts where the last failure came nearest (searching again only where that
+        # leaves many out), then adds the passes it names
+        for _ in range(LEAN_ROUNDS):
             rows = np.isin(tried.path.pass_index, lean)
             turned = tilt_towards(tried.path, up, TILT_CAPS[1])
             leaned = dataclasses.replace(tried.path, beam_axis=np.where(rows[:, None], turned.beam_axis,
@@ -90,7 +92,7 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
             again = dataclasses.replace(tried, path=leaned)
             path, extra = to_path(again)
             try:
-                solved = again, extra, plan_robot(again, robot_model, cell, timings, path=path)
+                solved = again, extra, plan_robot(again, robot_model, _from(cell, exc), timings, path=path)
                 log.info("%s: placement: passes %s leaned to %.0f° from straight down to be reached",
                          os.path.basename(plan.surface.source), _numbers(lean), math.degrees(TILT_CAPS[1]))
                 return solved
@@ -220,8 +222,11 @@ def solve_oriented(plan: Plan, robot_model: str | None, cell=None, to_path=None,
         if got is None:
             raise failure
         return warned(got)
+    start = cell  # the paper's plan tried first where the whole-line plan was placed (same passes)
+    if got is not None and got[2].placed is not None and (cell is None or cell.part is None):
+        start = dataclasses.replace(cell if cell is not None else Cell(), start=got[2].placed)
     try:
-        other = solve_reachable(paper, robot_model, cell, to_path, timings, warn=False)
+        other = solve_reachable(paper, robot_model, start, to_path, timings, warn=False)
     except CheckError:
         if got is None:
             raise failure from None

@@ -225,7 +225,8 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
         rp, traj, clearance = trial, again, near
     if clearance.below and _in_links(clearance, traj) and _near_obstacles(clearance) and rise < 2:
         # a linking move too near the part or the table: every crossing rises, higher each
-        # time, and all is solved again (the arm near itself would not rise clear of itself)
+        # time, and the plan as solved is solved again (the arm near itself would not rise
+        # clear of itself); the passes it left out stay out (a higher via is no nearer)
         m = rp.cell.motion
         wider = dataclasses.replace(rp.cell, motion=dataclasses.replace(
             m, rise_always=True, clearance=m.clearance * (2.0 if m.rise_always else 1.0)))
@@ -233,7 +234,7 @@ def timed_plan(plan: Plan, robot_model: str, cell=None, conditioning=None,
                  collision_message(clearance, traj, m.collision, rp), wider.motion.clearance * 1e3)
         wider = dataclasses.replace(wider, part=None if cell is None else cell.part,  # placed anew,
                                     start=rp.placed)  # where it was first
-        return timed_plan(original, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1,
+        return timed_plan(plan, robot_model, wider, conditioning, scan_speed, override, rate, rise + 1,
                           replan, leave, defer)
     if clearance.below and replan < 2 and original.mesh is not None and not _in_links(clearance, traj) \
             and _scanner_near(clearance):

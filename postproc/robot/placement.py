@@ -57,6 +57,10 @@ LOCAL_ROUNDS = 5
 LOCAL_STEP = 0.08
 LOCAL_SHRINK = 0.6
 LOCAL_CAP = math.radians(45.0)
+#: the second, denser round runs only where a placement of the first reaches all passes but
+#: this share at most (a part far larger than the arm's reach: each failed search took 3,200
+#: scored placements, and the remedies search again several times)
+DENSER_LEFT = 0.25
 #: the search scores placements on about this many samples of the path (its runs' ends and
 #: points evenly spread), and then its best ``FINE_CANDIDATES`` on every sample: its cost does
 #: not grow with the number of points
@@ -360,6 +364,8 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
             break
         if (np.vstack(seen_s).max(axis=0) <= 0).all():  # no pass reached at all: fail fast
             break
+        if max(int((t > 0).sum(axis=1).max()) for t in seen_s) < (1.0 - DENSER_LEFT) * scorer.passes:
+            break  # none comes near: a denser round would not find a placement reaching them all
     all_u = np.clip(np.vstack(seen_u), lower, upper)
     all_s = np.vstack(seen_s)
     feasible = int((all_s.min(axis=1) > 0).sum())
@@ -386,6 +392,15 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
             continue
         return Placement(placed, _described(u, jp), len(all_u), feasible, u), jp
     never = np.flatnonzero(all_s.max(axis=0) <= 0)  # on the search's samples: out of reach on all
+    if best is not None and best[0] <= 0 and len(never) < len(scorer.present):
+        # none reaches every pass: the passes named, and the placement tried first once they are
+        # left out, are those of the placement that reaches the most passes (the best by the
+        # worst pass may reach almost none: the remedies would leave out a few at a time)
+        pick = _distinct(all_u, np.argsort(-_reached(all_s), kind="stable"), 0.05 * span, FINE_CANDIDATES)
+        s = all_s[pick] if scorer is fine else fine.scores(all_u[pick])
+        i = int(np.argmax(_reached(s)))
+        if _reached(s[i:i + 1])[0] > _reached(best[1][None])[0]:
+            best = (float(s[i].min()), s[i], all_u[pick[i]])
     left = np.flatnonzero(best[1] <= 0) if best is not None else never
     guard = (", with the flange clear of the robot's base and the scanner's housing above the table"
              if keepout is not None else "")
@@ -410,6 +425,15 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         left = np.asarray(getattr(failure, "unreachable", ()), dtype=np.int64)
     raise PlacementError(msg, unreachable=tuple(int(p) for p in (never if len(never) else left)),
                          nothing=nothing, placed=placed, stage="placement")
+
+
+def _reached(scores: np.ndarray) -> np.ndarray:
+    """(B,) how much of the path placements reach, from their passes' scores (B, P): the
+    passes reached, less half of each one's share out of reach for the others (its score is
+    −1 − that share)."""
+    out = scores <= 0
+    share = np.clip(-1.0 - scores, 0.0, 1.0)
+    return (~out).sum(axis=1) + 0.5 * np.where(out, 1.0 - share, 0.0).sum(axis=1)
 
 
 def _described(u: np.ndarray, jp: JointPath) -> str:
@@ -508,7 +532,8 @@ def _place_on_grid(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motio
         for fx in (0.45, 0.55, 0.65, 0.35, 0.75):
             for dz in (-0.35, -0.2, -0.05, -0.5):
                 tried += 1
-                placed = pose((fx * reach, 0.0, shoulder + dz * reach), (0.0, 0.0, yaw)) @ pose(-centre, (0, 0, 0)) @ rest
+                placed = (pose((fx * reach, 0.0, shoulder + dz * reach), (0.0, 0.0, yaw))
+                          @ pose(-centre, (0, 0, 0)) @ rest)
                 try:
                     jp = solve_path(robot, path, placed, tool, motion, home, links)
                 except CheckError as exc:

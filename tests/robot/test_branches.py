@@ -352,6 +352,29 @@ def test_a_part_beyond_reach_from_any_placement_fails_at_once_saying_so(plate_pa
     assert tried < 2 * GLOBAL_POINTS  # no second, denser round
 
 
+def test_a_part_partly_beyond_reach_names_the_passes_of_the_placement_reaching_most():
+    """A plate 0.9 m long on the small arm: no placement reaches its five passes. The failure
+    names the passes left out where the most are reached (there, every other pass is reached:
+    leaving those out, that placement is taken at once), not those of the placement whose
+    worst pass is least out of reach (which reached one pass of five). No placement of the
+    first round came within a quarter of the passes: no second, denser round."""
+    from postproc.robot.placement import GLOBAL_POINTS, PlacementError, _Scorer
+
+    robot = load_robot("rv-4fr")
+    surf = select_surface(plane(width=0.3, height=0.9, n=31, m=31))
+    path = isovscan(surf, flatten(surf), ZEPHYR, 0.06545)
+    assert path.n_passes == 5
+    with pytest.raises(PlacementError, match="no placement reaches every pass at once") as info:
+        place_part(robot, path, tool_for(robot))
+    exc = info.value
+    fine = _Scorer(robot, path, tool_for(robot), Motion(), None, np.array([0.0, 0.0, 1.0]))
+    reached = fine.scores(exc.placed[None])[0] > 0
+    assert sorted(exc.unreachable) == np.flatnonzero(~reached).tolist()
+    assert reached.sum() >= 3
+    tried = int(re.search(r"the best of (\d+) tried", str(exc)).group(1))
+    assert tried < 2 * GLOBAL_POINTS
+
+
 def test_the_placement_search_sobol_points_are_scipys():
     """The placement search draws scipy's unscrambled Sobol points without importing
     scipy.stats: the same points, continued across draws."""
