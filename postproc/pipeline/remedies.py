@@ -104,7 +104,8 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
                 if not more:
                     break
                 lean = sorted(set(lean) | set(more))
-    for attempt in range(DROP_ROUNDS):
+    searched = 0  # the rounds whose placement was searched for (not named at once by the last one)
+    while True:
         left = sorted(set(exc.unreachable))
         if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
             raise failure
@@ -122,10 +123,10 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
         try:
             return kept, extra, plan_robot(kept, robot_model, _from(cell, exc), timings, path=path)
         except PlacementError as again:
-            if attempt == DROP_ROUNDS - 1:
+            searched += not again.at_start
+            if searched >= DROP_ROUNDS:
                 raise
             tried, exc = kept, again
-    raise failure
 
 
 def _fill_passes(plan: Plan) -> set[int]:
@@ -157,7 +158,9 @@ def _from(cell, failed):
     return dataclasses.replace(cell, start=failed.placed)
 
 
-#: how many times the passes that no placement reaches are left out before the job fails
+#: how many times the passes that no placement reaches are left out, and the placement
+#: searched for again, before the job fails (a round where the placement tried first names
+#: the passes it leaves out at once is not counted: each leaves one pass out at least)
 DROP_ROUNDS = 3
 #: rounds of leaning the passes out of reach (45° from straight down), each adding the passes
 #: the last round's failure names

@@ -73,11 +73,13 @@ class PlacementError(CheckError):
     """No placement lets the robot scan every pass; ``unreachable``: the passes (0-based)
     that the best placement found leaves out of reach; ``placed``: that placement's (3,)
     numbers (:attr:`Placement.u`) where it reaches the others, or None (the passes named are
-    those no placement reaches)."""
+    those no placement reaches); ``at_start``: named by the placement tried first, without a
+    search."""
 
     def __init__(self, problem: str, *, unreachable: tuple[int, ...] = (), nothing: bool = False,
-                 placed: np.ndarray | None = None, **where) -> None:
+                 placed: np.ndarray | None = None, at_start: bool = False, **where) -> None:
         self.unreachable = tuple(unreachable)
+        self.at_start = at_start  # named by the placement tried first, without a search
         self.nothing = nothing  # no placement reaches any pass: no remedy of the path will help
         self.placed = None if placed is None else np.asarray(placed, float)
         super().__init__(problem, **where)
@@ -468,7 +470,7 @@ def _from_start(start, fine: _Scorer, attempt):
     if reached.any() and len(left) <= START_LEFT * len(fine.present):
         raise PlacementError(f"the placement found before leaves pass{'es' if len(left) > 1 else ''} "
                              f"{_passes(left)} (of {fine.passes}) out of reach",
-                             unreachable=tuple(int(p) for p in left), placed=u, stage="placement")
+                             unreachable=tuple(int(p) for p in left), placed=u, at_start=True, stage="placement")
     return None
 
 
