@@ -73,7 +73,8 @@ def plan_robot(plan: Plan, robot_model: str, cell=None,
     path = path or plan.path
     up = plan.up if plan.up is not None else -mean_beam(path, plan.surface)
     solid = plan.solid if plan.solid is not None else plan.mesh
-    top = float((solid.vertices[used_vertices(solid.faces, len(solid.vertices))] @ up).max())  # the faces' top, not stray vertices
+    # the faces' top, not stray vertices
+    top = float((solid.vertices[used_vertices(solid.faces, len(solid.vertices))] @ up).max())
     keep_side = plan.settings.scanner.camera_side != "both"  # one camera: run each pass as planned
     links = backoffs(path, up, top, cell.motion.approach, cell.motion.clearance, mesh=solid,
                      keep=cell.motion.collision + PLAN_MARGIN, rise_always=cell.motion.rise_always,
@@ -211,9 +212,10 @@ def _too_near(scene, q: np.ndarray, pass_of: np.ndarray, clearance: float,
     below = [(i, c) for i, c in check_samples(scene, q, clearance, smallest=False).below if counts(c)]
     if not below:
         return None
-    _, c = min(below, key=lambda b: b[1].distance)
+    i, c = min(below, key=lambda b: b[1].distance)
+    distance = scene.exact(q[i], c.first, c.second)  # the bound made exact, for the message
     passes = sorted({int(pass_of[i]) for i, _ in below})
-    return PlacementError(f"the {c.first} would come within {max(c.distance, 0.0) * 1e3:.1f} mm of the "
+    return PlacementError(f"the {c.first} would come within {max(distance, 0.0) * 1e3:.1f} mm of the "
                           f"{c.second} (pass{'es' if len(passes) > 1 else ''} "
                           f"{', '.join(str(p + 1) for p in passes[:8])}{' …' if len(passes) > 8 else ''})",
                           unreachable=tuple(passes), stage="placement")

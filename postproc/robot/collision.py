@@ -427,7 +427,8 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float, smallest: bool 
     flange carries move as the flange does (exactly, from its poses); the others by a bound
     from the joints' motion. ``smallest`` False: only whether anything comes nearer than the
     clearance, and where (the steps then ask no more than that, and are longer; the closest
-    contact is then only the nearest evaluated)."""
+    contact is then only the nearest evaluated, and each contact below the clearance is its
+    lower bound, confirmed by a collision query)."""
     n = len(q)
     best = Contact(math.inf, -1, "", "")
     below: list[int] = []
@@ -449,10 +450,16 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float, smallest: bool 
         contacts[i] = found
         if any(c.distance < clearance for c in contacts[i]):
             # bounds below the clearance made exact (one above it is a lower bound: half of what
-            # is above holds as the step), so that a near miss is not stepped over
+            # is above holds as the step), so that a near miss is not stepped over; asking only
+            # yes or no, a collision query with the clearance as margin decides instead (a
+            # distance into a finely meshed part is costly), and a pair it clears counts as at
+            # the clearance (its body then steps to the next sample)
             for m, c in enumerate(contacts[i]):
                 if c.distance < clearance:
-                    contacts[i][m] = Contact(scene.exact(q[i], c.first, c.second), i, c.first, c.second)
+                    if smallest:
+                        contacts[i][m] = Contact(scene.exact(q[i], c.first, c.second), i, c.first, c.second)
+                    elif not scene.nearer(q[i], c.first, c.second, clearance):
+                        contacts[i][m] = Contact(clearance, i, c.first, c.second)
             for c in contacts[i]:
                 for name in (c.first, c.second):
                     k = index.get(name)
@@ -533,9 +540,11 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float, smallest: bool 
                 if e < best.distance:
                     best = Contact(e, m, best.first, best.second)
     # the samples below the clearance on a lower bound: kept where an exact distance is too
+    # (asking yes or no, the collision queries have confirmed them: their bounds are kept)
     confirmed = []
+    bounds_at = {c.index: c for c in bounds}
     for i in below:
-        c = tighten(i, clearance) if i not in exact else exact[i]
+        c = (tighten(i, clearance) if i not in exact else exact[i]) if smallest else bounds_at[i]
         if c.distance < clearance:
             confirmed.append((i, c))
     return Clearance(smallest=best, below=confirmed, evaluated=evaluated)

@@ -249,10 +249,12 @@ def test_conservative_advancement_does_not_step_over_a_thin_wall():
     assert got.smallest.distance >= exact - 1e-9
     assert got.smallest.distance <= exact + max(1e-3, 0.1 * exact)
     # asked only whether anything comes nearer than the clearance (the placement search): the
-    # same samples found below it, exactly, with longer steps
+    # same samples found below it, with longer steps, each with a lower bound on its distance
+    # (confirmed by a collision query, not made exact)
     yes_no = check_samples(scene, q, 0.005, smallest=False)
     assert [i for i, _ in yes_no.below] == [i for i, _ in found.below]
-    assert [c.distance for _, c in yes_no.below] == pytest.approx([c.distance for _, c in found.below], abs=1e-12)
+    for (i, c), (_, e) in zip(yes_no.below, found.below):
+        assert c.distance <= e.distance + 1e-12 and c.distance < 0.005 and (c.first, c.second) == (e.first, e.second)
     assert yes_no.evaluated < found.evaluated
     assert [i for i, _ in check_samples(scene, q_far, 0.005, smallest=False).below] == [i for i, _ in got.below]
 
