@@ -67,6 +67,8 @@ def test_a_large_part_is_planned_on_its_copy_and_the_collision_check_allows_for_
     """A 192k-face sheet with plan_faces 10k: the plan's mesh is the copy (its deviation and
     the face count read recorded), the collision scene subtracts the deviation from every
     distance to the part, and the plan has as many passes as at full resolution."""
+    import copy
+
     from postproc.pipeline import PlanSettings, plan_mesh
     from postproc.pipeline.solve import collision_scene
     from postproc.robot.arm import load_robot
@@ -85,8 +87,8 @@ def test_a_large_part_is_planned_on_its_copy_and_the_collision_check_allows_for_
     pose = translation(0.5, -0.15, 0.2)
     q = robot.home
     near = collision_scene(None, robot, tool, plan, pose)
-    exact = collision_scene(None, robot, tool, plan, pose)
-    object.__setattr__(exact, "slack", 0.0)
+    exact = copy.copy(near)  # the same scene (the scenes built last are kept: not to be changed)
+    exact.slack = 0.0
     assert near.slack == plan.mesh.deviation
     assert near.exact(q, "scanner housing", "part") == pytest.approx(
         exact.exact(q, "scanner housing", "part") - plan.mesh.deviation, abs=1e-12)
