@@ -204,12 +204,20 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float, approa
     return collides
 
 
+def _every(contact) -> bool:
+    """Every contact counts (:func:`_too_near`)."""
+    return True
+
+
 def _too_near(scene, q: np.ndarray, pass_of: np.ndarray, clearance: float,
-              counts=lambda contact: True) -> PlacementError | None:
+              counts=_every) -> PlacementError | None:
     """None where the joint samples q (N, 6) keep ``clearance`` (m) in ``scene`` (the contacts
     that ``counts``), else a PlacementError naming the nearest bodies and the passes
     (``pass_of`` (N,), from 0)."""
-    below = [(i, c) for i, c in check_samples(scene, q, clearance, smallest=False).below if counts(c)]
+    # a pass found too near is named after its first sample too near, unless some contacts do
+    # not count (a later one of that pass might)
+    found = check_samples(scene, q, clearance, smallest=False, groups=pass_of if counts is _every else None)
+    below = [(i, c) for i, c in found.below if counts(c)]
     if not below:
         return None
     i, c = min(below, key=lambda b: b[1].distance)

@@ -420,7 +420,8 @@ def _tool_points(body: Body) -> tuple[np.ndarray, float]:
     return ends @ body.pose[:3, :3].T + body.pose[:3, 3], r
 
 
-def check_samples(scene: Scene, q: np.ndarray, clearance: float, smallest: bool = True) -> Clearance:
+def check_samples(scene: Scene, q: np.ndarray, clearance: float, smallest: bool = True,
+                  groups: np.ndarray | None = None) -> Clearance:
     """Conservative advancement along the joint samples q (K, 6) (module docstring): the
     closest contact (a lower bound within max(1 mm, 10 %) of it) and every evaluated sample
     nearer than ``clearance`` (m) to the part, the table or the arm itself. The bodies the
@@ -428,7 +429,10 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float, smallest: bool 
     from the joints' motion. ``smallest`` False: only whether anything comes nearer than the
     clearance, and where (the steps then ask no more than that, and are longer; the closest
     contact is then only the nearest evaluated, and each contact below the clearance is its
-    lower bound, confirmed by a collision query)."""
+    lower bound, confirmed by a collision query). groups: (K,), asking yes or no, a group of
+    each sample (its pass): once a sample is found too near, the samples after it of the same
+    group are passed over (the group is named: a placement whose arm folds onto the scanner
+    along a whole pass is refused after one sample of it, not hundreds)."""
     n = len(q)
     best = Contact(math.inf, -1, "", "")
     below: list[int] = []
@@ -471,6 +475,10 @@ def check_samples(scene: Scene, q: np.ndarray, clearance: float, smallest: bool 
             best = near
         if near.distance < clearance:
             below.append(i)
+            if not smallest and groups is not None:
+                rest = np.flatnonzero(groups[i + 1:] != groups[i])
+                i = i + 1 + int(rest[0]) if len(rest) else n
+                continue
         reach = scene.reach(q[i], poses)  # (B, 6)
         # how far each body may move before the next evaluation: half its distance above the
         # clearance, and where it could come below the smallest distance found so far, no more

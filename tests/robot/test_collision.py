@@ -256,6 +256,13 @@ def test_conservative_advancement_does_not_step_over_a_thin_wall():
     for (i, c), (_, e) in zip(yes_no.below, found.below):
         assert c.distance <= e.distance + 1e-12 and c.distance < 0.005 and (c.first, c.second) == (e.first, e.second)
     assert yes_no.evaluated < found.evaluated
+    # in groups (the placement's passes): a group found too near is passed over after its
+    # first sample too near; the next group is checked again
+    half = np.repeat([0, 1], [200, 200])
+    grouped = check_samples(scene, q, 0.005, smallest=False, groups=half)
+    hit = sorted({int(half[i]) for i, _ in yes_no.below})
+    assert [int(half[i]) for i, _ in grouped.below] == hit  # one sample of each group too near
+    assert grouped.below[0][0] == yes_no.below[0][0] and grouped.evaluated < yes_no.evaluated
     assert [i for i, _ in check_samples(scene, q_far, 0.005, smallest=False).below] == [i for i, _ in got.below]
 
 
