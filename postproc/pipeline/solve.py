@@ -19,8 +19,9 @@ from ..robot.arm import load_robot
 from ..robot.bodies import robot_bodies, tool_bodies
 from ..robot.branches import solve_path
 from ..robot.cell import Cell, default_mount, translation
-from ..robot.collision import TABLE_MARGIN, cell_scene, check_samples
+from ..robot.collision import cell_scene, check_samples
 from ..robot.links import backoffs
+from ..robot.obstacles import TABLE_MARGIN
 from ..robot.placement import Keepout, PlacementError, place_part
 from .stages import PLAN_MARGIN, Plan, mean_beam, stage
 

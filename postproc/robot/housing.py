@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import used_vertices
-from .collision import _part_bvh, table_box
+from .obstacles import part_bvh, table_box
 
 # coal is imported where used: heavy to load, and `import postproc` stays fast
 
@@ -50,7 +50,7 @@ def housing_clear(vertices: np.ndarray, faces: np.ndarray, body: tuple, standoff
     same both ways is checked both ways."""
     import coal
 
-    bvh = _part_bvh(vertices, faces)
+    bvh = part_bvh(vertices, faces)
     turned = tuple(((-c[0], -c[1], c[2]), tuple(size)) for c, size in body)
     both = tuple((tuple(c), tuple(size)) for c, size in body)
     both += tuple(b for b in turned if not any(np.allclose(np.r_[b[0], b[1]], np.r_[a[0], a[1]]) for a in both))
