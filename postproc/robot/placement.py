@@ -61,6 +61,10 @@ LOCAL_CAP = math.radians(45.0)
 #: this share at most (a part far larger than the arm's reach: each failed search took 3,200
 #: scored placements, and the remedies search again several times)
 DENSER_LEFT = 0.25
+#: where no placement reaches every pass and the best by its worst pass leaves more than this
+#: share out, the failure names those of the placement that reaches the most of the path
+#: (below it, naming those gave the bunny scan 81.6 % of its sides instead of 85.9 %)
+NAME_REACHED_LEFT = 0.5
 #: the search scores placements on about this many samples of the path (its runs' ends and
 #: points evenly spread), and then its best ``FINE_CANDIDATES`` on every sample: its cost does
 #: not grow with the number of points
@@ -394,14 +398,17 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
             continue
         return Placement(placed, _described(u, jp), len(all_u), feasible, u), jp
     never = np.flatnonzero(all_s.max(axis=0) <= 0)  # on the search's samples: out of reach on all
-    if best is not None and best[0] <= 0 and len(never) < len(scorer.present):
-        # none reaches every pass: the passes named, and the placement tried first once they are
-        # left out, are those of the placement that reaches the most passes (the best by the
-        # worst pass may reach almost none: the remedies would leave out a few at a time)
-        pick = _distinct(all_u, np.argsort(-_reached(all_s), kind="stable"), 0.05 * span, FINE_CANDIDATES)
+    if best is not None and best[0] <= 0 and len(never) < len(scorer.present) \
+            and (best[1] <= 0).sum() > NAME_REACHED_LEFT * len(scorer.present):
+        # none reaches every pass, and the best by the worst pass leaves many out: the passes
+        # named, and the placement tried first once they are left out, are those of the
+        # placement that reaches the most of the path (the best by the worst pass may reach
+        # almost none: the remedies would leave out a few at a time, each round a search)
+        weight = _pass_lengths(path)
+        pick = _distinct(all_u, np.argsort(-_reached(all_s, weight), kind="stable"), 0.05 * span, FINE_CANDIDATES)
         s = all_s[pick] if scorer is fine else fine.scores(all_u[pick])
-        i = int(np.argmax(_reached(s)))
-        if _reached(s[i:i + 1])[0] > _reached(best[1][None])[0]:
+        i = int(np.argmax(_reached(s, weight)))
+        if _reached(s[i:i + 1], weight)[0] > _reached(best[1][None], weight)[0]:
             best = (float(s[i].min()), s[i], all_u[pick[i]])
     left = np.flatnonzero(best[1] <= 0) if best is not None else never
     guard = (", with the flange clear of the robot's base and the scanner's housing above the table"
@@ -429,13 +436,20 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
                          nothing=nothing, placed=placed, stage="placement")
 
 
-def _reached(scores: np.ndarray) -> np.ndarray:
+def _reached(scores: np.ndarray, weight: np.ndarray) -> np.ndarray:
     """(B,) how much of the path placements reach, from their passes' scores (B, P): the
-    passes reached, less half of each one's share out of reach for the others (its score is
-    −1 − that share)."""
+    length of the passes reached (``weight``: (P,) each pass's length), and a hundredth of
+    what the others reach (a pass's score out of reach is −1 − the share out of reach)."""
     out = scores <= 0
     share = np.clip(-1.0 - scores, 0.0, 1.0)
-    return (~out).sum(axis=1) + 0.5 * np.where(out, 1.0 - share, 0.0).sum(axis=1)
+    return np.where(out, 0.01 * (1.0 - share), 1.0) @ weight
+
+
+def _pass_lengths(path: ScanPath) -> np.ndarray:
+    """(P,) the length of each pass of ``path``, m (its runs' polylines)."""
+    step = np.linalg.norm(np.diff(path.position, axis=0), axis=1)
+    same = (np.diff(path.pass_index) == 0) & (np.diff(path.segment_index) == 0)
+    return np.bincount(path.pass_index[1:][same], weights=step[same], minlength=path.n_passes)
 
 
 def _described(u: np.ndarray, jp: JointPath) -> str:
