@@ -205,20 +205,15 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float, approa
     return collides
 
 
-def _every(contact) -> bool:
-    """Every contact counts (:func:`_too_near`)."""
-    return True
-
-
 def _too_near(scene, q: np.ndarray, pass_of: np.ndarray, clearance: float,
-              counts=_every) -> PlacementError | None:
+              counts=None) -> PlacementError | None:
     """None where the joint samples q (N, 6) keep ``clearance`` (m) in ``scene`` (the contacts
-    that ``counts``), else a PlacementError naming the nearest bodies and the passes
-    (``pass_of`` (N,), from 0)."""
+    that ``counts``: contact → bool; None: every one), else a PlacementError naming the nearest
+    bodies and the passes (``pass_of`` (N,), from 0)."""
     # a pass found too near is named after its first sample too near, unless some contacts do
     # not count (a later one of that pass might)
-    found = check_samples(scene, q, clearance, smallest=False, groups=pass_of if counts is _every else None)
-    below = [(i, c) for i, c in found.below if counts(c)]
+    found = check_samples(scene, q, clearance, smallest=False, groups=pass_of if counts is None else None)
+    below = [(i, c) for i, c in found.below if counts is None or counts(c)]
     if not below:
         return None
     i, c = min(below, key=lambda b: b[1].distance)
