@@ -19,9 +19,10 @@ distance (only a body nearer than the clearance, a collision found, steps on by 
 a body near the part is a lower bound within max(1 mm, 10 %) of it: the distance to the
 nearest of the points spread over the part less how far the part can be from them, where
 that is within the tolerance (a BVH distance query of a box over a finely meshed face visits
-thousands of triangles); else the distance to the part's point found last, confirmed by a
-collision query with a margin (cheap where the margin is not close to the distance), an exact
-distance query where it is not confirmed. A part planned on its simplified copy
+thousands of triangles); else the distance to the nearest point of the part found so far,
+confirmed by a collision query with a margin (cheap where the margin is not close to the
+distance), an exact distance query where it is not confirmed. A body farther has the bound of
+the coarsest of those clouds that keeps it within that tolerance. A part planned on its simplified copy
 (:mod:`postproc.geometry.simplify`) has every distance to it less the copy's deviation.
 """
 
@@ -35,7 +36,7 @@ import numpy as np
 
 from ..model import bounds, used_vertices
 from .bodies import Body, _translation, robot_bodies, tool_bodies
-from .obstacles import table_box
+from .obstacles import coarser_clouds, surface_cloud, table_box
 
 # scipy, coal and pinocchio are imported where used: heavy to load, and `import postproc` stays fast
 
@@ -55,55 +56,11 @@ def tolerance(distance: float):
     return np.maximum(1e-3, 0.1 * distance)
 
 
-#: the points spread over the part for the distance bounds are about this far apart, m: any
-#: point of the part is within 0.6 of it of one of them (when its triangles are not larger
-#: than 64 times this)
-CLOUD_SPACING = 4e-3
 #: a distance from the cloud looks at no more points than this
 CLOUD_MOST = 30_000
-
-
-def _surface_cloud(v: np.ndarray, f: np.ndarray, spacing: float = CLOUD_SPACING):
-    """A KD-tree of points over the mesh (its vertices and points on its faces about
-    ``spacing`` apart) and how far any point of the surface can be from the nearest of them."""
-    from scipy.spatial import cKDTree
-
-    tri = v[f]
-    longest = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)  # (F,)
-    m = np.clip(np.ceil(longest / spacing), 1, 64).astype(int)
-    pts = [v]
-    for k in np.unique(m[m > 1]):
-        sel = tri[m == k]
-        i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
-        keep = (i + j) <= k
-        a, b = i[keep] / k, j[keep] / k
-        bary = np.stack([1 - a - b, a, b], 1)
-        pts.append(np.einsum("sc,fcx->fsx", bary, sel).reshape(-1, 3))
-    cloud = np.vstack(pts)
-    # a point of a triangle is within its longest edge / √3 of a corner: of the sub-triangles
-    # (similar, 1/m the size) for the points spread on it
-    spread = float((longest / m).max()) if len(longest) else 0.0
-    return cKDTree(cloud), 0.6 * spread
-
-
-def _coarser_clouds(cloud, spread: float, edges: tuple[float, ...] = (0.002, 0.004, 0.008, 0.016, 0.032)):
-    """[(KD-tree, points, spread)] of the cloud and of one point per cube of each edge in
-    ``edges`` (m) — any point of the part within the cloud's spread plus the cube's diagonal
-    of one — finest first, those that thin the cloud by half or more."""
-    from scipy.spatial import cKDTree
-
-    points = np.asarray(cloud.data)
-    out = [(cloud, points, spread)]
-    lo = bounds(points)[0]
-    for edge in edges:
-        q = np.floor((points - lo) / edge).astype(np.int64)
-        key = (q[:, 0] * (q[:, 1].max() + 1) + q[:, 1]) * (q[:, 2].max() + 1) + q[:, 2]
-        first = np.unique(key, return_index=True)[1]
-        if 2 * len(first) > len(out[-1][1]):
-            continue
-        kept = points[np.sort(first)]
-        out.append((cKDTree(kept), kept, spread + math.sqrt(3.0) * edge))
-    return out
+#: the bodies' cheap bounds query a cloud of at most this many points at once, and a larger
+#: one coarse to fine
+CLOUD_DIRECT = 20_000
 
 
 def _coal_shape(body: Body):
@@ -174,8 +131,8 @@ class Scene:
         self.part_box = bounds(v)
         # a cheap lower bound: the nearest of points spread over the part (at most ``spread``
         # from any point of its surface) less that spread
-        self.cloud, self.spread = _surface_cloud(v, f)
-        self.levels = _coarser_clouds(self.cloud, self.spread)
+        self.cloud, self.spread = surface_cloud(v, f)
+        self.levels = coarser_clouds(self.cloud, self.spread)
         frame, centre, size = table_box(v, up, rest)
         self.table_pose = np.eye(4)
         self.table_pose[:3, :3], self.table_pose[:3, 3] = frame, centre
@@ -296,23 +253,21 @@ class Scene:
         than ``CLOUD_MOST`` (a BVH query is then the cheaper)."""
         b = self.bodies[k]
         tree, points, _ = self.levels[level]
-        if tree.query_ball_point(pose[:3, 3], b.radius + within, return_length=True) > CLOUD_MOST:
-            return math.inf, None
         idx = tree.query_ball_point(pose[:3, 3], b.radius + within, return_sorted=False)
-        if not len(idx):
+        if not len(idx) or len(idx) > CLOUD_MOST:
             return math.inf, None
-        p = points[np.asarray(idx)]
+        p = points[np.asarray(idx, dtype=np.intp)]
         d = self._point_distances(k, pose, p)
         i = int(np.argmin(d))
         return float(d[i]), p[i]
 
     def _to_part(self, k: int, pose: np.ndarray, tf) -> float:
         """A lower bound on body k's distance to the part, within ``tolerance`` of it: the
-        distance to the part's point found last (an upper bound) less the tolerance, confirmed
-        by a collision query with that margin (cheap where the margin is not close to the
-        distance); else the distance to the nearest point of the cloud less the cloud's
-        spread, where that spread is within the tolerance; else an exact distance query. Less
-        ``slack``."""
+        distance to the nearest point of the coarsest cloud whose spread is within the
+        tolerance, less that spread; else the distance to the nearest point of the part found
+        (by the clouds, or by a query before: an upper bound) less the tolerance, confirmed by
+        a collision query with that margin (cheap where the margin is not close to the
+        distance); else an exact distance query. Less ``slack``."""
         import coal
 
         witness = self.witness[k]
@@ -332,18 +287,42 @@ class Scene:
             if spread <= tolerance(max(d - spread, 0.0)):
                 self.witness[k] = point
                 return d - spread - self.slack
-            upper = min(upper, d)
-        if witness is not None:
-            margin = upper - tolerance(upper)
-            if margin > 0:
-                self.crequest.security_margin = margin
-                self.cresult.clear()
-                if not coal.collide(self.shapes[k], tf, self.part, self.identity, self.crequest, self.cresult):
-                    return margin - self.slack
+            if d < upper:  # a nearer point of the part: the next query's start
+                self.witness[k], upper = point, d
+        if self.witness[k] is not None and self._confirmed(k, tf, upper - tolerance(upper)):
+            return upper - tolerance(upper) - self.slack
         self.result.clear()
         d = float(coal.distance(self.shapes[k], tf, self.part, self.identity, self.request, self.result))
         self.witness[k] = np.array(self.result.getNearestPoint2(), float)
         return d - self.slack
+
+    def _confirmed(self, k: int, tf, margin: float) -> bool:
+        """True where body k (at transform ``tf``) is no nearer the part than ``margin`` (m,
+        above 0): a collision query with that margin."""
+        import coal
+
+        if margin <= 0:
+            return False
+        self.crequest.security_margin = margin
+        self.cresult.clear()
+        return not coal.collide(self.shapes[k], tf, self.part, self.identity, self.crequest, self.cresult)
+
+    def _centre_bounds(self, centres: np.ndarray) -> np.ndarray:
+        """(B,) a lower bound on the distance from each body's centre (B, 3) to the part:
+        the nearest point of the coarsest cloud (:attr:`levels`) that keeps the bound within
+        max(1 mm, 10 %) of the body's distance (its radius off), less that cloud's spread (a
+        cloud of at most ``CLOUD_DIRECT`` points: itself, in one query)."""
+        out = np.empty(len(centres))
+        todo = np.arange(len(centres))
+        for level in range(len(self.levels) - 1 if self.cloud.n > CLOUD_DIRECT else 0, -1, -1):
+            tree, _, spread = self.levels[level]
+            d = tree.query(centres[todo])[0] - spread
+            ok = spread <= tolerance(np.maximum(d - self._radii[todo], 0.0)) if level else np.ones(len(todo), bool)
+            out[todo[ok]] = d[ok]
+            todo = todo[~ok]
+            if not len(todo):
+                break
+        return out
 
     def distances(self, q: np.ndarray, best: float = math.inf, clearance: float = 0.0, index: int = -1
                   ) -> tuple[np.ndarray, list[Contact], list[np.ndarray]]:
@@ -361,9 +340,8 @@ class Scene:
         # a cheap bound is enough where it is above both the smallest found (and its tolerance)
         # and the clearance (a bound below the clearance must be made tight: it may be a miss)
         need = min(FAR, max(best + float(tolerance(best)), clearance + float(tolerance(clearance))))
-        near, _ = self.cloud.query(centres)
         outside = np.linalg.norm(np.maximum(0.0, np.maximum(lo - centres, centres - hi)), axis=1)
-        dist = np.maximum(outside - self._radii, near - self.spread - self._radii) - self.slack
+        dist = np.maximum(outside, self._centre_bounds(centres)) - self._radii - self.slack
         tables, over = self._to_table(stacked)
         tfs = [_transform(pose) for pose in poses]
         found: list[Contact] = []

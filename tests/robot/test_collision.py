@@ -226,6 +226,39 @@ def test_the_housing_bound_over_a_finely_meshed_sheet_is_within_the_tolerance():
     assert checked >= 20
 
 
+def test_the_cheap_bounds_of_the_bodies_hold_and_are_within_the_tolerance_on_a_large_cloud():
+    """The bounds of the bodies' centres from the coarse-to-fine clouds (a cloud of more than
+    ``CLOUD_DIRECT`` points) are below the exact distance to the part and within max(1 mm, 10 %)
+    of a body's distance (its radius off), or the finest cloud's spread, from 5 mm to 0.4 m off."""
+    import coal
+
+    from postproc.robot.cell import translation
+    from postproc.robot.collision import CLOUD_DIRECT
+
+    from conftest import wavy
+
+    robot = load_robot("rv-7frl")
+    mesh = wavy()
+    v = mesh.vertices + np.array([0.45, -0.1, 0.2])
+    bodies = robot_bodies(robot) + tool_bodies(translation(0, 0, 0.1), Scanner())
+    scene = Scene(robot, bodies, (v, mesh.faces), np.array([0.0, 0.0, 1.0]), float(v[:, 2].min()))
+    assert scene.cloud.n > CLOUD_DIRECT and len(scene.levels) >= 3
+    rng = np.random.default_rng(2)
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    centres = rng.uniform(lo - 0.1, hi + 0.1, size=(60, 3))
+    centres[:, 2] = hi[2] + rng.uniform(0.005, 0.4, size=60)
+    dot, request = coal.Sphere(1e-9), coal.DistanceRequest()
+    for radius in (0.0, 0.05):
+        scene._radii = np.full(len(centres), radius)
+        got = scene._centre_bounds(centres)
+        for c, g in zip(centres, got):
+            t = coal.Transform3s()
+            t.setTranslation(c)
+            exact = coal.distance(dot, t, scene.part, scene.identity, request, coal.DistanceResult())
+            assert g <= exact + 1e-9
+            assert g >= exact - max(1e-3, 0.1 * max(exact - radius, 0.0), scene.spread) - 1e-9
+
+
 def test_conservative_advancement_does_not_step_over_a_thin_wall():
     """The scanner sweeps through a 0-thick wall standing on the plate: the check finds the
     contact though it evaluates few of the samples, and its smallest distance is the exact
