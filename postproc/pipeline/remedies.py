@@ -17,6 +17,7 @@ from ..planning.clearance import tilt_towards
 from ..planning.ordering import concatenate
 from ..robot.cell import Cell
 from ..robot.placement import PlacementError
+from ..robot.reach import PIECE_PAD, pieces_on
 from .plan import plan_mesh
 from .solve import plan_robot
 from .stages import Plan, best_of, digitized, mean_beam
@@ -105,6 +106,7 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
                     break
                 lean = sorted(set(lean) | set(more))
     searched = 0  # the rounds whose placement was searched for (not named at once by the last one)
+    cut = np.zeros(len(tried.path.position), dtype=bool)  # the rows of passes cut to their pieces
     while True:
         left = sorted(set(exc.unreachable))
         if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
@@ -115,10 +117,24 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
                 / np.maximum(np.bincount(path.pass_index, minlength=path.n_passes), 1)
             sideways = [p for p in left if facing[p] < math.cos(TOP_VIEW)]
             left = [p for p in left if p in _fill_passes(tried)] or sideways or left
-        kept = _drop_passes(tried, left)
-        log.log(logging.WARNING if warn else logging.INFO, "%s: placement: %s; leaving %d of %d passes out "
-                "(their area is reported as unreachable)%s", os.path.basename(plan.surface.source), exc.problem,
-                len(left), tried.path.n_passes, "; " + "; ".join(_lost_patches(tried, kept)) if viewed else "")
+        out = np.isin(tried.path.pass_index, left)
+        pieces = []  # the passes cut to the pieces the robot reaches (each once: named again, left out)
+        if viewed and exc.reached is not None:
+            solved, extra = to_path(tried)  # the path the placement was solved on
+            if len(solved.position) == len(exc.reached):
+                fresh = [p for p in left if not cut[tried.path.pass_index == p].any()]
+                keep = pieces_on(tried.path, solved, exc.reached, fresh, getattr(extra, "run_in", 0.0) + PIECE_PAD)
+                pieces = [p for p in fresh if keep[tried.path.pass_index == p].any()]
+                out &= ~(keep & np.isin(tried.path.pass_index, pieces))
+        kept = _drop_rows(tried, out)
+        cut = cut[~out] | np.isin(tried.path.pass_index[~out], pieces)
+        whole = [p for p in left if p not in pieces]
+        log.log(logging.WARNING if warn else logging.INFO, "%s: placement: %s; %s (their area is reported as "
+                "unreachable)%s", os.path.basename(plan.surface.source), exc.problem,
+                "; ".join(([f"leaving {len(whole)} of {tried.path.n_passes} passes out"] if whole else [])
+                          + ([f"keeping of pass{'es' if len(pieces) > 1 else ''} {_numbers(pieces)} the pieces "
+                              f"reached and clear there"] if pieces else [])),
+                "; " + "; ".join(_lost_patches(tried, kept)) if viewed else "")
         path, extra = to_path(kept)
         try:
             return kept, extra, plan_robot(kept, robot_model, _from(cell, exc), timings, path=path)
@@ -271,15 +287,26 @@ def _numbers(passes: list[int]) -> str:
 def _drop_passes(plan: Plan, passes: list[int], collided: bool = False) -> Plan:
     """The plan without ``passes`` (0-based), the others renumbered; they go to ``dropped``
     (out of reach), or to ``collided`` (kept clear of a collision), with those left out before."""
+    return _drop_rows(plan, np.isin(plan.path.pass_index, passes), collided)
+
+
+def _drop_rows(plan: Plan, out: np.ndarray, collided: bool = False) -> Plan:
+    """The plan without the path's rows ``out`` (N,) bool: as :func:`_drop_passes`, where a
+    pass may lose some of its rows (the pieces of a pass out of reach that the robot reaches,
+    :mod:`~postproc.robot.reach`): its runs are split where rows are left out between."""
     path = plan.path
-    out = np.isin(path.pass_index, passes)
 
     def subset(rows: np.ndarray) -> ScanPath:
         pas = path.pass_index[rows]
         _, new = np.unique(pas, return_inverse=True)
+        # a new segment where the segment changes or rows were left out between; numbered per pass
+        cut = np.r_[True, (np.diff(pas) != 0) | (np.diff(path.segment_index[rows]) != 0) | (np.diff(rows) != 1)]
+        count = np.cumsum(cut) - 1
+        first = np.r_[True, np.diff(pas) != 0]
+        seg = count - np.maximum.accumulate(np.where(first, count, 0))
         return dataclasses.replace(
             path, position=path.position[rows], laser_dir=path.laser_dir[rows], beam_axis=path.beam_axis[rows],
-            pass_index=new.astype(np.int64), segment_index=path.segment_index[rows],
+            pass_index=new.astype(np.int64), segment_index=seg.astype(np.int64),
             on_part=None if path.on_part is None else path.on_part[rows],
             patch_index=None if path.patch_index is None else path.patch_index[rows])
 
@@ -288,7 +315,8 @@ def _drop_passes(plan: Plan, passes: list[int], collided: bool = False) -> Plan:
     for i, p in enumerate(plan.patches):
         n = len(np.unique(kept.pass_index[kept.patch_index == i])) if kept.patch_index is not None else p.passes
         why = "kept clear of a collision" if collided else "out of reach"
-        note = p.note if n == p.passes else \
+        cut = path.patch_index is not None and bool(out[path.patch_index == i].any())
+        note = (p.note or f"parts of its passes {why}") if n == p.passes and cut else p.note if n == p.passes else \
             (p.note or (f"{p.passes - n} of its {p.passes} passes {why}" if n else why))
         patches.append(dataclasses.replace(p, passes=n, note=note))
     left = subset(np.flatnonzero(out))

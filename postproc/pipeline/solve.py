@@ -195,13 +195,29 @@ def _path_collides(robot, tool: np.ndarray, plan: Plan, clearance: float, approa
     are checked on the timed trajectory, where a crossing may go through home instead (checking
     them here too, as straight joint moves, passed over placements the timing clears that way:
     the UR5e then scanned 94.7 % of the shared plate instead of 97.9 %, its ik stage 37 s instead of 10 s).
-    Each check asks only whether anything comes too near (no smallest distance)."""
+    Each check asks only whether anything comes too near (no smallest distance).
+    ``clear_rows(part pose, joint path, passes)``: (N,) bool over the path's points, False
+    at those of ``passes`` (from 0) that come too near (every point of them checked): the
+    pieces of a pass that collides only in part (:mod:`~postproc.robot.reach`)."""
+    def scene_at(part_pose: np.ndarray):
+        return collision_scene(None, robot=robot, tool=tool, plan=plan, part_pose=part_pose)
+
     def collides(part_pose: np.ndarray, jp: JointPath):
-        scene = collision_scene(None, robot=robot, tool=tool, plan=plan, part_pose=part_pose)
+        scene = scene_at(part_pose)
         hit = _too_near(scene, jp.q[::5], jp.pass_index[::5], clearance)  # the path first
         if hit is None:  # then, where the path is clear, the moves through the via poses
             hit = _too_near(scene, *_via_moves(robot, jp, approach), clearance)
         return hit
+
+    def clear_rows(part_pose: np.ndarray, jp: JointPath, passes) -> np.ndarray:
+        scene = scene_at(part_pose)
+        out = np.ones(len(jp.q), dtype=bool)
+        for p in passes:  # each pass's points one after the other (a joint move between them)
+            rows = np.flatnonzero(jp.pass_index == p)
+            if len(rows):
+                out[rows[[i for i, _ in check_samples(scene, jp.q[rows], clearance, smallest=False).below]]] = False
+        return out
+    collides.clear_rows = clear_rows
     return collides
 
 

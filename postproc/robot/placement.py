@@ -33,6 +33,7 @@ from .arm import Robot
 from .branches import solve_path, tcp_poses, via_poses, via_rows
 from .cell import Motion, pose
 from .keepout import Keepout, mark
+from .reach import reached_pieces
 from .sobol import sobol3
 
 log = logging.getLogger("scanpost")
@@ -81,16 +82,20 @@ class PlacementError(CheckError):
     search."""
 
     def __init__(self, problem: str, *, unreachable: tuple[int, ...] = (), nothing: bool = False,
-                 placed: np.ndarray | None = None, at_start: bool = False, **where) -> None:
+                 placed: np.ndarray | None = None, at_start: bool = False, reached: np.ndarray | None = None,
+                 **where) -> None:
         self.unreachable = tuple(unreachable)
         self.at_start = at_start  # named by the placement tried first, without a search
         self.nothing = nothing  # no placement reaches any pass: no remedy of the path will help
         self.placed = None if placed is None else np.asarray(placed, float)
+        self.reached = reached  # (N,) bool: the path's rows reached at ``placed`` (pieces of those named)
         super().__init__(problem, **where)
 
     def located(self, **where):
         new = super().located(**where)
-        new.unreachable, new.nothing, new.placed = self.unreachable, self.nothing, self.placed
+        new.unreachable, new.nothing, new.placed, new.reached = self.unreachable, self.nothing, self.placed, \
+            self.reached
+        new.at_start = self.at_start
         return new
 
 
@@ -132,13 +137,17 @@ class _Scorer:
 
     def __init__(self, robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion, links, up,
                  keepout: Keepout | None = None, step: float = SAMPLE_STEP, keep_side: bool = False,
-                 centre: np.ndarray | None = None, ends: bool = False):
+                 centre: np.ndarray | None = None, ends: bool = False, rows: np.ndarray | None = None,
+                 vias: tuple | None = None):
         self.robot, self.motion, self.keepout, self.keep_side = robot, motion, keepout, keep_side
+        self.args = path, tool, up, links
         scale = max(1.0, step / SAMPLE_STEP)
-        rows = np.concatenate([np.unique(r[[0, -1]]) if ends else _samples(path, r, step, SAMPLE_TURN * scale)
-                               for r in path.runs()])
+        if rows is None:
+            rows = np.concatenate([np.unique(r[[0, -1]]) if ends else _samples(path, r, step, SAMPLE_TURN * scale)
+                                   for r in path.runs()])
         rows = rows[np.argsort(path.pass_index[rows], kind="stable")]  # each pass's samples together
-        v_rows, v_off, v_rise = via_rows(path, links) if links is not None else \
+        self.rows = rows
+        v_rows, v_off, v_rise = vias if vias is not None else via_rows(path, links) if links is not None else \
             (np.zeros(0, int), np.zeros(0), np.zeros((0, 3)))
         v_order = np.argsort(path.pass_index[v_rows], kind="stable")
         v_rows, v_off, v_rise = v_rows[v_order], v_off[v_order], v_rise[v_order]
@@ -183,20 +192,47 @@ class _Scorer:
         us = np.atleast_2d(us)
         out = np.empty((len(us), self.passes))
         for a in range(0, len(us), 16):
-            batch = us[a:a + 16]
-            lift = np.stack([pose((u[0], 0.0, u[1]), (0.0, 0.0, u[2])) for u in batch])
-            flanges = [lift[:, None] @ local[None] for local in self.local]  # per flip (b, n, 4, 4)
-            q = np.stack([self.robot.closed.ik(f.reshape(-1, 4, 4)).reshape(len(batch), len(f[0]), 8, 6)
-                          for f in flanges], axis=1)
-            if self.keepout is not None:
-                self._keep_out(batch, flanges, q)
-            out[a:a + 16] = self._pass_scores(q)
+            out[a:a + 16] = self._pass_scores(self.branches(us[a:a + 16]))
         return out
 
-    def _keep_out(self, batch: np.ndarray, flanges: list[np.ndarray], q: np.ndarray) -> None:
-        """Mark as out of reach (NaN) the IK branches (b, F, n, 8) of placements ``batch`` that
-        break the :class:`~postproc.robot.keepout.Keepout` proxies."""
-        mark(self.keepout, self.robot.closed, self.footprint, self.centre, batch, flanges, q)
+    def branches(self, batch: np.ndarray) -> np.ndarray:
+        """(b, F, n + m, 8, 6) the IK solutions of the samples and then the via poses at
+        placements ``batch`` (b, 3), per laser flip and branch; NaN where there is none or it
+        breaks the :class:`~postproc.robot.keepout.Keepout` proxies."""
+        lift = np.stack([pose((u[0], 0.0, u[1]), (0.0, 0.0, u[2])) for u in batch])
+        flanges = [lift[:, None] @ local[None] for local in self.local]  # per flip (b, n, 4, 4)
+        q = np.stack([self.robot.closed.ik(f.reshape(-1, 4, 4)).reshape(len(batch), len(f[0]), 8, 6)
+                      for f in flanges], axis=1)
+        if self.keepout is not None:
+            mark(self.keepout, self.robot.closed, self.footprint, self.centre, batch, flanges, q)
+        return q
+
+    def reached_rows(self, u: np.ndarray, passes) -> np.ndarray:
+        """(N,) bool over the path's rows: False on the rows of ``passes`` (0-based) that are
+        not in the pieces the robot reaches at placement u (:func:`~postproc.robot.reach.reached_pieces`,
+        on every row of those passes)."""
+        path, tool, up, links = self.args
+        rows = np.flatnonzero(np.isin(path.pass_index, passes))
+        vias = ([], [], [])  # at every row, its run's via poses: each row may end a piece
+        for r, lk in zip(path.runs(), links if links is not None else ()):
+            if np.isin(path.pass_index[r[0]], passes):
+                for b, h in lk.before + lk.after:
+                    vias[0].append(r)
+                    vias[1].append(np.full(len(r), b))
+                    vias[2].append(np.tile(h * np.asarray(lk.up, float), (len(r), 1)))
+        vias = tuple(np.concatenate(v) if v else np.zeros((0,) + (3,) * (i == 2), int if i == 0 else float)
+                     for i, v in enumerate(vias))
+        every = _Scorer(self.robot, path, tool, self.motion, None, up, self.keepout, keep_side=self.keep_side,
+                        centre=self.centre, rows=rows, vias=vias)
+        q = every.branches(np.asarray(u, float)[None])[0]
+        pair = np.r_[(np.diff(path.pass_index[rows]) == 0) & (np.diff(path.segment_index[rows]) == 0)
+                     & (np.diff(rows) == 1), False]
+        keep = reached_pieces(q[:, :len(rows)], self.robot.closed.wrist_margin(q[:, :len(rows)]), self.lo, self.hi,
+                              self.motion.singularity, self.motion.max_joint_step, path.position[rows],
+                              path.pass_index[rows], pair, passes, q[:, len(rows):], np.searchsorted(rows, vias[0]))
+        out = ~np.isin(path.pass_index, passes)
+        out[rows[keep]] = True
+        return out
 
     def _pass_scores(self, q: np.ndarray) -> np.ndarray:
         """q: (B, F, n, 8, 6) → (B, P): per pass (samples ``starts``…), per flip and branch, the
@@ -285,7 +321,9 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     Raises PlacementError naming the passes that no placement reaches.
     """
     if robot.closed is None:
-        return _place_on_grid(robot, path, tool, motion, home, links, up)
+        from .grid import place_on_grid
+
+        return place_on_grid(robot, path, tool, motion, home, links, up)
     failure: CheckError | None = None
     if up is None:
         beam = path.beam_axis.mean(axis=0)
@@ -377,7 +415,7 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     feasible = int((all_s.min(axis=1) > 0).sum())
     span = upper - lower
     tried: list[np.ndarray] = []
-    fewest: tuple[CheckError, np.ndarray] | None = None  # the failure naming the fewest passes, and its u
+    fewest = None  # the failure naming the fewest passes: (it, its u, part pose, joint path)
     best: tuple[float, np.ndarray, np.ndarray] | None = None  # the best fine score seen: (worst, per pass, u)
     for u, s in _rescored(all_u, all_s, fine, scorer is fine, 0.05 * span):
         if best is None or s.min() > best[0]:
@@ -394,7 +432,7 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
             failure = failure or hit
             named = getattr(hit, "unreachable", ())
             if named and (fewest is None or len(named) < len(fewest[0].unreachable)):
-                fewest = hit, u
+                fewest = hit, u, placed, jp
             continue
         return Placement(placed, _described(u, jp), len(all_u), feasible, u), jp
     never = np.flatnonzero(all_s.max(axis=0) <= 0)  # on the search's samples: out of reach on all
@@ -415,6 +453,7 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
              if keepout is not None else "")
     nothing = len(never) == len(scorer.present)
     placed = None  # where the passes named fail and the others are reached, where that is known
+    reached = None  # the path's rows reached there: those passes' pieces within reach
     if nothing:
         msg = (f"no placement lets the robot reach any of the {len(never)} passes within the joint limits and "
                f"clear of the wrist singularity{guard} ({len(all_u)} placements tried): the part is beyond "
@@ -427,13 +466,16 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
         msg = (f"no placement reaches every pass at once: the best of {len(all_u)} tried leaves "
                f"pass{'es' if len(left) > 1 else ''} {_passes(left)} out of reach")
         placed = best[2]
+        reached = fine.reached_rows(placed, left)
     else:
         if fewest is not None:  # collisions: the placement that has them on the fewest passes
-            failure, placed = fewest
+            failure, placed, at, jp = fewest
+            if hasattr(collides, "clear_rows"):  # the pieces of those passes clear there
+                reached = collides.clear_rows(at, jp, failure.unreachable)
         msg = f"no placement lets the robot scan the whole path: the best fails at {failure}"
         left = np.asarray(getattr(failure, "unreachable", ()), dtype=np.int64)
     raise PlacementError(msg, unreachable=tuple(int(p) for p in (never if len(never) else left)),
-                         nothing=nothing, placed=placed, stage="placement")
+                         nothing=nothing, placed=placed, stage="placement", reached=reached)
 
 
 def _reached(scores: np.ndarray, weight: np.ndarray) -> np.ndarray:
@@ -484,7 +526,8 @@ def _from_start(start, fine: _Scorer, attempt):
     if reached.any() and len(left) <= START_LEFT * len(fine.present):
         raise PlacementError(f"the placement found before leaves pass{'es' if len(left) > 1 else ''} "
                              f"{_passes(left)} (of {fine.passes}) out of reach",
-                             unreachable=tuple(int(p) for p in left), placed=u, at_start=True, stage="placement")
+                             unreachable=tuple(int(p) for p in left), placed=u, at_start=True, stage="placement",
+                             reached=fine.reached_rows(u, left))
     return None
 
 
@@ -528,43 +571,3 @@ def _distinct(us: np.ndarray, order: np.ndarray, apart: np.ndarray, count: int) 
 def _passes(idx: np.ndarray) -> str:
     shown = ", ".join(str(int(p) + 1) for p in idx[:12])
     return shown + (f" and {len(idx) - 12} more" if len(idx) > 12 else "")
-
-
-def _place_on_grid(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion,
-                   home: np.ndarray | None, links, up) -> tuple[Placement, JointPath]:
-    """Placement for arms without a closed-form IK: a few positions in front of the robot,
-    solved in full with the numeric IK; the one farthest from the limits wins (collisions are
-    judged on the timed trajectory only)."""
-    if up is None:
-        beam = path.beam_axis.mean(axis=0)
-        up = -beam / np.linalg.norm(beam)
-    rest = align(np.asarray(up, float), np.array([0.0, 0.0, 1.0]))
-    pts = path.position @ rest[:3, :3].T
-    centre = np.r_[0.5 * (pts.min(axis=0) + pts.max(axis=0))[:2], pts[:, 2].max()]
-    reach = robot.reach
-    shoulder = float(robot.fk(robot.home)[0, 2, 3])
-    best, tried, feasible, failure = None, 0, 0, None
-    for yaw in (0.0, math.pi / 2):
-        for fx in (0.45, 0.55, 0.65, 0.35, 0.75):
-            for dz in (-0.35, -0.2, -0.05, -0.5):
-                tried += 1
-                placed = (pose((fx * reach, 0.0, shoulder + dz * reach), (0.0, 0.0, yaw))
-                          @ pose(-centre, (0, 0, 0)) @ rest)
-                try:
-                    jp = solve_path(robot, path, placed, tool, motion, home, links)
-                except CheckError as exc:
-                    failure = failure or exc
-                    continue
-                feasible += 1
-                score = min(float(jp.limit_margin.min()), float(jp.wrist.min()))
-                if best is None or score > best[0] + 1e-9:
-                    best = (score, placed, jp, (fx * reach, shoulder + dz * reach, yaw))
-    if best is None:
-        raise PlacementError(f"no automatic placement lets the robot scan the whole path; the first "
-                             f"tried fails at {failure}", stage="placement")
-    score, placed, jp, (x, z, yaw) = best
-    what = (f"scanned side up, its path's centre {x * 1e3:.0f} mm in front of axis 1 and its top at "
-            f"z = {z * 1e3:.0f} mm, turned {math.degrees(yaw):.0f}° about z; the path keeps "
-            f"{math.degrees(float(jp.limit_margin.min())):.1f}° from the joint limits and "
-            f"{math.degrees(float(jp.wrist.min())):.1f}° from the wrist singularity")
-    return Placement(placed, what, tried, feasible), jp

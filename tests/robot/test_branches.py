@@ -86,8 +86,9 @@ def test_a_start_placement_is_taken_where_it_reaches_every_pass_else_searched_pa
 def test_a_failed_search_says_where_it_came_nearest_and_the_next_try_starts_there(plate_path):
     """A search that fails (here every placement it solves collides on pass 1) carries the
     placement that failed on the fewest passes; the remedies' next try (pass 1 left out)
-    starts there, and takes it after one score and one solve."""
-    from postproc.robot.placement import PlacementError
+    starts there, and takes it after one score and one solve. Where the collision check says
+    which points collide, the failure carries the rows clear there (the pieces kept)."""
+    from postproc.robot.placement import PlacementError, _Scorer
 
     robot = load_robot("rv-7frl")
     tool = tool_for(robot)
@@ -99,6 +100,24 @@ def test_a_failed_search_says_where_it_came_nearest_and_the_next_try_starts_ther
     assert err.value.unreachable == (0,) and err.value.placed is not None and err.value.placed.shape == (3,)
     again, _ = place_part(robot, plate_path, tool, start=err.value.placed)
     assert again.tried == 1 and np.array_equal(again.u, err.value.placed)
+    assert err.value.reached is None  # nothing says which of pass 1's points collide
+
+    asked = []
+
+    def clear_rows(part_pose, jp, passes):  # pass 1's first half collides
+        asked.append((part_pose, passes))
+        rows = np.flatnonzero(jp.pass_index == 0)
+        out = np.ones(len(jp.q), bool)
+        out[rows[:len(rows) // 2]] = False
+        return out
+    collides.clear_rows = clear_rows
+    with pytest.raises(PlacementError) as err:
+        place_part(robot, plate_path, tool, collides=collides)
+    (pose_asked, passes), = asked
+    first = plate_path.pass_index == 0
+    assert passes == (0,) and err.value.reached[~first].all() and 0 < err.value.reached[first].sum() < first.sum()
+    fine = _Scorer(robot, plate_path, tool, Motion(), None, np.array([0.0, 0.0, 1.0]))
+    assert np.allclose(pose_asked, fine.placed(err.value.placed))  # where the collisions were found
 
 
 def test_explicit_unreachable_placement_names_the_first_pass_and_point(plate_path):
@@ -411,3 +430,54 @@ def test_the_global_search_stops_once_enough_placements_reach_every_pass(monkeyp
         assert early.tried <= whole.tried - placement.GLOBAL_CHUNK, model
         assert worst(jp_whole) < placement.LOCAL_CAP, model  # the comparison means something
         assert worst(jp) >= worst(jp_whole) - math.radians(1.0), model
+
+
+def test_a_pass_partly_out_of_reach_keeps_the_pieces_the_robot_reaches():
+    """The 0.9 m plate on the small arm: at the placement the failure names, each pass it
+    leaves out is partly within reach. The pieces it says the robot reaches there solve on
+    their own (one configuration each, within the limits, the via poses too), and they are a
+    good share of those passes; rows of the other passes are all kept."""
+    import dataclasses
+
+    from postproc.robot.placement import PlacementError, _Scorer
+    from postproc.robot.reach import PIECE_MIN
+
+    robot = load_robot("rv-4fr")
+    surf = select_surface(plane(width=0.3, height=0.9, n=31, m=31))
+    path = isovscan(surf, flatten(surf), ZEPHYR, 0.06545)
+    with pytest.raises(PlacementError) as info:
+        place_part(robot, path, tool_for(robot))
+    exc = info.value
+    named = np.isin(path.pass_index, exc.unreachable)
+    assert exc.reached is not None and exc.reached[~named].all()
+    kept = exc.reached & named
+    assert 0.3 * named.sum() < kept.sum() < named.sum()
+    rows = np.flatnonzero(exc.reached)
+    pas = path.pass_index[rows]
+    count = np.cumsum(np.r_[True, (np.diff(pas) != 0) | (np.diff(rows) != 1)]) - 1  # a piece per gap
+    pieces = dataclasses.replace(
+        path, position=path.position[rows], laser_dir=path.laser_dir[rows], beam_axis=path.beam_axis[rows],
+        pass_index=pas, segment_index=count - count[np.searchsorted(pas, pas)])
+    for p in exc.unreachable:  # each piece at least PIECE_MIN long
+        for s in np.unique(pieces.segment_index[pieces.pass_index == p]):
+            pts = pieces.position[(pieces.pass_index == p) & (pieces.segment_index == s)]
+            assert np.linalg.norm(np.diff(pts, axis=0), axis=1).sum() >= PIECE_MIN - 1e-9
+    fine = _Scorer(robot, path, tool_for(robot), Motion(), None, np.array([0.0, 0.0, 1.0]))
+    for p in exc.unreachable:  # each pass's pieces alone (the crossings between passes are the solver's)
+        one = pieces.pass_index == p
+        alone = dataclasses.replace(pieces, position=pieces.position[one], laser_dir=pieces.laser_dir[one],
+                                    beam_axis=pieces.beam_axis[one], pass_index=np.zeros(one.sum(), np.int64),
+                                    segment_index=pieces.segment_index[one])
+        jp = solve_path(robot, alone, fine.placed(exc.placed), tool_for(robot), Motion())
+        assert np.isfinite(jp.q).all()
+
+
+def test_an_arm_without_a_closed_form_ik_is_placed_on_the_grid(plate_path):
+    """The UR-like test arm (numeric IK only): the plate is placed at one of the grid's
+    positions, and the joints there reproduce the TCP poses."""
+    robot = load_robot(REPO / "tests" / "data" / "ur_like")
+    assert robot.closed is None
+    tool = tool_for(robot)
+    placement, jp = place_part(robot, plate_path, tool)
+    assert 1 <= placement.feasible <= placement.tried <= 40 and "turned" in placement.description
+    np.testing.assert_allclose(robot.fk(jp.q) @ tool, tcp_poses(plate_path, placement.part_pose), atol=1e-6)
