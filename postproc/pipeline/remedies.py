@@ -107,6 +107,7 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
                 lean = sorted(set(lean) | set(more))
     searched = 0  # the rounds whose placement was searched for (not named at once by the last one)
     cut = np.zeros(len(tried.path.position), dtype=bool)  # the rows of passes cut to their pieces
+    spared = 0  # the rounds that kept pieces of passes, not counted in ``searched``
     while True:
         left = sorted(set(exc.unreachable))
         if plan.segmentation is None or not left or len(left) >= tried.path.n_passes:
@@ -134,12 +135,15 @@ def solve_reachable(plan: Plan, robot_model: str | None, cell=None, to_path=None
                 "; ".join(([f"leaving {len(whole)} of {tried.path.n_passes} passes out"] if whole else [])
                           + ([f"keeping of pass{'es' if len(pieces) > 1 else ''} {_numbers(pieces)} the pieces "
                               f"reached and clear there"] if pieces else [])),
-                "; " + "; ".join(_lost_patches(tried, kept)) if viewed else "")
+                "".join("; " + x for x in _lost_patches(tried, kept)) if viewed else "")
         path, extra = to_path(kept)
         try:
             return kept, extra, plan_robot(kept, robot_model, _from(cell, exc), timings, path=path)
         except PlacementError as again:
-            searched += not again.at_start
+            if pieces and spared < DROP_ROUNDS:  # a round that kept pieces is not counted (named again:
+                spared += 1  # those passes go whole in the next), up to DROP_ROUNDS of them
+            else:
+                searched += not again.at_start
             if searched >= DROP_ROUNDS:
                 raise
             tried, exc = kept, again
@@ -176,7 +180,10 @@ def _from(cell, failed):
 
 #: how many times the passes that no placement reaches are left out, and the placement
 #: searched for again, before the job fails (a round where the placement tried first names
-#: the passes it leaves out at once is not counted: each leaves one pass out at least)
+#: the passes it leaves out at once is not counted: each leaves one pass out at least; nor,
+#: up to DROP_ROUNDS of them, is a round that kept pieces of passes: without that, NIST CTC-01's
+#: plan of every side on the KR 16 ran out of rounds and scanned 63.1 % of its accessible
+#: area, against 71.0 % leaving those passes out whole)
 DROP_ROUNDS = 3
 #: rounds of leaning the passes out of reach (45° from straight down), each adding the passes
 #: the last round's failure names

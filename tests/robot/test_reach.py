@@ -133,3 +133,43 @@ def test_a_pass_cut_to_its_pieces_runs_them_as_segments_and_the_rest_is_reported
             assert np.array_equal(kept.position[kept.pass_index == p], path.position[path.pass_index == p])
     assert np.array_equal(cut.dropped.position, path.position[out]) and (cut.dropped.segment_index == 0).all()
     assert cut.patches[0].passes == plan.patches[0].passes and "parts of its passes out of reach" in cut.patches[0].note
+
+
+def test_a_round_that_kept_pieces_does_not_use_up_the_rounds_of_leaving_passes_out(monkeypatch):
+    """solve_reachable, the placement faked: the first failure names pass 2 with the second
+    half of it out of reach, and the pass is cut to its first half; named again, it is left
+    out whole, and that round is not counted: two more rounds (each naming another pass) still
+    end in a placement, where without the spared round the job would have failed."""
+    import manifold3d as m3d
+
+    from postproc.model import Mesh
+    from postproc.pipeline import PlanSettings, plan_mesh, remedies
+    from postproc.robot.placement import PlacementError
+
+    m = m3d.Manifold.cube((240.0, 160.0, 50.0)).to_mesh()
+    box = Mesh(np.asarray(m.vert_properties, float)[:, :3] * 1e-3, np.asarray(m.tri_verts, np.int64), "box.stl")
+    plan = plan_mesh(box, PlanSettings())
+    assert plan.path.n_passes >= 5 and 1 not in remedies._fill_passes(plan)
+    calls = []
+
+    def half(p):
+        out = np.ones(len(p.path.position), bool)
+        rows = np.flatnonzero(p.path.pass_index == 1)
+        out[rows[len(rows) // 2:]] = False
+        return out
+
+    def fake(p, robot_model, cell=None, timings=None, path=None):
+        calls.append(p)
+        if len(calls) == 5:
+            return "placed"
+        raise PlacementError("faked", unreachable=(1,), placed=np.zeros(3), stage="placement",
+                             reached=half(p) if len(calls) == 1 else None)
+    monkeypatch.setattr(remedies, "plan_robot", fake)
+    monkeypatch.setattr(remedies, "_housing_above_table", lambda *a: False)  # no leaning
+    solved, _, got = remedies.solve_reachable(plan, "rv-7frl")
+    assert got == "placed" and len(calls) == 5
+    first = plan.path.pass_index == 1
+    cut = calls[1].path  # pass 2 cut to its first half
+    assert cut.n_passes == plan.path.n_passes and (cut.pass_index == 1).sum() < first.sum() // 2 + 1
+    assert calls[2].path.n_passes == plan.path.n_passes - 1  # then left out whole
+    assert solved.path.n_passes == plan.path.n_passes - 3
