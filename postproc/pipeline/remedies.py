@@ -306,11 +306,13 @@ def _drop_rows(plan: Plan, out: np.ndarray, collided: bool = False) -> Plan:
     def subset(rows: np.ndarray) -> ScanPath:
         pas = path.pass_index[rows]
         _, new = np.unique(pas, return_inverse=True)
-        # a new segment where the segment changes or rows were left out between; numbered per pass
-        cut = np.r_[True, (np.diff(pas) != 0) | (np.diff(path.segment_index[rows]) != 0) | (np.diff(rows) != 1)]
+        # a pass whose segment lost rows between: a new segment at every break, numbered anew
+        old = path.segment_index[rows]
+        cut = np.r_[True, (np.diff(pas) != 0) | (np.diff(old) != 0) | (np.diff(rows) != 1)]
+        split = np.isin(pas, pas[1:][(np.diff(pas) == 0) & (np.diff(old) == 0) & (np.diff(rows) != 1)])
         count = np.cumsum(cut) - 1
         first = np.r_[True, np.diff(pas) != 0]
-        seg = count - np.maximum.accumulate(np.where(first, count, 0))
+        seg = np.where(split, count - np.maximum.accumulate(np.where(first, count, 0)), old)
         return dataclasses.replace(
             path, position=path.position[rows], laser_dir=path.laser_dir[rows], beam_axis=path.beam_axis[rows],
             pass_index=new.astype(np.int64), segment_index=seg.astype(np.int64),

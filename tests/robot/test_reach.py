@@ -120,6 +120,9 @@ def test_a_pass_cut_to_its_pieces_runs_them_as_segments_and_the_rest_is_reported
 
     plan = plan_mesh(plane(), PlanSettings())
     path = plan.path
+    # pass 1's segment numbered 3 (as if others had gone before): a pass not cut keeps its numbers
+    path = dataclasses.replace(path, segment_index=np.where(path.pass_index == 0, 3, path.segment_index))
+    plan = dataclasses.replace(plan, path=path)
     rows = np.flatnonzero(path.pass_index == 1)
     out = np.zeros(len(path.position), bool)
     out[rows[len(rows) // 3: 2 * len(rows) // 3]] = True  # the middle third of pass 2 out of reach
@@ -131,6 +134,7 @@ def test_a_pass_cut_to_its_pieces_runs_them_as_segments_and_the_rest_is_reported
     for p in range(path.n_passes):
         if p != 1:
             assert np.array_equal(kept.position[kept.pass_index == p], path.position[path.pass_index == p])
+            assert np.array_equal(kept.segment_index[kept.pass_index == p], path.segment_index[path.pass_index == p])
     assert np.array_equal(cut.dropped.position, path.position[out]) and (cut.dropped.segment_index == 0).all()
     assert cut.patches[0].passes == plan.patches[0].passes and "parts of its passes out of reach" in cut.patches[0].note
 
