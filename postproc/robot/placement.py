@@ -133,14 +133,16 @@ class _Scorer:
     :func:`_samples` keeps ``step`` (m) apart (turns scaled alike; joint steps between
     neighbouring samples allowed in proportion); ``keep_side``: a pass scored turned 180°
     about the beam only where it is not reached as planned; ``centre``: the path's point that
-    u places (rest frame; default the top centre of its bounds)."""
+    u places (rest frame; default the top centre of its bounds); ``rows``: the path's rows to
+    score instead of those samples; ``vias``: (rows, back-offs, rises) of the via poses
+    instead of those of ``links`` (:func:`~postproc.robot.branches.via_rows`)."""
 
     def __init__(self, robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion, links, up,
                  keepout: Keepout | None = None, step: float = SAMPLE_STEP, keep_side: bool = False,
                  centre: np.ndarray | None = None, ends: bool = False, rows: np.ndarray | None = None,
                  vias: tuple | None = None):
         self.robot, self.motion, self.keepout, self.keep_side = robot, motion, keepout, keep_side
-        self.args = path, tool, up, links
+        self.args = path, tool, up, links  # for reached_rows
         scale = max(1.0, step / SAMPLE_STEP)
         if rows is None:
             rows = np.concatenate([np.unique(r[[0, -1]]) if ends else _samples(path, r, step, SAMPLE_TURN * scale)
