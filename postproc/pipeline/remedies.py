@@ -324,9 +324,12 @@ def _drop_rows(plan: Plan, out: np.ndarray, collided: bool = False) -> Plan:
     for i, p in enumerate(plan.patches):
         n = len(np.unique(kept.pass_index[kept.patch_index == i])) if kept.patch_index is not None else p.passes
         why = "kept clear of a collision" if collided else "out of reach"
-        cut = path.patch_index is not None and bool(out[path.patch_index == i].any())
-        note = (p.note or f"parts of its passes {why}") if n == p.passes and cut else p.note if n == p.passes else \
-            (p.note or (f"{p.passes - n} of its {p.passes} passes {why}" if n else why))
+        if n < p.passes:
+            note = p.note or (f"{p.passes - n} of its {p.passes} passes {why}" if n else why)
+        elif path.patch_index is not None and out[path.patch_index == i].any():  # pieces of passes lost
+            note = p.note or f"parts of its passes {why}"
+        else:
+            note = p.note
         patches.append(dataclasses.replace(p, passes=n, note=note))
     left = subset(np.flatnonzero(out))
     before = plan.collided if collided else plan.dropped

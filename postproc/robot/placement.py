@@ -314,7 +314,9 @@ def place_part(robot: Robot, path: ScanPath, tool: np.ndarray, motion: Motion = 
     up: (3,) the part's up in its own frame (None: the path's mean beam axis reversed).
     links: the back-offs of the runs (their via poses must be reachable too).
     collides: (part pose (4, 4), joint path) → None, or a CheckError saying what would hit
-    what along the path there; a placement where something does is passed over. keepout: the
+    what along the path there; a placement where something does is passed over. Where it has
+    ``clear_rows`` ((part pose, joint path, passes) → (N,) bool, the points of those passes
+    clear), a failure from collisions carries them (``PlacementError.reached``). keepout: the
     cheap proxies of collisions the scoring holds to (:class:`Keepout`). keep_side: as
     :func:`~postproc.robot.branches.solve_path` (a pass is scored turned only where it
     cannot be run as planned). start: (3,) a placement u to try first, e.g. the one found
